@@ -12,10 +12,10 @@
 #extension GL_EXT_buffer_reference_uvec2 : require
 
 #include "shared/gpu_types.h"
-// The renderer's traversal exactly: nodes and primitives as storage buffers 2 and 3 when they
-// fit one binding (constant 4), by address otherwise.
-#define WHITTED_TRAVERSE_SSBO_BINDING 2
-#define WHITTED_TRAVERSE_SSBO_CONSTANT_ID 4
+// The renderer's traversal exactly: nodes and primitives as uniform texel buffers 2 and 3
+// when they fit a texel view (constant 4), by address otherwise.
+#define WHITTED_SCENE_TEXEL_BINDING 2
+#define WHITTED_SCENE_TEXEL_CONSTANT_ID 4
 #include "lib/traverse.glsl"
 
 layout(constant_id = 1) const uint kBenchMode = 0u;

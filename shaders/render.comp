@@ -1,24 +1,40 @@
 #version 460
-// The Whitted megakernel: camera rays, BVH traversal, the four material classes of
-// docs/MODEL.md and the ray tree walked with an explicit bounded stack. One invocation per
-// pixel of a tile; each dispatch adds `sampleCount` samples to the HDR accumulation buffer.
-// Specialised (constant_id 0-2) to the scene's features and the shadow and ambient modes, so a
-// scene of diffuse triangles compiles no dielectric, sphere or texture code.
+// The Whitted megakernel: one invocation per pixel of a tile (or of a frameless pixel list)
+// walks the whole ray tree of one sample (docs/MODEL.md, "Ray tree") as a state machine that
+// runs exactly one BVH query per iteration of its one loop: the closest hit of a tree ray, or
+// one shadow, area-light or ambient ray of the hit being shaded. Lanes that shade and lanes
+// that trace share the same traversal code in the same iteration, which is what a driver that
+// runs both sides of every branch (lavapipe, ../shared/docs/LAVAPIPE.md) wants, and every
+// iteration's work is bounded by one query, so the work per dispatch can be bounded too.
+//
+// Bounded work: every loop iteration is charged (traversal steps and primitive tests, light
+// loops) against frame.loopBudget. Before an iteration could take an invocation past it, the
+// sample is suspended: its whole state (result so far, current ray, shading progress and the
+// stacked rays) goes to a continuation record, and a resume dispatch (push.resume) picks it
+// up where it stopped. The split does not change the result: the same rays are traced with
+// the same random numbers in the same order. loopBudgetExhausted() counts the invocations a
+// driver's loop limit cut anyway (kStatTruncated), so a truncation is reported, never silent.
+//
+// Specialised (constant_id 0-3) to the scene's features, the shadow and ambient modes and the
+// scene arrays' access path, so a scene of diffuse triangles compiles no dielectric, sphere or
+// texture code.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_buffer_reference : require
 #extension GL_EXT_buffer_reference_uvec2 : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_ballot : require
 
 #include "shared/gpu_types.h"
-#define WHITTED_TRAVERSE_SSBO_BINDING 5  // kBindingNodes, kBindingPrims
-#include "lib/traverse.glsl"  // constant_id 0: kFeatures, 3: kTraverseSsbo
+#define WHITTED_SCENE_TEXEL_BINDING 5  // kBindingScene
+#include "lib/traverse.glsl"  // constant_id 0: kFeatures, 3: kSceneTexel
+#include "lib/scene_access.glsl"
 #include "lib/offset.glsl"
 #include "lib/fresnel.glsl"
+#define WHITTED_SHADE_FEATURES kFeatures
 #include "lib/shading.glsl"
 #include "lib/ambient.glsl"
 #include "lib/random.glsl"
 #include "lib/sampling.glsl"
-#include "lib/scene_access.glsl"
 
 layout(constant_id = 1) const uint kShadowMode = kShadowSoft;
 layout(constant_id = 2) const uint kAmbientMode = kAmbientPaper;
@@ -31,21 +47,10 @@ layout(std430, binding = kBindingAccum) buffer Accum { vec4 accum[]; };
 layout(std430, binding = kBindingAov) buffer Aov { vec4 aov[]; };
 layout(std430, binding = kBindingStats) buffer Stats { uint stats[]; };
 layout(std430, binding = kBindingPixelList) readonly buffer PixelList { uint pixelList[]; };
+layout(std430, binding = kBindingContinuations) buffer Continuations { vec4 cont[]; };
 layout(push_constant) uniform Push { GpuRenderPush push; };
 
-float infinity() { return uintBitsToFloat(0x7f800000u); }
-
-bool hasFeature(uint bit) { return (kFeatures & bit) != 0u; }
-
-NodeBuffer gNodes;
-PrimBuffer gPrims;
-MaterialBuffer gMaterials;
-LightBuffer gLights;
-ShadingBuffer gShading;
-TextureBuffer gTextures;
-TexelBuffer gTexels;
-
-uint gRays[5];  // per-invocation ray counts, summed per subgroup at the end
+uint gRays[kStatCount];  // per-invocation ray counts, summed per subgroup at the end
 
 // Counter-based random numbers: pixel, sample (mixed with the seed) and a running draw counter
 // key the hash, so every draw of every sample is independent and reproducible.
@@ -56,318 +61,394 @@ vec2 nextRandom2() {
   return random2(uvec4(gPixel, gSample ^ (frame.frameSeed * 0x9e3779b9u), gDraw++));
 }
 
-// ---- Hit attributes --------------------------------------------------------------------
-
-struct SurfaceHit {
-  vec3 position;
-  vec3 ng;        // geometric normal, facing the incoming ray
-  vec3 ns;        // shading normal, facing the incoming ray
-  bool front;     // the ray arrived on the side the geometric normal points to
-  vec2 uv;
-  uint material;
-};
-
-SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
-  SurfaceHit s;
-  GpuPrim p = loadPrim(gPrims, hit.prim);
-  s.material = p.kindMaterial & 0xffffffu;
-  s.uv = vec2(0.0);
-  vec3 ng;
-  vec3 ns;
-  if (hasFeature(kFeatureSpheres) && (p.kindMaterial >> 24) == kPrimSphere) {
-    s.position = sphereHitPoint(o, d, hit.t, p.p0, p.p1.x);
-    ng = (s.position - p.p0) / p.p1.x;
-    ns = ng;
-  } else {
-    // Barycentric interpolation is more accurate than o + t d far from the ray origin.
-    float w = 1.0 - hit.u - hit.v;
-    s.position = triangleHitPoint(p.p0, p.p1, p.p2, vec2(hit.u, hit.v));
-    ng = normalize(cross(p.p1 - p.p0, p.p2 - p.p0));
-    ns = ng;
-    if ((hasFeature(kFeatureSmoothNormals) || hasFeature(kFeatureTextures)) && p.id != 0xffffffffu) {
-      GpuTriShading a = gShading.tris[p.id];
-      vec3 n = w * a.n0u0.xyz + hit.u * a.n1v0.xyz + hit.v * a.n2u1.xyz;
-      float len = length(n);
-      if (len > 0.0 && !isnan(len) && !isinf(len)) ns = n / len;
-      if (hasFeature(kFeatureTextures))
-        s.uv = w * vec2(a.n0u0.w, a.n1v0.w) + hit.u * vec2(a.n2u1.w, a.v1u2v2.x) + hit.v * a.v1u2v2.yz;
-    }
-  }
-  s.front = dot(ng, d) < 0.0;
-  s.ng = s.front ? ng : -ng;
-  // The shading normal on the geometric normal's side; where interpolation tips it away from
-  // the viewer, fall back to the geometric normal.
-  if (dot(ns, s.ng) < 0.0) ns = -ns;
-  s.ns = dot(ns, -d) > 0.0 ? ns : s.ng;
-  return s;
-}
-
-// ---- Shadows (MODEL.md "Soft shadows from one shadow ray") ---------------------------
-
-float shadowTerm(SurfaceHit s, vec3 toLight, float dist, GpuLight light) {
-  vec3 origin = offsetRayOrigin(s.position, s.ng, toLight, frame.sceneScale);
-  if (kShadowMode == kShadowArea && light.radius > 0.0) {
-    // The reference: the visible fraction of the spherical light, sampled uniformly in the
-    // cone it subtends.
-    float visible = 0.0;
-    for (uint k = 0u; k < frame.lightSamples; ++k) {
-      vec4 sampleDir = sampleSphereLight(origin, light.position, light.radius, nextRandom2());
-      if (sampleDir.w <= 0.0) continue;  // inside the light: nothing can occlude it
-      visible += traceShadow(gNodes, gPrims, origin, sampleDir.xyz, sampleDir.w, 0.0, false);
-    }
-    gRays[kStatShadow] += frame.lightSamples;
-    return visible / float(frame.lightSamples);
-  }
-  gRays[kStatShadow] += 1u;
-  bool soft = kShadowMode == kShadowSoft && light.radius > 0.0;
-  return traceShadow(gNodes, gPrims, origin, toLight, dist, soft ? light.radius : 0.0, soft);
-}
-
-// ---- Ambient (MODEL.md "Ambient") ------------------------------------------------------
-
-vec3 ambientTerm(SurfaceHit s) {
-  vec3 up = frame.ambientUp, A = frame.ambientSky, B = frame.ambientGround;
-  if (kAmbientMode == kAmbientConstant) return ambientConstant(A, B);
-  if (kAmbientMode == kAmbientExact) return ambientExact(s.ns, up, A, B);
-  if (kAmbientMode == kAmbientTraced) {
-    // The reference: cosine-weighted rays to the two-hemisphere sky with occlusion, whose mean
-    // radiance is the irradiance divided by pi.
-    vec3 sum = vec3(0.0);
-    vec3 origin = offsetRayOrigin(s.position, s.ng, s.ng, frame.sceneScale);
-    for (uint k = 0u; k < frame.ambientSamples; ++k) {
-      vec3 dir = sampleCosineHemisphere(s.ns, nextRandom2());
-      if (dot(dir, s.ng) <= 0.0) continue;  // below the true surface: occluded by it
-      if (traceShadow(gNodes, gPrims, origin, dir, 3.0e38, 0.0, false) > 0.0) sum += skyRadiance(dir, up, A, B);
-    }
-    gRays[kStatOther] += frame.ambientSamples;
-    return sum / float(frame.ambientSamples);
-  }
-  return ambientPaper(s.ns, up, A, B);
-}
-
-// ---- The ray tree (MODEL.md "Ray tree") ------------------------------------------------
-
-struct RayTask {
-  vec3 origin;
-  uint depth;
-  vec3 dir;
-  uint mediaCount;  // dielectrics the ray is inside, innermost last
-  vec3 weight;
-  uint kind;        // kStat* of the ray
-  uint media[kMaxMedia];
-};
+#include "lib/whitted_shade.glsl"
 
 // The walk continues with one child in registers; only the second child of a dielectric hit
 // waits on the stack, at most one per level, so kMaxRayDepth entries always suffice. A scene
-// without dielectrics never touches the stack and its kernel has none.
+// without dielectrics never touches the stack.
 const uint kStackSize = kMaxRayDepth;
 RayTask gStack[kStackSize];
 uint gTop;
 
-void pushTask(RayTask t) {
-  if (gTop < kStackSize) gStack[gTop++] = t;
+// ---- The state of one sample ----------------------------------------------------------
+
+const uint kPhaseTrace = 0u;    // next query: the closest hit of `task`
+const uint kPhaseAmbient = 1u;  // next query: ambient sample `sampleIndex` of the hit
+const uint kPhaseLight = 2u;    // next query: shadow ray `sampleIndex` towards light `light`
+
+struct Sample {
+  vec3 result;     // radiance of the sample so far
+  vec3 color;      // local shading of the current hit so far (weighted at the end)
+  vec3 weight;     // the current ray's weight at its hit (Beer's law applied)
+  vec3 ambientSum; // traced ambient: sky radiance summed over the samples so far
+  HitInfo hit;     // the current ray's closest hit
+  uint phase;
+  uint light;      // kPhaseLight: the light being sampled
+  uint sampleIndex;
+  float visible;   // kPhaseLight: visibility summed over the light's samples so far
+  RayTask task;    // the ray being traced or shaded
+};
+
+// The per-hit values derived from the state (recomputed, never stored).
+SurfaceHit gSurface;
+GpuMaterial gMaterial;
+vec3 gKd;
+
+uint gQueryDraw;  // gDraw before the pending query drew its random numbers
+
+void deriveHit(Sample st) {
+  gSurface = surfaceAt(st.task.origin, st.task.dir, st.hit);
+  gMaterial = loadMaterial(gMaterials, gSurface.material);
+  gKd = surfaceKd(gMaterial, gSurface);
 }
 
-bool popTask(out RayTask t) {
-  if (gTop == 0u) return false;
-  t = gStack[--gTop];
-  return true;
+// ---- Continuation records (gpu_types.h, kBindingContinuations) --------------------------
+
+uint recordBase(uint bank, uint slot) { return (bank * frame.contCapacity + slot) * kContRecordVec4; }
+
+void storeTask(uint at, RayTask t) {
+  cont[at] = vec4(t.origin, uintBitsToFloat(t.depth));
+  cont[at + 1u] = vec4(t.dir, uintBitsToFloat(t.mediaCount));
+  cont[at + 2u] = vec4(t.weight, uintBitsToFloat(t.kind));
+  cont[at + 3u] = uintBitsToFloat(t.media);
 }
 
-float mediumIor(RayTask t, uint below) {
-  // Index of refraction of the medium the ray is in, ignoring the innermost `below` entries.
-  if (t.mediaCount <= below) return 1.0;
-  return gMaterials.materials[t.media[t.mediaCount - 1u - below]].ior;
+RayTask loadTask(uint at) {
+  RayTask t;
+  vec4 a = cont[at], b = cont[at + 1u], c = cont[at + 2u];
+  t.origin = a.xyz;
+  t.depth = floatBitsToUint(a.w);
+  t.dir = b.xyz;
+  t.mediaCount = floatBitsToUint(b.w);
+  t.weight = c.xyz;
+  t.kind = floatBitsToUint(c.w);
+  t.media = floatBitsToUint(cont[at + 3u]);
+  return t;
 }
 
-void localShading(SurfaceHit s, GpuMaterial m, vec3 kd, vec3 d, inout vec3 result, vec3 weight) {
-  vec3 v = -d;
-  vec3 color = vec3(0.0);
-  uint cls = m.cls;
-  bool needsAmbient = cls == kMaterialDiffuse || cls == kMaterialPolished;
-  if (needsAmbient) color += shadeAmbient(cls, kd, s.ns, v, ambientTerm(s));
-  for (uint i = 0u; i < frame.lightCount; ++i) {
-    GpuLight light = gLights.lights[i];
-    vec3 L = light.position - s.position;
-    float dist = length(L);
-    if (!(dist > 0.0)) continue;
-    vec3 l = L / dist;
-    if (dot(s.ns, l) <= 0.0) continue;  // every term needs n.l > 0 (MODEL.md)
-    // Glass highlights are not shadow-tested (rtrt); every other term is.
-    float sh = cls == kMaterialDielectric ? 1.0 : shadowTerm(s, l, dist, light);
-    if (sh <= 0.0) continue;
-    color += shadeDirect(cls, m, kd, s.ns, v, l, light.color, sh);
-  }
-  result += weight * color;
+// The record of a suspended sample: the target index (pixel or list entry) it adds to, the
+// random-number key, the state and the stack.
+void storeSample(uint base, uint target, Sample st) {
+  cont[base] = vec4(st.result, uintBitsToFloat(target));
+  // The draw counter as it was before the pending query drew its random numbers, so that
+  // the resumed sample draws them again: the split changes no random number.
+  cont[base + 1u] = vec4(st.color, uintBitsToFloat(st.phase == kPhaseTrace ? gDraw : gQueryDraw));
+  cont[base + 2u] = vec4(st.weight, uintBitsToFloat(st.phase));
+  cont[base + 3u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
+  cont[base + 4u] = vec4(st.visible, uintBitsToFloat(st.light), uintBitsToFloat(st.sampleIndex), uintBitsToFloat(gTop));
+  cont[base + 5u] = vec4(st.ambientSum, uintBitsToFloat(gSample));
+  cont[base + 6u] = vec4(uintBitsToFloat(gPixel.x), uintBitsToFloat(gPixel.y), 0.0, 0.0);
+  storeTask(base + 7u, st.task);  // vec4 7..10; the stack follows at kContHeaderVec4
 }
 
-// The reflected and refracted children of a hit (MODEL.md "Ray tree"): the one to follow next
-// in `next`; a dielectric's second child waits on the stack.
-void spawnChildren(RayTask task, SurfaceHit s, GpuMaterial m, vec3 weight, inout bool haveNext,
-                   inout RayTask next) {
-  RayTask child = task;
-  child.depth = task.depth + 1u;
-  if ((hasFeature(kFeatureMetal) && m.cls == kMaterialMetal) ||
-      (hasFeature(kFeaturePolished) && m.cls == kMaterialPolished)) {
-    child.weight = weight * reflectionWeight(m.cls, m, s.ns, -task.dir);
-    if (maxComponent(child.weight) >= frame.minWeight && maxComponent(child.weight) > 0.0) {
-      child.dir = mirrorReflect(task.dir, s.ns);
-      if (dot(child.dir, s.ng) <= 0.0) child.dir = mirrorReflect(task.dir, s.ng);
-      child.origin = offsetRayOrigin(s.position, s.ng, child.dir, frame.sceneScale);
-      child.kind = kStatReflection;
-      next = child;
-      haveNext = true;
+// ---- One iteration's work --------------------------------------------------------------
+
+// Finds the next query of the hit being shaded, adding the terms that need no ray on the
+// way; returns false when the hit's shading is complete. Lights whose terms are all zero
+// (n.l <= 0) or not shadow-tested (the dielectric's highlight) take no ray.
+bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
+  q.trace = false;
+  gQueryDraw = gDraw;
+  if (st.phase == kPhaseAmbient) {
+    if (st.sampleIndex < frame.ambientSamples) {
+      vec3 sky;
+      q = ambientQuery(gSurface, sky);
+      return true;
     }
-  } else if (hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric) {
-    // Entering: from the current medium into this one. Leaving: from this medium into the one
-    // around it (MODEL.md "Media": the ray knows which dielectrics it is inside).
-    bool inside = false;
-    for (uint i = 0u; i < task.mediaCount; ++i) inside = inside || task.media[i] == s.material;
-    bool entering = !inside;  // not s.front: a closed mesh may be wound inward (two-sided triangles)
-    float ni = entering ? mediumIor(task, 0u) : m.ior;
-    float nt = entering ? m.ior : mediumIor(task, 1u);
-    Fresnel f = fresnelDielectric(task.dir, s.ns, ni, nt);
-    RayTask refl = child;
-    refl.weight = weight * f.ks;
-    if (maxComponent(refl.weight) >= frame.minWeight && f.ks > 0.0) {
-      refl.dir = mirrorReflect(task.dir, s.ns);
-      if (dot(refl.dir, s.ng) <= 0.0) refl.dir = mirrorReflect(task.dir, s.ng);
-      refl.origin = offsetRayOrigin(s.position, s.ng, refl.dir, frame.sceneScale);
-      refl.kind = kStatReflection;
+    st.color += shadeAmbient(gMaterial.cls, gKd, gSurface.ns, -st.task.dir, st.ambientSum / float(frame.ambientSamples));
+    st.phase = kPhaseLight;
+    st.light = 0u;
+    st.sampleIndex = 0u;
+    st.visible = 0.0;
+  }
+  // kPhaseLight: continue with light st.light, sample st.sampleIndex.
+  bool found = false;
+  bool more = true;
+  while (more) {
+    work += 1u;
+    if (st.light >= frame.lightCount) {
+      more = false;
+    } else {
+      GpuLight light = loadLight(gLights, st.light);
+      vec3 l;
+      float dist;
+      bool lit = lightDirection(gSurface, light, l, dist);
+      uint n = shadowSamples(light);
+      if (lit && st.sampleIndex < n && lightShadowTested(gMaterial.cls)) {
+        gQueryDraw = gDraw;
+        q = shadowQuery(gSurface, l, dist, light);
+        found = true;
+        more = false;
+      } else {
+        if (lit && st.sampleIndex >= n) {
+          // All samples of this light are in: its terms with s = the visible fraction.
+          float s = st.visible / float(n);
+          if (s > 0.0)
+            st.color += shadeDirect(gMaterial.cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, light.color, s);
+        } else if (lit) {
+          st.color += shadeDirect(gMaterial.cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, light.color, 1.0);
+        }
+        st.light += 1u;
+        st.sampleIndex = 0u;
+        st.visible = 0.0;
+      }
+    }
+  }
+  return found;
+}
+
+// The hit's shading is complete (or the ray missed: spawn false): weight its colour into the
+// result and continue with a child or a stacked ray. Returns false when the sample's tree is
+// complete.
+bool finishHit(inout Sample st, bool spawn) {
+  st.result += st.weight * st.color;
+  bool haveNext = false;
+  RayTask next = st.task;
+  if (spawn && st.task.depth < frame.maxDepth) {
+    RayTask refl, refr;
+    bool haveRefl, haveRefr;
+    childRays(st.task, gSurface, gMaterial, st.weight, refl, haveRefl, refr, haveRefr);
+    if (haveRefl) {
       next = refl;
       haveNext = true;
     }
-    RayTask refr = child;
-    refr.weight = weight * f.kt;
-    if (!f.tir && f.kt > 0.0 && maxComponent(refr.weight) >= frame.minWeight) {
-      refr.dir = f.t;
-      if (dot(refr.dir, s.ng) >= 0.0) refr.dir = task.dir;  // shading normal tipped it back: go straight
-      refr.origin = offsetRayOrigin(s.position, s.ng, refr.dir, frame.sceneScale);
-      refr.kind = kStatRefraction;
-      if (entering) {
-        if (refr.mediaCount < kMaxMedia) refr.media[refr.mediaCount++] = s.material;
-      } else {
-        // Remove this medium (normally the innermost) from the ray's list.
-        uint j = 0u;
-        for (uint i = 0u; i < refr.mediaCount; ++i)
-          if (refr.media[i] != s.material) refr.media[j++] = refr.media[i];
-        refr.mediaCount = j;
-      }
-      if (haveNext) pushTask(next);  // the reflected ray waits; follow the refracted one
+    if (hasFeature(kFeatureDielectric) && haveRefr) {
+      // The reflected ray waits; follow the refracted one.
+      if (haveNext && gTop < kStackSize) gStack[gTop++] = next;
       next = refr;
       haveNext = true;
     }
   }
+  if (!haveNext && hasFeature(kFeatureDielectric) && gTop > 0u) {
+    next = gStack[--gTop];
+    haveNext = true;
+  }
+  st.task = next;
+  st.phase = kPhaseTrace;
+  return haveNext;
 }
 
-vec3 traceRayTree(vec3 origin, vec3 dir) {
-  vec3 result = vec3(0.0);
-  RayTask root;
-  root.origin = origin;
-  root.dir = dir;
-  root.depth = 0u;
-  root.mediaCount = 0u;
-  root.weight = vec3(1.0);
-  root.kind = kStatPrimary;
-  gTop = 0u;
-  RayTask task = root;
-  bool alive = true;
-  while (alive) {
-    gRays[task.kind] += 1u;
-    HitInfo hit;
-    bool found = traceClosest(gNodes, gPrims, task.origin, task.dir, 0.0, 3.0e38, hit);
-    vec3 weight = task.weight;
-    if (hasFeature(kFeatureDielectric) && task.mediaCount > 0u) {
-      // Beer's law over this segment, in the medium the ray is actually inside.
-      GpuMaterial medium = gMaterials.materials[task.media[task.mediaCount - 1u]];
-      weight *= beerAttenuation(medium.absorption, found ? hit.t : infinity());
-    }
-    bool haveNext = false;
-    RayTask next = task;
-    if (!found) {
-      result += weight * frame.background;
+// The closest hit of st.task is in st.hit (prim ~0 on a miss): start shading it.
+// Returns false for a miss (its background is added; the hit has no shading and no children).
+bool startHit(inout Sample st) {
+  bool found = st.hit.prim != 0xffffffffu;
+  st.weight = segmentWeight(st.task, found, st.hit.t);
+  st.color = vec3(0.0);
+  st.light = 0u;
+  st.sampleIndex = 0u;
+  st.visible = 0.0;
+  st.ambientSum = vec3(0.0);
+  st.phase = kPhaseLight;
+  if (!found) {
+    st.result += st.weight * frame.background;
+    return false;
+  }
+  deriveHit(st);
+  if (hasAmbientTerm(gMaterial.cls)) {
+    if (kAmbientMode == kAmbientTraced) {
+      st.phase = kPhaseAmbient;
     } else {
-      SurfaceHit s = surfaceAt(task.origin, task.dir, hit);
-      GpuMaterial m = gMaterials.materials[s.material];
-      vec3 kd = m.kd;
-      if (hasFeature(kFeatureTextures) && m.textureIndex >= 0)
-        kd *= sampleTexture(gTextures, gTexels, m.textureIndex, s.uv);
-      localShading(s, m, kd, task.dir, result, weight);
-      if (task.depth < frame.maxDepth)
-        spawnChildren(task, s, m, weight, haveNext, next);
-    }
-    if (haveNext) {
-      task = next;
-    } else {
-      alive = popTask(task);
+      st.color += shadeAmbient(gMaterial.cls, gKd, gSurface.ns, -st.task.dir, ambientAnalytic(gSurface));
     }
   }
-  return result;
+  return true;
 }
 
-// ---- Camera (README "Camera convention") ----------------------------------------------
+// ---- The walk --------------------------------------------------------------------------
 
-vec3 cameraRay(vec2 pixelPos) {
-  vec2 ndc = 2.0 * pixelPos / vec2(frame.width, frame.height) - 1.0;
-  return normalize(frame.camW + ndc.x * frame.camU - ndc.y * frame.camV);
+// Runs the sample until its tree is complete (returns true) or its next query could take the
+// invocation past the loop budget (returns false: the caller suspends it). Two loops: the tree
+// (one closest hit per iteration, with the closest-hit traversal compiled on its own) and,
+// inside it, the hit's visibility queries (shadow, area-light and ambient rays: the shadow
+// traversal on its own), with the shading code once, in the inner loop.
+bool runSample(inout Sample st) {
+  bool alive = true;
+  bool suspended = false;
+  uint used = 0u;     // loop iterations charged so far
+  uint largest = 0u;  // the largest charge of one query seen
+  uint work = 0u;
+  // A resumed sample in a shading phase recomputes its hit and goes on with its next query.
+  bool resumedShading = st.phase != kPhaseTrace;
+  if (resumedShading) deriveHit(st);
+  while (alive && !suspended) {
+    // Lavapipe charges a loop iteration to every lane of the subgroup while any lane runs it:
+    // the subgroup's charge is the largest lane's.
+    used = subgroupMax(used);
+    largest = subgroupMax(largest);
+    bool shading = true;
+    if (!resumedShading) {
+      if (used + 2u * largest + 16u > frame.loopBudget) {
+        suspended = true;
+      } else {
+        HitInfo hit;
+        hit.t = 3.0e38;
+        hit.prim = 0xffffffffu;
+        hit.u = 0.0;
+        hit.v = 0.0;
+        work = 0u;
+        traverseBvh(gNodes, gPrims, makeRay(st.task.origin, st.task.dir), 0.0, 3.0e38, kTraceClosest, 0.0, hit, work);
+        gRays[st.task.kind] += 1u;
+        st.hit = hit;
+        shading = startHit(st);
+        uint charge = subgroupMax(work) + 1u;
+        used += charge;
+        largest = max(largest, charge);
+      }
+    }
+    resumedShading = false;
+    if (suspended) break;
+    // The hit's visibility queries; the first pass of the loop only finds the first query.
+    bool first = true;
+    bool more = shading;
+    Query q;
+    q.trace = false;
+    while (more) {
+      if (!first) {
+        if (used + 2u * largest + 16u > frame.loopBudget) {
+          suspended = true;
+          break;
+        }
+        work = 0u;
+        float answer = traceQuery(q, work);
+        if (st.phase == kPhaseAmbient) {
+          if (q.trace) gRays[kStatOther] += 1u;
+          if (q.trace && answer > 0.0)
+            st.ambientSum += skyRadiance(q.dir, frame.ambientUp, frame.ambientSky, frame.ambientGround);
+        } else {
+          if (q.trace) gRays[kStatShadow] += 1u;
+          st.visible += answer;
+        }
+        st.sampleIndex += 1u;
+      }
+      first = false;
+      more = nextShadingQuery(st, q, work);
+      uint charge = subgroupMax(work) + 1u;
+      used += charge;
+      largest = max(largest, charge);
+    }
+    if (!suspended) alive = finishHit(st, shading);
+  }
+  return !suspended;
+}
+
+// ---- Entry -----------------------------------------------------------------------------
+
+void addToTarget(uint target, bool listMode, vec3 radiance) {
+  radiance = finiteOrZero(radiance);
+  if (listMode && push.blend > 0.0) {
+    // Frameless rendering with exponential decay: the pixel keeps a running blend whose
+    // weight w says how many samples it stands for, so the host divides as usual.
+    vec4 old = accum[target];
+    vec3 mean = old.w > 0.0 ? old.rgb / old.w : radiance;
+    accum[target] = vec4(mix(mean, radiance, push.blend), 1.0);
+  } else {
+    accum[target] += vec4(radiance, 1.0);
+  }
 }
 
 void main() {
-  uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
+  for (uint i = 0u; i < kStatCount; ++i) gRays[i] = 0u;
+  bindScene();
   bool listMode = (frame.flags & kFrameFlagPixelList) != 0u;
-  bool onImage = gl_GlobalInvocationID.x < frame.tileWidth && gl_GlobalInvocationID.y < frame.tileHeight;
-  if (listMode) {
-    // Each workgroup renders 64 consecutive list entries: one coherent chunk of the
-    // Hilbert order (the list is dispatched as 8 groups along x).
-    uint i = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u + gl_LocalInvocationIndex;
-    onImage = i < push.listCount;
-    uint packed = onImage ? pixelList[push.listOffset + i] : 0u;
-    pixel = uvec2(packed & 0xffffu, packed >> 16u);
-  }
-  onImage = onImage && pixel.x < frame.width && pixel.y < frame.height;
-  for (uint i = 0u; i < 5u; ++i) gRays[i] = 0u;
-  gNodes = NodeBuffer(frame.nodes);
-  gPrims = PrimBuffer(frame.prims);
-  gMaterials = MaterialBuffer(frame.materials);
-  gLights = LightBuffer(frame.lights);
-  gShading = ShadingBuffer(frame.shading);
-  gTextures = TextureBuffer(frame.textures);
-  gTexels = TexelBuffer(frame.texels);
+  bool onImage;
+  uint target = 0u;  // accumulation index of the pixel
+  Sample st;
+  gTop = 0u;
+  uint slot = gl_WorkGroupID.x * 64u + gl_LocalInvocationIndex +
+              gl_WorkGroupID.y * gl_NumWorkGroups.x * 64u;
+  if (push.resume > 0u) {
+    // Resume the records of bank resume - 1 (a one-dimensional dispatch over its count).
+    uint bank = push.resume - 1u;
+    onImage = slot < min(stats[kStatPending + bank], frame.contCapacity);
+    uint base = recordBase(bank, onImage ? slot : 0u);
+    if (onImage) {
+      vec4 h0 = cont[base], h1 = cont[base + 1u], h2 = cont[base + 2u], h3 = cont[base + 3u];
+      vec4 h4 = cont[base + 4u], h5 = cont[base + 5u], h6 = cont[base + 6u];
+      st.result = h0.xyz;
+      target = floatBitsToUint(h0.w);
+      st.color = h1.xyz;
+      gDraw = floatBitsToUint(h1.w);
+      st.weight = h2.xyz;
+      st.phase = floatBitsToUint(h2.w);
+      st.hit.t = h3.x;
+      st.hit.prim = floatBitsToUint(h3.y);
+      st.hit.u = h3.z;
+      st.hit.v = h3.w;
+      st.visible = h4.x;
+      st.light = floatBitsToUint(h4.y);
+      st.sampleIndex = floatBitsToUint(h4.z);
+      gTop = floatBitsToUint(h4.w);
+      st.ambientSum = h5.xyz;
+      gSample = floatBitsToUint(h5.w);
+      gPixel = uvec2(floatBitsToUint(h6.x), floatBitsToUint(h6.y));
+      st.task = loadTask(base + 7u);
+      if (hasFeature(kFeatureDielectric))
+        for (uint k = 0u; k < gTop; ++k) gStack[k] = loadTask(base + kContHeaderVec4 + 4u * k);
+    }
+  } else {
+    uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
+    onImage = gl_GlobalInvocationID.x < frame.tileWidth && gl_GlobalInvocationID.y < frame.tileHeight;
+    if (listMode) {
+      // Each workgroup renders 64 consecutive list entries: one coherent chunk of the
+      // Hilbert order (the list is dispatched as 8 groups along x).
+      uint i = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u + gl_LocalInvocationIndex;
+      onImage = i < push.listCount;
+      uint packed = onImage ? pixelList[push.listOffset + i] : 0u;
+      pixel = uvec2(packed & 0xffffu, packed >> 16u);
+    }
+    onImage = onImage && pixel.x < frame.width && pixel.y < frame.height;
+    target = pixel.y * frame.width + pixel.x;
+    gPixel = pixel;
+    gSample = push.sampleBase;
+    gDraw = 0u;
+    vec2 offset = frame.spp == 1u ? vec2(0.5) : stratifiedOffset(gSample, frame.spp, nextRandom2());
+    st.result = vec3(0.0);
+    st.color = vec3(0.0);
+    st.weight = vec3(1.0);
+    st.ambientSum = vec3(0.0);
+    st.phase = kPhaseTrace;
+    st.light = 0u;
+    st.sampleIndex = 0u;
+    st.visible = 0.0;
+    st.hit.t = 0.0;
+    st.hit.prim = 0xffffffffu;
+    st.hit.u = 0.0;
+    st.hit.v = 0.0;
+    st.task = cameraTask(cameraRay(vec2(pixel) + offset));
 
-  if (onImage) {
-    uint index = pixel.y * frame.width + pixel.x;
-    vec3 sum = vec3(0.0);
-    for (uint k = 0u; k < push.sampleCount; ++k) {
-      gPixel = pixel;
-      gSample = push.sampleBase + k;
-      gDraw = 0u;
-      vec2 offset = frame.spp == 1u ? vec2(0.5) : stratifiedOffset(gSample, frame.spp, nextRandom2());
-      sum += finiteOrZero(traceRayTree(frame.camOrigin, cameraRay(vec2(pixel) + offset)));
-    }
-    if (listMode && push.blend > 0.0) {
-      // Frameless rendering with exponential decay: the pixel keeps a running blend whose
-      // weight w says how many samples it stands for, so the host divides as usual.
-      vec4 old = accum[index];
-      vec3 mean = old.w > 0.0 ? old.rgb / old.w : sum / float(push.sampleCount);
-      vec3 blended = mix(mean, sum / float(push.sampleCount), push.blend);
-      accum[index] = vec4(blended, 1.0);
-    } else {
-      accum[index] += vec4(sum, float(push.sampleCount));
-    }
-    if ((frame.flags & kFrameFlagWriteAov) != 0u && push.sampleBase == 0u) {
+    if (onImage && (frame.flags & kFrameFlagWriteAov) != 0u && push.sampleBase == 0u) {
       // AOVs of the pixel-centre ray, whatever the spp.
       vec3 d = cameraRay(vec2(pixel) + 0.5);
       HitInfo hit;
       if (traceClosest(gNodes, gPrims, frame.camOrigin, d, 0.0, 3.0e38, hit)) {
         SurfaceHit s = surfaceAt(frame.camOrigin, d, hit);
         vec3 n = s.front ? s.ns : -s.ns;  // the surface's own shading normal
-        aov[index] = vec4(n, hit.t);
+        aov[target] = vec4(n, hit.t);
       } else {
-        aov[index] = vec4(0.0, 0.0, 0.0, infinity());
+        aov[target] = vec4(0.0, 0.0, 0.0, infinity());
       }
     }
   }
-  for (uint i = 0u; i < 5u; ++i) {
+
+  bool complete = true;
+  if (onImage) complete = runSample(st);
+  if (onImage && complete) addToTarget(target, listMode, st.result);
+  if (onImage && !complete) {
+    // Suspend into the other bank (a fresh dispatch writes bank 0).
+    uint bank = push.resume == 1u ? 1u : 0u;
+    uint index = atomicAdd(stats[kStatPending + bank], 1u);
+    if (index < frame.contCapacity) {
+      uint base = recordBase(bank, index);
+      storeSample(base, target, st);
+      if (hasFeature(kFeatureDielectric))
+        for (uint k = 0u; k < gTop; ++k) storeTask(base + kContHeaderVec4 + 4u * k, gStack[k]);
+    } else {
+      gRays[kStatTruncated] += 1u;  // no record left: the sample is lost, and counted
+    }
+  }
+  if (onImage && loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
+  for (uint i = 0u; i < kStatCount; ++i) {
+    if (i == kStatPending || i == kStatPending + 1u) continue;
     uint total = subgroupAdd(gRays[i]);
     if (subgroupElect() && total > 0u) atomicAdd(stats[i], total);
   }

@@ -17,14 +17,17 @@
 #extension GL_KHR_shader_subgroup_arithmetic : require
 
 #include "shared/gpu_types.h"
-#include "lib/traverse.glsl"  // constant_id 0: kFeatures
+#define WHITTED_SCENE_TEXEL_BINDING 8  // bindings 8..14: the scene arrays (kScene*)
+#define WHITTED_SCENE_TEXEL_CONSTANT_ID 4
+#include "lib/traverse.glsl"  // constant_id 0: kFeatures, 4: kSceneTexel
+#include "lib/scene_access.glsl"
 #include "lib/offset.glsl"
 #include "lib/fresnel.glsl"
+#define WHITTED_SHADE_FEATURES kFeatures
 #include "lib/shading.glsl"
 #include "lib/ambient.glsl"
 #include "lib/random.glsl"
 #include "lib/sampling.glsl"
-#include "lib/scene_access.glsl"
 
 layout(constant_id = 1) const uint kShadowMode = kShadowSoft;
 layout(constant_id = 2) const uint kAmbientMode = kAmbientPaper;
@@ -41,27 +44,6 @@ layout(std430, binding = kBindingWaveQueue) buffer Queue { GpuWaveRay queue[]; }
 layout(std430, binding = kBindingWaveHits) buffer Hits { GpuWaveHit hits[]; };
 layout(std430, binding = kBindingWaveRadiance) buffer Radiance { uint radiance[]; };
 layout(push_constant) uniform Push { GpuWavePush push; };
-
-float infinity() { return uintBitsToFloat(0x7f800000u); }
-bool hasFeature(uint bit) { return (kFeatures & bit) != 0u; }
-
-NodeBuffer gNodes;
-PrimBuffer gPrims;
-MaterialBuffer gMaterials;
-LightBuffer gLights;
-ShadingBuffer gShading;
-TextureBuffer gTextures;
-TexelBuffer gTexels;
-
-void bindScene() {
-  gNodes = NodeBuffer(frame.nodes);
-  gPrims = PrimBuffer(frame.prims);
-  gMaterials = MaterialBuffer(frame.materials);
-  gLights = LightBuffer(frame.lights);
-  gShading = ShadingBuffer(frame.shading);
-  gTextures = TextureBuffer(frame.textures);
-  gTexels = TexelBuffer(frame.texels);
-}
 
 // Ray counts of this invocation, summed per subgroup into the pass's counters at the end.
 uint gRays[kStatCount];
@@ -88,53 +70,7 @@ vec2 nextRandom2() {
   return random2(uvec4(gPixel.x + ((gPath - 1u) << 14u), gPixel.y, sampleKey(), gDraw++));
 }
 
-vec3 cameraRay(vec2 pixelPos) {
-  vec2 ndc = 2.0 * pixelPos / vec2(frame.width, frame.height) - 1.0;
-  return normalize(frame.camW + ndc.x * frame.camU - ndc.y * frame.camV);
-}
-
-// ---- Hit attributes (as render.comp) ---------------------------------------------------
-
-struct SurfaceHit {
-  vec3 position;
-  vec3 ng;     // geometric normal, facing the incoming ray
-  vec3 ns;     // shading normal, facing the incoming ray
-  bool front;  // the ray arrived on the geometric normal's side
-  vec2 uv;
-  uint material;
-};
-
-SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
-  SurfaceHit s;
-  GpuPrim p = gPrims.prims[hit.prim];
-  s.material = p.kindMaterial & 0xffffffu;
-  s.uv = vec2(0.0);
-  vec3 ng;
-  vec3 ns;
-  if (hasFeature(kFeatureSpheres) && (p.kindMaterial >> 24) == kPrimSphere) {
-    s.position = sphereHitPoint(o, d, hit.t, p.p0, p.p1.x);
-    ng = (s.position - p.p0) / p.p1.x;
-    ns = ng;
-  } else {
-    float w = 1.0 - hit.u - hit.v;
-    s.position = triangleHitPoint(p.p0, p.p1, p.p2, vec2(hit.u, hit.v));
-    ng = normalize(cross(p.p1 - p.p0, p.p2 - p.p0));
-    ns = ng;
-    if ((hasFeature(kFeatureSmoothNormals) || hasFeature(kFeatureTextures)) && p.id != 0xffffffffu) {
-      GpuTriShading a = gShading.tris[p.id];
-      vec3 n = w * a.n0u0.xyz + hit.u * a.n1v0.xyz + hit.v * a.n2u1.xyz;
-      float len = length(n);
-      if (len > 0.0 && !isnan(len) && !isinf(len)) ns = n / len;
-      if (hasFeature(kFeatureTextures))
-        s.uv = w * vec2(a.n0u0.w, a.n1v0.w) + hit.u * vec2(a.n2u1.w, a.v1u2v2.x) + hit.v * a.v1u2v2.yz;
-    }
-  }
-  s.front = dot(ng, d) < 0.0;
-  s.ng = s.front ? ng : -ng;
-  if (dot(ns, s.ng) < 0.0) ns = -ns;
-  s.ns = dot(ns, -d) > 0.0 ? ns : s.ng;
-  return s;
-}
+#include "lib/whitted_shade.glsl"
 
 // ---- Stage: generate -------------------------------------------------------------------
 
@@ -192,60 +128,51 @@ void traceMain() {
     HitInfo hit;
     traceClosest(gNodes, gPrims, r.origin, r.dir, 0.0, 3.0e38, hit);  // a miss leaves prim ~0
     hits[i] = GpuWaveHit(hit.t, hit.prim, hit.u, hit.v);
+    if (loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
   }
   flushRayCounts();
 }
 
 // ---- Stage: shade ----------------------------------------------------------------------
 
-float shadowTerm(SurfaceHit s, vec3 toLight, float dist, GpuLight light) {
-  vec3 origin = offsetRayOrigin(s.position, s.ng, toLight, frame.sceneScale);
-  if (kShadowMode == kShadowArea && light.radius > 0.0) {
-    float visible = 0.0;
-    for (uint k = 0u; k < frame.lightSamples; ++k) {
-      vec4 sampleDir = sampleSphereLight(origin, light.position, light.radius, nextRandom2());
-      if (sampleDir.w <= 0.0) continue;  // inside the light
-      visible += traceShadow(gNodes, gPrims, origin, sampleDir.xyz, sampleDir.w, 0.0, false);
-    }
-    gRays[kStatShadow] += frame.lightSamples;
-    return visible / float(frame.lightSamples);
-  }
-  gRays[kStatShadow] += 1u;
-  bool soft = kShadowMode == kShadowSoft && light.radius > 0.0;
-  return traceShadow(gNodes, gPrims, origin, toLight, dist, soft ? light.radius : 0.0, soft);
-}
-
-vec3 ambientTerm(SurfaceHit s) {
-  vec3 up = frame.ambientUp, A = frame.ambientSky, B = frame.ambientGround;
-  if (kAmbientMode == kAmbientConstant) return ambientConstant(A, B);
-  if (kAmbientMode == kAmbientExact) return ambientExact(s.ns, up, A, B);
-  if (kAmbientMode == kAmbientTraced) {
-    vec3 sum = vec3(0.0);
-    vec3 origin = offsetRayOrigin(s.position, s.ng, s.ng, frame.sceneScale);
-    for (uint k = 0u; k < frame.ambientSamples; ++k) {
-      vec3 dir = sampleCosineHemisphere(s.ns, nextRandom2());
-      if (dot(dir, s.ng) <= 0.0) continue;  // below the true surface
-      if (traceShadow(gNodes, gPrims, origin, dir, 3.0e38, 0.0, false) > 0.0) sum += skyRadiance(dir, up, A, B);
-    }
-    gRays[kStatOther] += frame.ambientSamples;
-    return sum / float(frame.ambientSamples);
-  }
-  return ambientPaper(s.ns, up, A, B);
-}
-
-vec3 localShading(SurfaceHit s, GpuMaterial m, vec3 kd, vec3 d) {
+// Local shading of a hit with its shadow and ambient rays traced inline (the megakernel
+// interleaves the same queries with its walk instead).
+vec3 localShading(SurfaceHit s, GpuMaterial m, vec3 kd, vec3 d, inout uint steps) {
   vec3 v = -d;
   vec3 color = vec3(0.0);
   uint cls = m.cls;
-  if (cls == kMaterialDiffuse || cls == kMaterialPolished) color += shadeAmbient(cls, kd, s.ns, v, ambientTerm(s));
+  if (hasAmbientTerm(cls)) {
+    vec3 la = ambientAnalytic(s);
+    if (kAmbientMode == kAmbientTraced) {
+      vec3 sum = vec3(0.0);
+      for (uint k = 0u; k < frame.ambientSamples; ++k) {
+        vec3 sky;
+        Query q = ambientQuery(s, sky);
+        if (q.trace) {
+          gRays[kStatOther] += 1u;
+          if (traceQuery(q, steps) > 0.0) sum += sky;
+        }
+      }
+      la = sum / float(frame.ambientSamples);
+    }
+    color += shadeAmbient(cls, kd, s.ns, v, la);
+  }
   for (uint i = 0u; i < frame.lightCount; ++i) {
-    GpuLight light = gLights.lights[i];
-    vec3 L = light.position - s.position;
-    float dist = length(L);
-    if (!(dist > 0.0)) continue;
-    vec3 l = L / dist;
-    if (dot(s.ns, l) <= 0.0) continue;
-    float sh = cls == kMaterialDielectric ? 1.0 : shadowTerm(s, l, dist, light);
+    GpuLight light = loadLight(gLights, i);
+    vec3 l;
+    float dist;
+    if (!lightDirection(s, light, l, dist)) continue;
+    float sh = 1.0;
+    if (lightShadowTested(cls)) {
+      uint n = shadowSamples(light);
+      float visible = 0.0;
+      for (uint k = 0u; k < n; ++k) {
+        Query q = shadowQuery(s, l, dist, light);
+        if (q.trace) gRays[kStatShadow] += 1u;
+        visible += traceQuery(q, steps);
+      }
+      sh = visible / float(n);
+    }
     if (sh <= 0.0) continue;
     color += shadeDirect(cls, m, kd, s.ns, v, l, light.color, sh);
   }
@@ -273,26 +200,41 @@ void emit(GpuWaveRay child) {
   }
 }
 
-float mediumIor(GpuWaveRay r, uint count, uint below) {
-  if (count <= below) return 1.0;
-  return gMaterials.materials[r.media[count - 1u - below]].ior;
+RayTask taskOf(GpuWaveRay r) {
+  RayTask t;
+  t.origin = r.origin;
+  t.depth = r.packed & 0xffu;
+  t.dir = r.dir;
+  t.mediaCount = (r.packed >> 16u) & 0xffu;
+  t.weight = r.weight;
+  t.kind = (r.packed >> 8u) & 0xffu;
+  t.media = r.media;
+  return t;
+}
+
+GpuWaveRay waveRayOf(RayTask t, uint pixel, uint path) {
+  GpuWaveRay r;
+  r.origin = t.origin;
+  r.pixel = pixel;
+  r.dir = t.dir;
+  r.packed = t.depth | (t.kind << 8u) | (t.mediaCount << 16u);
+  r.weight = t.weight;
+  r.path = path;
+  r.media = t.media;
+  return r;
 }
 
 void shadeMain() {
   for (uint k = 0u; k < kStatCount; ++k) gRays[k] = 0u;
   uint i = gl_GlobalInvocationID.x;
-  if (i < control[kWaveControlCount0 + push.parity]) {
+  bool queued = i < control[kWaveControlCount0 + push.parity];
+  if (queued) {
     bindScene();
     GpuWaveRay r = queue[push.parity * push.capacity + i];
     GpuWaveHit h = hits[i];
-    uint depth = r.packed & 0xffu;
-    uint mediaCount = (r.packed >> 16u) & 0xffu;
+    RayTask task = taskOf(r);
     bool found = h.prim != 0xffffffffu;
-    vec3 weight = r.weight;
-    if (hasFeature(kFeatureDielectric) && mediaCount > 0u) {
-      GpuMaterial medium = gMaterials.materials[r.media[mediaCount - 1u]];
-      weight *= beerAttenuation(medium.absorption, found ? h.t : infinity());
-    }
+    vec3 weight = segmentWeight(task, found, h.t);
     vec3 result;
     if (!found) {
       result = weight * frame.background;
@@ -306,68 +248,23 @@ void shadeMain() {
       hit.u = h.u;
       hit.v = h.v;
       SurfaceHit s = surfaceAt(r.origin, r.dir, hit);
-      GpuMaterial m = gMaterials.materials[s.material];
-      vec3 kd = m.kd;
-      if (hasFeature(kFeatureTextures) && m.textureIndex >= 0)
-        kd *= sampleTexture(gTextures, gTexels, m.textureIndex, s.uv);
-      result = weight * localShading(s, m, kd, r.dir);
-
-      if (depth < frame.maxDepth) {
-        GpuWaveRay child = r;
-        child.path = r.path * 2u;
-        uint childPacked = (r.packed & 0xffff0000u) | (depth + 1u);
-        if ((hasFeature(kFeatureMetal) && m.cls == kMaterialMetal) ||
-            (hasFeature(kFeaturePolished) && m.cls == kMaterialPolished)) {
-          child.weight = weight * reflectionWeight(m.cls, m, s.ns, -r.dir);
-          if (maxComponent(child.weight) >= frame.minWeight && maxComponent(child.weight) > 0.0) {
-            child.dir = mirrorReflect(r.dir, s.ns);
-            if (dot(child.dir, s.ng) <= 0.0) child.dir = mirrorReflect(r.dir, s.ng);
-            child.origin = offsetRayOrigin(s.position, s.ng, child.dir, frame.sceneScale);
-            child.packed = childPacked | (kStatReflection << 8u);
-            emit(child);
-          }
-        } else if (hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric) {
-          bool inside = false;
-          for (uint k = 0u; k < mediaCount; ++k) inside = inside || r.media[k] == s.material;
-          bool entering = !inside;  // not s.front: a closed mesh may be wound inward
-          float ni = entering ? mediumIor(r, mediaCount, 0u) : m.ior;
-          float nt = entering ? m.ior : mediumIor(r, mediaCount, 1u);
-          Fresnel f = fresnelDielectric(r.dir, s.ns, ni, nt);
-          GpuWaveRay refl = child;
-          refl.weight = weight * f.ks;
-          if (maxComponent(refl.weight) >= frame.minWeight && f.ks > 0.0) {
-            refl.dir = mirrorReflect(r.dir, s.ns);
-            if (dot(refl.dir, s.ng) <= 0.0) refl.dir = mirrorReflect(r.dir, s.ng);
-            refl.origin = offsetRayOrigin(s.position, s.ng, refl.dir, frame.sceneScale);
-            refl.packed = childPacked | (kStatReflection << 8u);
-            emit(refl);
-          }
-          GpuWaveRay refr = child;
-          refr.path = child.path + 1u;
-          refr.weight = weight * f.kt;
-          if (!f.tir && f.kt > 0.0 && maxComponent(refr.weight) >= frame.minWeight) {
-            refr.dir = f.t;
-            if (dot(refr.dir, s.ng) >= 0.0) refr.dir = r.dir;  // tipped back by the shading normal
-            refr.origin = offsetRayOrigin(s.position, s.ng, refr.dir, frame.sceneScale);
-            uint count = mediaCount;
-            if (entering) {
-              if (count < kMaxMedia) refr.media[count++] = s.material;
-            } else {
-              uint j = 0u;
-              for (uint k = 0u; k < count; ++k)
-                if (r.media[k] != s.material) refr.media[j++] = r.media[k];
-              count = j;
-            }
-            refr.packed = (depth + 1u) | (kStatRefraction << 8u) | (count << 16u);
-            emit(refr);
-          }
-        }
+      GpuMaterial m = loadMaterial(gMaterials, s.material);
+      vec3 kd = surfaceKd(m, s);
+      uint steps = 0u;
+      result = weight * localShading(s, m, kd, r.dir, steps);
+      if (task.depth < frame.maxDepth) {
+        RayTask refl, refr;
+        bool haveRefl, haveRefr;
+        childRays(task, s, m, weight, refl, haveRefl, refr, haveRefr);
+        if (haveRefl) emit(waveRayOf(refl, r.pixel, r.path * 2u));
+        if (haveRefr) emit(waveRayOf(refr, r.pixel, r.path * 2u + 1u));
       }
     }
     // Zero adds nothing; NaN and infinity do (the resolve drops a non-finite sample whole).
     if (result != vec3(0.0))
       for (uint c = 0u; c < 3u; ++c) addRadiance(r.pixel * 4u + c, result[c]);
   }
+  if (queued && loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
   flushRayCounts();
 }
 

@@ -24,6 +24,14 @@
 #include "lib/fresnel.glsl"
 #include "shared/gpu_types.h"
 
+// The material classes a kernel compiles (kFeature* bits): a kernel defines it as its
+// specialization constant of scene features, so that a class the scene lacks costs nothing
+// (on lavapipe every branch that is compiled runs).
+#ifndef WHITTED_SHADE_FEATURES
+#define WHITTED_SHADE_FEATURES kFeatureAll
+#endif
+bool shadeClass(uint cls, uint c, uint feature) { return (WHITTED_SHADE_FEATURES & feature) != 0u && cls == c; }
+
 // Phong highlight (h.n)^N, evaluated only where n.l > 0 (MODEL.md, "Dielectric": every
 // highlight). 0 where the half vector is undefined (l = -v) or faces away from n, and for an
 // exponent that is negative, infinite or NaN.
@@ -49,13 +57,13 @@ float coupledMatte(float cosTheta) { return 1.0 - pow5(1.0 - clampCosine(cosThet
 // n.l and no (21/20)(1-R0) factor, as in rtrt (MODEL.md).
 vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 le, float s) {
   vec3 c = vec3(0.0);
-  if (cls == kMaterialDiffuse) {
+  if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
     c = s * kd * le * clampCosine(dot(n, l));
-  } else if (cls == kMaterialMetal) {
+  } else if (shadeClass(cls, kMaterialMetal, kFeatureMetal)) {
     c = s * m.ks * le * phongHighlight(n, v, l, m.phong);
-  } else if (cls == kMaterialDielectric) {
+  } else if (shadeClass(cls, kMaterialDielectric, kFeatureDielectric)) {
     c = s * le * phongHighlight(n, v, l, m.phong);
-  } else if (cls == kMaterialPolished) {
+  } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
     float matte = coupledMatte(dot(n, v)) * coupledMatte(dot(n, l));
     c = s * le * (kd * matte + phongHighlight(n, v, l, m.phong));
   }
@@ -66,9 +74,9 @@ vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 
 // integrated against directionally uniform light, MODEL.md), 0 for metal and dielectric.
 vec3 shadeAmbient(uint cls, vec3 kd, vec3 n, vec3 v, vec3 la) {
   vec3 c = vec3(0.0);
-  if (cls == kMaterialDiffuse) {
+  if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
     c = kd * la;
-  } else if (cls == kMaterialPolished) {
+  } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
     c = kd * coupledMatte(dot(n, v)) * la;
   }
   return finiteOrZero(c);
@@ -81,9 +89,9 @@ vec3 shadeAmbient(uint cls, vec3 kd, vec3 n, vec3 v, vec3 la) {
 //   diffuse 0; dielectric 0 (its weights come from fresnelDielectric, which needs the media).
 vec3 reflectionWeight(uint cls, GpuMaterial m, vec3 n, vec3 v) {
   vec3 w = vec3(0.0);
-  if (cls == kMaterialMetal) {
+  if (shadeClass(cls, kMaterialMetal, kFeatureMetal)) {
     w = (m.flags & kMaterialFlagMetalSchlick) != 0u ? schlickMetal(m.ks, dot(n, v)) : m.ks;
-  } else if (cls == kMaterialPolished) {
+  } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
     w = vec3(schlick(m.r0, dot(n, v)));
   }
   return finiteOrZero(w);

@@ -29,30 +29,47 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Pr
 };
 
 // Where the traversal reads nodes and primitives. By default through the buffer references
-// (any size: no maxStorageBufferRange limit). A kernel that defines
-// WHITTED_TRAVERSE_SSBO_BINDING N before including this file also binds them as storage
-// buffers N and N + 1, and reads those while the specialization constant kTraverseSsbo
-// (constant_id WHITTED_TRAVERSE_SSBO_CONSTANT_ID, default 3) is true: on lavapipe plain storage-buffer loads are 1.3-2.3x faster than
-// 64-bit-address loads (docs/bench/optimizations.md). The host sets it false for arrays larger
-// than one binding may address, which then fall back to the references.
-#ifdef WHITTED_TRAVERSE_SSBO_BINDING
-layout(std430, binding = WHITTED_TRAVERSE_SSBO_BINDING) readonly buffer TraverseNodes {
-  GpuBvhNode ssboNodes[];
-};
-layout(std430, binding = WHITTED_TRAVERSE_SSBO_BINDING + 1) readonly buffer TraversePrims {
-  GpuPrim ssboPrims[];
-};
-#ifndef WHITTED_TRAVERSE_SSBO_CONSTANT_ID
-#define WHITTED_TRAVERSE_SSBO_CONSTANT_ID 3
-#endif
-layout(constant_id = WHITTED_TRAVERSE_SSBO_CONSTANT_ID) const bool kTraverseSsbo = true;
-// (if/else rather than ?: : glslang emits an invalid OpSelect between the two struct types.)
+// (any size). A kernel that defines WHITTED_SCENE_TEXEL_BINDING N before including this file
+// also binds the scene arrays as uniform texel buffers N .. N + kSceneArrayCount - 1
+// (gpu_types.h, kScene*) and reads those while the specialization constant kSceneTexel
+// (constant_id WHITTED_SCENE_TEXEL_CONSTANT_ID, default 3) is true: on lavapipe a per-lane
+// texelFetch costs about a ninth of a storage-buffer load (../shared/docs/LAVAPIPE.md).
+// The host sets it false when an array is larger than a texel view may address.
+#ifdef WHITTED_SCENE_TEXEL_BINDING
+#include "lib/scene_texels.glsl"
+// (if/else rather than ?: : glslang emits an invalid OpSelect between two struct types.)
 GpuBvhNode loadNode(NodeBuffer nodes, uint i) {
-  if (kTraverseSsbo) return ssboNodes[i];
+  if (kSceneTexel) {
+    int b = int(i) * 4;
+    uvec4 t0 = texelFetch(texSceneNodes, b), t1 = texelFetch(texSceneNodes, b + 1);
+    uvec4 t2 = texelFetch(texSceneNodes, b + 2), t3 = texelFetch(texSceneNodes, b + 3);
+    GpuBvhNode n;
+    n.aMin = uintBitsToFloat(t0.xyz);
+    n.aIndex = t0.w;
+    n.aMax = uintBitsToFloat(t1.xyz);
+    n.aCount = t1.w;
+    n.bMin = uintBitsToFloat(t2.xyz);
+    n.bIndex = t2.w;
+    n.bMax = uintBitsToFloat(t3.xyz);
+    n.bCount = t3.w;
+    return n;
+  }
   return nodes.nodes[i];
 }
 GpuPrim loadPrim(PrimBuffer prims, uint i) {
-  if (kTraverseSsbo) return ssboPrims[i];
+  if (kSceneTexel) {
+    int b = int(i) * 3;
+    uvec4 t0 = texelFetch(texScenePrims, b), t1 = texelFetch(texScenePrims, b + 1);
+    uvec4 t2 = texelFetch(texScenePrims, b + 2);
+    GpuPrim p;
+    p.p0 = uintBitsToFloat(t0.xyz);
+    p.kindMaterial = t0.w;
+    p.p1 = uintBitsToFloat(t1.xyz);
+    p.id = t1.w;
+    p.p2 = uintBitsToFloat(t2.xyz);
+    p.original = t2.w;
+    return p;
+  }
   return prims.prims[i];
 }
 #else
@@ -78,8 +95,10 @@ const uint kTraceShadowSoft = 2u;
 // else 1. Soft shadow: boxes enlarged by `pad` (the light radius, the largest penumbra
 // half-width b = rL t / dL of MODEL.md), s = min over occluders of their terms, 0 at once on
 // an opaque hit. Returns s for shadow queries, 1 or 0 (found) for closest.
+// `steps` grows by the loop iterations the query ran (node visits plus primitive tests): the
+// kernels charge them against the driver's loop budget (../shared/docs/LAVAPIPE.md).
 float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, float tMax,
-                  uint mode, float rL, inout HitInfo hit) {
+                  uint mode, float rL, inout HitInfo hit, inout uint steps) {
   if (!ray.valid) return mode == kTraceClosest ? 0.0 : 1.0;
   bool shadow = mode != kTraceClosest;
   bool soft = mode == kTraceShadowSoft;
@@ -91,6 +110,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   uint sp = 0u;
   uint node = 0u;
   for (;;) {
+    steps += 1u;
     GpuBvhNode n = loadNode(nodes, node);
     float an, af, bn, bf;
     bool hitA = intersectAabb(ray, n.aMin - pad, n.aMax + pad, tMin, tBest,
@@ -103,6 +123,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
       if (!leafHit) continue;
       uint first = c == 0u ? n.aIndex : n.bIndex;
       uint end = first + (c == 0u ? n.aCount : n.bCount);
+      steps += end - first;
       for (uint i = first; i < end; ++i) {
         GpuPrim p = loadPrim(prims, i);
         bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
@@ -166,7 +187,8 @@ bool traceClosest(NodeBuffer nodes, PrimBuffer prims, vec3 origin, vec3 dir, flo
   hit.prim = 0xffffffffu;
   hit.u = 0.0;
   hit.v = 0.0;
-  return traverseBvh(nodes, prims, makeRay(origin, dir), tMin, tMax, kTraceClosest, 0.0, hit) !=
+  uint steps = 0u;
+  return traverseBvh(nodes, prims, makeRay(origin, dir), tMin, tMax, kTraceClosest, 0.0, hit, steps) !=
          0.0;
 }
 
@@ -181,8 +203,9 @@ float traceShadow(NodeBuffer nodes, PrimBuffer prims, vec3 origin, vec3 dir, flo
   unused.u = 0.0;
   unused.v = 0.0;
   uint mode = soft ? kTraceShadowSoft : kTraceShadowHard;
+  uint steps = 0u;
   return traverseBvh(nodes, prims, makeRay(origin, dir), 0.0, dist, mode, max(lightRadius, 0.0),
-                     unused);
+                     unused, steps);
 }
 
 #endif

@@ -27,8 +27,28 @@ GPU_CONST uint kBindingAccum = 1;   // storage vec4[] HDR accumulation, width*he
 GPU_CONST uint kBindingAov = 2;     // storage vec4[] AOVs: xyz normal, w depth, width*height
 GPU_CONST uint kBindingStats = 3;   // storage uint[] ray counters (kStat*)
 GPU_CONST uint kBindingPixelList = 4;  // storage uint[] pixels of frameless updates (x | y << 16)
-GPU_CONST uint kBindingNodes = 5;      // storage GpuBvhNode[] (also reached by address)
-GPU_CONST uint kBindingPrims = 6;      // storage GpuPrim[] (also reached by address)
+// The scene arrays as uniform texel buffers (16-byte records as RGBA32UI, texels as R32UI),
+// seven consecutive bindings from kBindingScene in the order below; each is also reached by
+// the address in GpuFrame when the scene is too large for texel views.
+GPU_CONST uint kBindingScene = 5;
+GPU_CONST uint kSceneNodes = 0;      // GpuBvhNode, 4 texels each
+GPU_CONST uint kScenePrims = 1;      // GpuPrim, 3 texels each
+GPU_CONST uint kSceneShading = 2;    // GpuTriShading, 4 texels each
+GPU_CONST uint kSceneMaterials = 3;  // GpuMaterial, 4 texels each
+GPU_CONST uint kSceneLights = 4;     // GpuLight, 2 texels each
+GPU_CONST uint kSceneTextures = 5;   // GpuTexture, 1 texel each
+GPU_CONST uint kSceneTexels = 6;     // packed RGBA8, 1 R32UI texel each
+GPU_CONST uint kSceneArrayCount = 7;
+// The megakernel's continuations (render.comp): two banks of kContRecordVec4-vec4 records of
+// samples suspended before their work reached the loop budget, and the indirect arguments of
+// the dispatch that resumes them (shaders/resume_args.comp).
+GPU_CONST uint kBindingContinuations = 12;  // storage vec4[2 * capacity * kContRecordVec4]
+GPU_CONST uint kBindingResumeArgs = 13;     // storage uint[4]: VkDispatchIndirectCommand
+GPU_CONST uint kContHeaderVec4 = 11;
+GPU_CONST uint kContRecordVec4 = 11 + 4 * 16;  // header + kMaxRayDepth stacked RayTasks
+// Work an invocation may do in one dispatch, in loop iterations (traversal steps, primitive
+// tests, light loops): half of lavapipe's 65535, so that the last query begun still fits.
+GPU_CONST uint kDefaultLoopBudget = 32768u;
 
 // ---- Bindings of shader unit tests (tests/shaders/*.comp).
 GPU_CONST uint kBindingTestIn = 0;
@@ -41,7 +61,12 @@ GPU_CONST uint kStatShadow = 1;
 GPU_CONST uint kStatReflection = 2;
 GPU_CONST uint kStatRefraction = 3;
 GPU_CONST uint kStatOther = 4;
-GPU_CONST uint kStatCount = 8;
+// Invocations (subgroups on lavapipe) whose loops the driver's iteration budget cut short
+// (lib/whitted_shade.glsl, loopBudgetExhausted): their samples are incomplete. Never expected.
+GPU_CONST uint kStatTruncated = 6;
+// Samples suspended into continuation bank 0 and bank 1 of the megakernel (render.comp).
+GPU_CONST uint kStatPending = 8;
+GPU_CONST uint kStatCount = 16;
 
 // ---- Traversal stack depth. The builder guarantees tree depth < kBvhStackSize, so the fixed
 // stack of the device traversal can never overflow.
@@ -185,17 +210,20 @@ struct GpuFrame {
   uvec2 lights;
   uvec2 textures;
   uvec2 texels;
-  uvec2 pad2;
+  uint loopBudget;    // loop iterations a megakernel invocation runs before it suspends
+  uint contCapacity;  // continuation records per bank
 };
 // Push constants of the render kernel: the tile and the samples this dispatch adds.
 // In pixel-list mode (kFrameFlagPixelList, the viewer's frameless rendering) invocation i of a
 // one-dimensional dispatch renders pixel list[listOffset + i] (x | y << 16) of binding
 // kBindingPixelList instead of a tile pixel.
+// A dispatch adds one sample per pixel, or (resume > 0) continues the samples suspended in
+// continuation bank resume - 1, suspending again into the other bank.
 struct GpuRenderPush {
   uint tileX;        // tile origin in pixels
   uint tileY;
-  uint sampleBase;   // first sample index of this dispatch
-  uint sampleCount;  // samples per pixel this dispatch adds to the accumulation buffer
+  uint sampleBase;   // the sample index this dispatch adds
+  uint resume;       // 0: new samples; 1 + b: resume the records of bank b
   uint listOffset;   // pixel-list mode: first entry of the list
   uint listCount;    // pixel-list mode: entries this dispatch renders
   float blend;       // pixel-list mode: 0 accumulate, else new = mix(old, sample, blend)

@@ -278,15 +278,15 @@ struct GpuBench {
       spec.insert(spec.end(), {opt.exp.ordered ? 1u : 0u, opt.exp.earlyExit ? 1u : 0u, opt.exp.stack,
                                opt.exp.ssbo ? 1u : 0u});
     } else {
-      // As the renderer: storage buffers when nodes and primitives each fit one binding.
-      VkDeviceSize range = ctx.properties.limits.maxStorageBufferRange;
-      spec.push_back(scene.nodes.size <= range && scene.prims.size <= range ? 1u : 0u);
+      // As the renderer: texel views unless the scene is too large for them.
+      spec.push_back(scene.texelAccess ? 1u : 0u);
     }
     for (auto& [k, p] : pipelines)
       if (k == spec) return *p;
     vk::PipelineDesc d;
     d.shader = exp ? "bench_trace_exp" : "bench_trace";
     d.bindings.assign(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+    if (!exp) d.bindings[2] = d.bindings[3] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
     d.specialization = spec;
     d.pushConstantBytes = 32;
     d.maxSets = 16;

@@ -368,9 +368,7 @@ int sweepScene(vk::Context& ctx, const Options& opt, const RenderSettings& userB
   if (opt.refMinWeight >= 0.0f) ref.minWeight = opt.refMinWeight;
   ref.seed = opt.refSeed;
   ref.specialize = true;
-  // One sample per dispatch: the reference's long ray trees in one dispatch lost samples on
-  // lavapipe (the check in cachedRender catches that); short dispatches do not.
-  ref.samplesPerDispatch = 1;
+
   const std::string cacheDir = opt.cache.empty() ? defaultCacheDir() : opt.cache;
   auto refImg = cachedRender(*(*first)->renderer, cacheDir, *bytes, *cam, ref, stemOf(path) + " reference");
   if (!refImg)
@@ -651,9 +649,7 @@ int cmdTradeoff(const std::vector<std::string>& args) {
   Options opt;
   CommonOptions o;
   o.settings.tileSize = 4096;  // one submission per render: the timestamps bracket the work only
-  // One sample per dispatch everywhere (lavapipe lost samples of long dispatches; the
-  // lost_samples column checks it), so that every point pays the same per-dispatch overhead.
-  o.settings.samplesPerDispatch = 1;
+
   // Scenes are positional; every other argument is a flag, with a value unless it is a switch.
   static const char* const kSwitches[] = {"--validation", "--sync-validation", "--bvh", "--no-ref-check",
                                           "--images"};

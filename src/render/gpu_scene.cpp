@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 namespace whitted {
@@ -152,20 +153,28 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
     vk::Buffer* dst;
     const void* data;
     size_t bytes;
+    VkFormat format;  // of the texel view: 16-byte records as RGBA32UI, texels as R32UI
   };
+  constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_UINT;
   const Item items[] = {
-      {&g.nodes, c.bvh.nodes.data(), c.bvh.nodes.size() * sizeof(gpu::GpuBvhNode)},
-      {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim)},
-      {&g.shading, c.bvh.shading.data(), c.bvh.shading.size() * sizeof(gpu::GpuTriShading)},
-      {&g.materials, c.materials.data(), c.materials.size() * sizeof(gpu::GpuMaterial)},
-      {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight)},
-      {&g.textures, c.textures.data(), c.textures.size() * sizeof(gpu::GpuTexture)},
-      {&g.texels, c.texels.data(), c.texels.size() * 4},
+      {&g.nodes, c.bvh.nodes.data(), c.bvh.nodes.size() * sizeof(gpu::GpuBvhNode), kRecord},
+      {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord},
+      {&g.shading, c.bvh.shading.data(), c.bvh.shading.size() * sizeof(gpu::GpuTriShading), kRecord},
+      {&g.materials, c.materials.data(), c.materials.size() * sizeof(gpu::GpuMaterial), kRecord},
+      {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
+      {&g.textures, c.textures.data(), c.textures.size() * sizeof(gpu::GpuTexture), kRecord},
+      {&g.texels, c.texels.data(), c.texels.size() * 4, kWord},
   };
+  // WHITTED_SCENE_ACCESS=address forces the address path (for measurements and its tests).
+  const char* access = std::getenv("WHITTED_SCENE_ACCESS");
+  g.texelAccess = vk::supportsUniformTexelFormat(ctx, kRecord) && vk::supportsUniformTexelFormat(ctx, kWord) &&
+                  !(access && std::string(access) == "address");
   for (const Item& it : items) {
-    auto b = vk::createBuffer(ctx, it.bytes, 0, vk::MemoryKind::DeviceLocal);
+    auto b = vk::createBuffer(ctx, it.bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, vk::MemoryKind::DeviceLocal);
     if (!b) return b.error();
     vk::uploadBytes(ctx, *b, it.data, it.bytes);
+    bool whole = vk::createTexelView(ctx, *b, it.format, it.format == kRecord ? 16 : 4);
+    g.texelAccess = g.texelAccess && whole;
     *it.dst = std::move(b.value());
   }
   g.uploadMs = msSince(t0);

@@ -41,8 +41,15 @@ struct CompiledScene {
 
 Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& settings);
 
+// The scene arrays on the device. Each has a texel view (uniform texel buffer, bindings
+// kBindingSceneNodes.. of gpu_types.h) and a device address. Kernels read the views: on
+// lavapipe a per-lane texelFetch is about 9x cheaper than a storage-buffer load
+// (../shared/docs/LAVAPIPE.md). `texelAccess` is false when some array exceeds
+// maxTexelBufferElements or the formats lack texel-buffer support; kernels are then
+// specialised to read every array through its address.
 struct GpuScene {
   vk::Buffer nodes, prims, shading, materials, lights, textures, texels;
+  bool texelAccess = true;
   double uploadMs = 0;
 };
 

@@ -1,5 +1,6 @@
 #include "render/renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -43,14 +44,14 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
     if (k == key) return p.get();
   vk::PipelineDesc d;
   d.shader = "render";
-  d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-  // Nodes and primitives as storage buffers when each fits one binding, else by address.
-  VkDeviceSize range = ctx_.properties.limits.maxStorageBufferRange;
-  uint32_t ssbo = scene_.nodes.size <= range && scene_.prims.size <= range ? 1u : 0u;
-  d.specialization = {key.features, key.shadowMode, key.ambientMode, ssbo};
+  // Bindings of render.comp: frame, accumulation, AOVs, counters, pixel list, the seven scene
+  // arrays as texel views (kBindingScene..), the continuations.
+  d.bindings.assign(gpu::kBindingContinuations + 1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+  d.bindings[gpu::kBindingFrame] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  for (uint32_t i = 0; i < gpu::kSceneArrayCount; ++i)
+    d.bindings[gpu::kBindingScene + i] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  // The scene arrays through their texel views unless one is too large for a view.
+  d.specialization = {key.features, key.shadowMode, key.ambientMode, scene_.texelAccess ? 1u : 0u};
   d.pushConstantBytes = sizeof(gpu::GpuRenderPush);
   d.maxSets = 256;
   auto p = vk::createComputePipeline(ctx_, d);
@@ -95,6 +96,7 @@ gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int
   f.lights = split(scene_.lights.address);
   f.textures = split(scene_.textures.address);
   f.texels = split(scene_.texels.address);
+  f.loopBudget = static_cast<uint32_t>(std::max(64, s.loopBudget));
   return f;
 }
 
@@ -112,6 +114,17 @@ Result<RenderTarget> Renderer::createTarget(int width, int height, bool aov, uin
   auto aovBuf = vk::createBuffer(ctx_, aov ? pixels * 16 : 16, 0, vk::MemoryKind::DeviceLocal);
   if (!aovBuf) return aovBuf.error();
   t.aov = std::move(aovBuf.value());
+  // Continuation records for every invocation of one dispatch: a tile, or a frameless list
+  // dispatch (a larger one counts what does not fit as truncated).
+  size_t perDispatch = std::max<size_t>(pixelListEntries, std::min<size_t>(pixels, 128 * 128));
+  t.contCapacity = static_cast<uint32_t>(std::clamp<size_t>(perDispatch, 64, 32768));
+  auto cont = vk::createBuffer(ctx_, VkDeviceSize(2) * t.contCapacity * gpu::kContRecordVec4 * 16, 0,
+                               vk::MemoryKind::DeviceLocal);
+  if (!cont) return cont.error();
+  t.continuations = std::move(cont.value());
+  auto args = vk::createBuffer(ctx_, 16, VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, vk::MemoryKind::DeviceLocal);
+  if (!args) return args.error();
+  t.resumeArgs = std::move(args.value());
   auto stats = vk::createBuffer(ctx_, gpu::kStatCount * 4, 0, vk::MemoryKind::HostVisible);
   if (!stats) return stats.error();
   t.stats = std::move(stats.value());
@@ -130,21 +143,63 @@ Result<RenderTarget> Renderer::createTarget(int width, int height, bool aov, uin
 }
 
 void Renderer::setFrame(RenderTarget& target, uint32_t slot, const gpu::GpuFrame& frame) const {
-  std::memcpy(target.frames[slot].mapped, &frame, sizeof(frame));
+  gpu::GpuFrame f = frame;
+  f.contCapacity = target.contCapacity;
+  std::memcpy(target.frames[slot].mapped, &f, sizeof(f));
 }
 
 VkDescriptorSet Renderer::setFor(RenderTarget& t, const vk::ComputePipeline* p, uint32_t slot) {
   for (const auto& e : t.sets)
     if (e.pipeline == p && e.slot == slot) return e.set;
   VkDescriptorSet set = const_cast<vk::ComputePipeline*>(p)->makeSet(
-      ctx_, {&t.frames[slot], &t.accum, &t.aov, &t.stats, &t.pixelList, &scene_.nodes, &scene_.prims});
+      ctx_, {&t.frames[slot], &t.accum, &t.aov, &t.stats, &t.pixelList, &scene_.nodes, &scene_.prims,
+             &scene_.shading, &scene_.materials, &scene_.lights, &scene_.textures, &scene_.texels,
+             &t.continuations});
   t.sets.push_back({p, slot, set});
   return set;
+}
+
+vk::ComputePipeline* Renderer::argsPipeline() {
+  if (args_) return args_.get();
+  vk::PipelineDesc d;
+  d.shader = "resume_args";
+  d.bindings = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+  d.pushConstantBytes = 16;
+  d.maxSets = 64;
+  auto p = vk::createComputePipeline(ctx_, d);
+  if (!p) throw vk::VulkanError(p.error().message, VK_ERROR_INITIALIZATION_FAILED);
+  args_ = std::make_unique<vk::ComputePipeline>(std::move(p.value()));
+  return args_.get();
+}
+
+void Renderer::recordArgs(VkCommandBuffer cmd, RenderTarget& t, uint32_t mode, uint32_t bank) {
+  vk::ComputePipeline* a = argsPipeline();
+  if (!t.argsSet) t.argsSet = a->makeSet(ctx_, {&t.stats, &t.resumeArgs});
+  a->bind(cmd, t.argsSet);
+  uint32_t push[4] = {mode, bank, t.contCapacity, 0};
+  a->push(cmd, push, sizeof(push));
+  vkCmdDispatch(cmd, 1, 1, 1);
+  vk::computeBarrier(cmd);
+}
+
+void Renderer::recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
+                            uint32_t bank, float blend) {
+  recordArgs(cmd, t, 0, bank);
+  vk::ComputePipeline* p = pipelineFor(keyFor(s));
+  p->bind(cmd, setFor(t, p, slot));
+  gpu::GpuRenderPush push{};
+  push.resume = bank + 1;
+  push.blend = blend;
+  p->push(cmd, &push, sizeof(push));
+  vkCmdDispatchIndirect(cmd, t.resumeArgs.buffer, 0);
+  vk::computeBarrier(cmd);
 }
 
 void Renderer::releaseTarget(RenderTarget& t) {
   for (const auto& e : t.sets) vkFreeDescriptorSets(ctx_.device, e.pipeline->pool, 1, &e.set);
   t.sets.clear();
+  if (t.argsSet) vkFreeDescriptorSets(ctx_.device, args_->pool, 1, &t.argsSet);
+  t.argsSet = VK_NULL_HANDLE;
 }
 
 void Renderer::recordClear(VkCommandBuffer cmd, RenderTarget& t) const {
@@ -167,27 +222,30 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
   int tx = tileIndex % tilesX, ty = tileIndex / tilesX;
   uint32_t gx = (static_cast<uint32_t>(std::min(tile, t.width - tx * tile)) + local - 1) / local;
   uint32_t gy = (static_cast<uint32_t>(std::min(tile, t.height - ty * tile)) + local - 1) / local;
-  uint32_t perDispatch = static_cast<uint32_t>(std::max(1, s.samplesPerDispatch));
-  for (uint32_t base = 0; base < sampleCount; base += perDispatch) {
+  for (uint32_t k = 0; k < sampleCount; ++k) {
+    // Records a sample left suspended by the previous one count as truncated (after the
+    // previous sample's kResumeRounds rounds, bank kResumeRounds % 2 holds its suspensions).
+    recordArgs(cmd, t, 1, kResumeRounds % 2);
+    p->bind(cmd, setFor(t, p, slot));
     gpu::GpuRenderPush push{};
     push.tileX = static_cast<uint32_t>(tx * tile);
     push.tileY = static_cast<uint32_t>(ty * tile);
-    push.sampleBase = sampleBase + base;
-    push.sampleCount = std::min(perDispatch, sampleCount - base);
+    push.sampleBase = sampleBase + k;
     p->push(cmd, &push, sizeof(push));
     vkCmdDispatch(cmd, gx, gy, 1);
     vk::computeBarrier(cmd);
+    for (uint32_t r = 0; r < kResumeRounds; ++r) recordResume(cmd, t, slot, s, r % 2, 0.0f);
   }
 }
 
 void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
                                uint32_t offset, uint32_t count, uint32_t sampleBase, float blend) {
   vk::ComputePipeline* p = pipelineFor(keyFor(s));
+  recordArgs(cmd, t, 1, kResumeRounds % 2);
   p->bind(cmd, setFor(t, p, slot));
   // render.comp reads the list in rows of 64 invocations (8 groups of 8 along x).
   gpu::GpuRenderPush push{};
   push.sampleBase = sampleBase;
-  push.sampleCount = 1;
   push.listOffset = offset;
   push.listCount = count;
   push.blend = blend;
@@ -195,6 +253,7 @@ void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t sl
   uint32_t rows = (count + 63) / 64;
   vkCmdDispatch(cmd, 8, (rows + 7) / 8, 1);
   vk::computeBarrier(cmd);
+  for (uint32_t r = 0; r < kResumeRounds; ++r) recordResume(cmd, t, slot, s, r % 2, blend);
 }
 
 RayCounts Renderer::takeRayCounts(RenderTarget& t) const {
@@ -205,6 +264,7 @@ RayCounts Renderer::takeRayCounts(RenderTarget& t) const {
   r.reflection = counters[gpu::kStatReflection];
   r.refraction = counters[gpu::kStatRefraction];
   r.other = counters[gpu::kStatOther];
+  r.truncated = counters[gpu::kStatTruncated];
   std::memset(counters, 0, gpu::kStatCount * 4);
   return r;
 }
@@ -232,20 +292,36 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
       releaseTarget(*target);
       return Error{"render interrupted"};
     }
-    // One submission per tile, so that no submission runs long enough to trip a watchdog and
-    // progress and cancellation are seen between tiles.
-    vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
-      if (tile == 0) {
-        timestamps->reset(cmd);
-        recordClear(cmd, *target);
-        timestamps->write(cmd, 0);
+    // One submission per tile and sample, so that no submission runs long enough to trip a
+    // watchdog and progress and cancellation are seen between tiles. Samples still suspended
+    // after the recorded resume rounds are resumed by further submissions until none is left.
+    for (int k = 0; k < s.spp; ++k) {
+      vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
+        if (tile == 0 && k == 0) {
+          timestamps->reset(cmd);
+          recordClear(cmd, *target);
+          timestamps->write(cmd, 0);
+        }
+        recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1);
+      });
+      auto* counters = static_cast<uint32_t*>(target->stats.mapped);
+      uint32_t bank = kResumeRounds % 2;  // the bank the last round suspended into
+      while (counters[gpu::kStatPending + bank] > 0) {
+        if (cancelRequested()) {
+          releaseTarget(*target);
+          return Error{"render interrupted"};
+        }
+        vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
+          for (uint32_t r = 0; r < kResumeRounds; ++r) recordResume(cmd, *target, 0, s, (bank + r) % 2, 0.0f);
+        });
+        bank = (bank + kResumeRounds) % 2;
+        ++out.resumeSubmissions;
       }
-      recordTile(cmd, *target, 0, s, tile, 0, static_cast<uint32_t>(s.spp));
-      if (tile + 1 == total) timestamps->write(cmd, 1);
-    });
-    out.rays += takeRayCounts(*target);
+      out.rays += takeRayCounts(*target);
+    }
     if (progress) progress(tile + 1, total);
   }
+  vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) { timestamps->write(cmd, 1); });
   releaseTarget(*target);
 
   out.gpuMs = timestamps->valid() ? timestamps->elapsedNs(ctx_, 0, 1) * 1e-6 : -1.0;

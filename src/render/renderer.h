@@ -14,12 +14,14 @@
 
 namespace whitted {
 
+// Rays actually traced, by kind, and the invocations a driver's loop limit cut short.
 struct RayCounts {
   uint64_t primary = 0, shadow = 0, reflection = 0, refraction = 0, other = 0;
+  uint64_t truncated = 0;  // invocations whose work was cut (kStatTruncated): never expected
   uint64_t total() const { return primary + shadow + reflection + refraction + other; }
   RayCounts& operator+=(const RayCounts& o) {
     primary += o.primary, shadow += o.shadow, reflection += o.reflection, refraction += o.refraction;
-    other += o.other;
+    other += o.other, truncated += o.truncated;
     return *this;
   }
 };
@@ -31,6 +33,7 @@ struct RenderOutput {
   RayCounts rays;
   double gpuMs = -1;  // GPU timestamps around all dispatches, -1 when unavailable
   double wallMs = 0;  // host wall clock of the whole render
+  uint64_t resumeSubmissions = 0;  // extra submissions that resumed suspended samples
 };
 
 // The specialization of the render kernel: feature mask and the settings that select code.
@@ -46,6 +49,10 @@ struct KernelKey {
 struct RenderTarget {
   int width = 0, height = 0;
   vk::Buffer accum, aov, stats, pixelList;
+  // Suspended samples (render.comp): two banks of contCapacity records, and the indirect
+  // arguments of the dispatch that resumes one bank.
+  vk::Buffer continuations, resumeArgs;
+  uint32_t contCapacity = 0;
   std::vector<vk::Buffer> frames;  // GpuFrame uniforms, one per slot
   // Descriptor sets by (pipeline, slot), made on first use.
   struct SetEntry {
@@ -54,7 +61,10 @@ struct RenderTarget {
     VkDescriptorSet set;
   };
   std::vector<SetEntry> sets;
+  VkDescriptorSet argsSet = VK_NULL_HANDLE;  // of the resume_args pipeline
 };
+
+struct WavefrontKernels;  // render/wavefront.cpp
 
 class Renderer {
  public:
@@ -78,9 +88,13 @@ class Renderer {
   // Records clearing the accumulation buffer.
   void recordClear(VkCommandBuffer cmd, RenderTarget& target) const;
   // Records the dispatches of tile `tile` (row-major over tiles of settings.tileSize), adding
-  // samples [sampleBase, sampleBase + sampleCount).
+  // samples [sampleBase, sampleBase + sampleCount). Each sample is followed by
+  // kResumeRounds dispatches that resume the samples suspended at the loop budget (a resume
+  // with nothing suspended dispatches no workgroup); samples still suspended when the next one
+  // begins are counted as truncated. render() instead resumes until none is left.
   void recordTile(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s, int tile,
                   uint32_t sampleBase, uint32_t sampleCount);
+  static constexpr uint32_t kResumeRounds = 2;
   // Records a frameless update: pixels [offset, offset + count) of the target's pixel list
   // (the frame of `slot` must carry kFrameFlagPixelList), blended with weight `blend`.
   void recordPixelList(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s,
@@ -94,15 +108,27 @@ class Renderer {
 
   KernelKey keyFor(const RenderSettings& s) const;
   vk::ComputePipeline* pipelineFor(const KernelKey& key);
+  // The wavefront's pipelines for a key, created on first use and kept (render/wavefront.cpp).
+  WavefrontKernels& wavefrontKernels(const KernelKey& key);
   const CompiledScene& compiled() const { return compiled_; }
+  const GpuScene& gpuScene() const { return scene_; }
 
  private:
   VkDescriptorSet setFor(RenderTarget& target, const vk::ComputePipeline* p, uint32_t slot);
+  vk::ComputePipeline* argsPipeline();
+  // The bookkeeping dispatch of resume_args.comp (mode 0: prepare resuming `bank`; 1: begin a
+  // sample, counting records still live in `bank` as truncated).
+  void recordArgs(VkCommandBuffer cmd, RenderTarget& t, uint32_t mode, uint32_t bank);
+  // One resume round: the arguments, then the resume dispatch of `bank`.
+  void recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s, uint32_t bank,
+                    float blend);
 
   vk::Context& ctx_;
   const CompiledScene& compiled_;
   const GpuScene& scene_;
   std::vector<std::pair<KernelKey, std::unique_ptr<vk::ComputePipeline>>> pipelines_;
+  std::unique_ptr<vk::ComputePipeline> args_;
+  std::vector<std::pair<KernelKey, std::unique_ptr<WavefrontKernels>>> wavefront_;
 };
 
 // Image size from the settings, else the scene's, else 640x480.

@@ -21,6 +21,8 @@ const std::vector<KnobInfo>& knobTable() {
       {"--ambient-samples", "N", "sky rays per hit with --ambient traced, 1-4096 (default 16)"},
       {"--metal", "paper|schlick", "metal reflectance: constant ks (paper, default) or per-channel Schlick"},
       {"--tile", "N", "tile edge in pixels, 8-4096 (default 128): bounds each dispatch's length"},
+      {"--loop-budget", "N",
+       "loop iterations per invocation and dispatch, 64-2^30 (default 32768): past it a sample suspends and resumes"},
       {"--seed", "N", "seed of the stochastic estimators (default 0)"},
       {"--specialize", "on|off", "compile kernels for the scene's features only (default on)"},
       {"--bvh-bins", "N", "SAH bins per axis, 2-256 (default 16)"},
@@ -104,6 +106,7 @@ Status applyKnob(RenderSettings& s, const std::string& flag, const std::string& 
   if (flag == "--light-samples") return assignInt(s.lightSamples, flag, v, 1, 4096);
   if (flag == "--ambient-samples") return assignInt(s.ambientSamples, flag, v, 1, 4096);
   if (flag == "--tile") return assignInt(s.tileSize, flag, v, 8, 4096);
+  if (flag == "--loop-budget") return assignInt(s.loopBudget, flag, v, 64, 1 << 30);
   if (flag == "--bvh-bins") return assignInt(s.bvhBins, flag, v, 2, 256);
   if (flag == "--bvh-leaf") return assignInt(s.bvhLeafSize, flag, v, 1, 64);
   if (flag == "--seed") {

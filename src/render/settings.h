@@ -33,9 +33,11 @@ struct RenderSettings {
   int ambientSamples = 16;    // sky rays per hit for --ambient traced
   bool metalSchlick = false;  // metal: per-channel Schlick (rtrt) instead of constant ks
   int tileSize = 128;         // tile edge in pixels: bounds the length of one dispatch
-  // Samples per pixel per dispatch. 1: on lavapipe (Mesa 22.3) an invocation that loops over
-  // several samples of deep dielectric ray trees loses some of them (README, "Known limitations").
-  int samplesPerDispatch = 1;
+  // Loop iterations (traversal steps, primitive tests, light loops) one megakernel invocation
+  // runs in one dispatch before its sample is suspended and resumed by the next dispatch.
+  // lavapipe ends every loop of an invocation after 65535 iterations in all; half of that
+  // leaves room for the last query begun. Smaller values only cost dispatches.
+  int loopBudget = 32768;
   uint32_t seed = 0;       // seed of the stochastic estimators
   bool specialize = true;  // compile only what the scene uses (false: everything)
   int bvhBins = 16;        // binned SAH: bins per axis

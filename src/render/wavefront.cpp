@@ -24,21 +24,6 @@ constexpr uint32_t kStages = 5;
 constexpr uint32_t kControlWords = 8;
 constexpr uint32_t kEndStamps = 62;  // timestamps for the last tile's submissions (retries)
 
-// Compute writes before compute, transfer, indirect-argument and host reads.
-void waveBarrier(VkCommandBuffer cmd) {
-  VkMemoryBarrier2 mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-  mb.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_TRANSFER_BIT;
-  mb.srcAccessMask = VK_ACCESS_2_SHADER_WRITE_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT;
-  mb.dstStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_TRANSFER_BIT |
-                    VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_2_HOST_BIT;
-  mb.dstAccessMask = VK_ACCESS_2_SHADER_READ_BIT | VK_ACCESS_2_SHADER_WRITE_BIT |
-                     VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT |
-                     VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_HOST_READ_BIT;
-  VkDependencyInfo di{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-  di.memoryBarrierCount = 1;
-  di.pMemoryBarriers = &mb;
-  vkCmdPipelineBarrier2(cmd, &di);
-}
 
 // One sample of the tile-local pixels [begin, begin + count).
 struct Pass {
@@ -46,31 +31,35 @@ struct Pass {
   bool commit = false;
 };
 
-struct Kernels {
-  std::array<std::unique_ptr<vk::ComputePipeline>, kStages> pipelines;
-  std::array<VkDescriptorSet, kStages> sets{};
-};
+}  // namespace
 
-Result<Kernels> makeKernels(vk::Context& ctx, const KernelKey& key) {
-  Kernels k;
+WavefrontKernels& Renderer::wavefrontKernels(const KernelKey& key) {
+  for (auto& [k, w] : wavefront_)
+    if (k == key) return *w;
+  auto kernels = std::make_unique<WavefrontKernels>();
   for (uint32_t stage = 0; stage < kStages; ++stage) {
     vk::PipelineDesc d;
     d.shader = "wavefront_kernels";
-    d.bindings = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+    // Frame, accumulation, AOVs, counters, control, queue, hits, radiance; then the seven
+    // scene arrays as texel views (wavefront_kernels.comp, WHITTED_SCENE_TEXEL_BINDING 8).
+    d.bindings.assign(8 + gpu::kSceneArrayCount, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER);
+    for (uint32_t i = 0; i < 8; ++i) d.bindings[i] = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    d.bindings[gpu::kBindingFrame] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
     // Only the shade kernel depends on the shadow and ambient modes.
     bool shade = stage == gpu::kWaveStageShade;
-    d.specialization = {key.features, shade ? key.shadowMode : 0u, shade ? key.ambientMode : 0u, stage};
+    d.specialization = {key.features, shade ? key.shadowMode : 0u, shade ? key.ambientMode : 0u, stage,
+                        scene_.texelAccess ? 1u : 0u};
     d.pushConstantBytes = sizeof(gpu::GpuWavePush);
-    d.maxSets = 1;
-    auto p = vk::createComputePipeline(ctx, d);
-    if (!p) return p.error();
-    k.pipelines[stage] = std::make_unique<vk::ComputePipeline>(std::move(p.value()));
+    d.maxSets = 4;
+    auto p = vk::createComputePipeline(ctx_, d);
+    if (!p) throw vk::VulkanError(p.error().message, VK_ERROR_INITIALIZATION_FAILED);
+    kernels->pipelines[stage] = std::make_unique<vk::ComputePipeline>(std::move(p.value()));
   }
-  return k;
+  wavefront_.emplace_back(key, std::move(kernels));
+  return *wavefront_.back().second;
 }
+
+namespace {
 
 uint32_t groupsFor(uint32_t n) { return (n + gpu::kWaveLocalSize - 1) / gpu::kWaveLocalSize; }
 
@@ -113,23 +102,32 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
       vk::createBuffer(ctx, VkDeviceSize(slots) * gpu::kStatCount * 4, 0, vk::MemoryKind::HostVisible);
   if (!passStats) return passStats.error();
 
-  auto kernels = makeKernels(ctx, renderer.keyFor(s));
-  if (!kernels) return kernels.error();
+  WavefrontKernels& kernels = renderer.wavefrontKernels(renderer.keyFor(s));
+  const GpuScene& sc = renderer.gpuScene();
+  std::array<VkDescriptorSet, kStages> sets{};
   for (uint32_t stage = 0; stage < kStages; ++stage)
-    kernels->sets[stage] =
-        kernels->pipelines[stage]->makeSet(ctx, {&target->frames[0], &target->accum, &target->aov,
-                                                 &*passStats, &*control, &*queue, &*hits, &*radiance});
+    sets[stage] = kernels.pipelines[stage]->makeSet(
+        ctx, {&target->frames[0], &target->accum, &target->aov, &*passStats, &*control, &*queue, &*hits,
+              &*radiance, &sc.nodes, &sc.prims, &sc.shading, &sc.materials, &sc.lights, &sc.textures, &sc.texels});
+  struct FreeSets {  // the sets go back to their pools on every return
+    vk::Context& ctx;
+    WavefrontKernels& k;
+    std::array<VkDescriptorSet, kStages>& sets;
+    ~FreeSets() {
+      for (uint32_t i = 0; i < kStages; ++i) vkFreeDescriptorSets(ctx.device, k.pipelines[i]->pool, 1, &sets[i]);
+    }
+  } freeSets{ctx, kernels, sets};
   auto timestamps = vk::Timestamps::create(ctx, 2 + kEndStamps);
   if (!timestamps) return timestamps.error();
 
   auto dispatch = [&](VkCommandBuffer cmd, uint32_t stage, const gpu::GpuWavePush& push, uint32_t groups,
                       bool indirect) {
-    const vk::ComputePipeline& p = *kernels->pipelines[stage];
-    p.bind(cmd, kernels->sets[stage]);
+    const vk::ComputePipeline& p = *kernels.pipelines[stage];
+    p.bind(cmd, sets[stage]);
     p.push(cmd, &push, sizeof(push));
     if (indirect) vkCmdDispatchIndirect(cmd, control->buffer, gpu::kWaveControlArgs * 4);
     else vkCmdDispatch(cmd, groups, 1, 1);
-    waveBarrier(cmd);
+    vk::computeBarrier(cmd);
   };
   uint32_t maxDepth = static_cast<uint32_t>(s.maxDepth);
   auto recordPass = [&](VkCommandBuffer cmd, uint32_t tx, uint32_t ty, uint32_t tw, const Pass& pass,
@@ -198,6 +196,7 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
           out.rays.reflection += c[gpu::kStatReflection];
           out.rays.refraction += c[gpu::kStatRefraction];
           out.rays.other += c[gpu::kStatOther];
+          out.rays.truncated += c[gpu::kStatTruncated];
           info.droppedRays += dropped;
           ++info.passes;
           continue;

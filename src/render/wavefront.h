@@ -5,7 +5,9 @@
 // image as render.comp.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <memory>
 #include <functional>
 
 #include "render/renderer.h"
@@ -18,6 +20,12 @@ struct WavefrontInfo {
   uint64_t passes = 0;         // passes resolved (one sample of a range of a tile's pixels)
   uint64_t retriedPasses = 0;  // passes that overflowed a queue and were split and rerun
   uint64_t droppedRays = 0;    // child rays lost in single-pixel passes that still overflowed
+};
+
+// The five pipelines of one kernel key, created once per Renderer and key
+// (Renderer::wavefrontKernels), so that a render compiles nothing it compiled before.
+struct WavefrontKernels {
+  std::array<std::unique_ptr<vk::ComputePipeline>, 5> pipelines;  // by kWaveStage*
 };
 
 // Renders like Renderer::render (same target, frame, tiles, counters and timestamps), with the

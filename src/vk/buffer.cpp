@@ -58,6 +58,27 @@ Result<Buffer> createBuffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags 
   return out;
 }
 
+bool createTexelView(Context& ctx, Buffer& buffer, VkFormat format, uint32_t texelBytes) {
+  VkDeviceSize maxBytes = VkDeviceSize(ctx.properties.limits.maxTexelBufferElements) * texelBytes;
+  VkDeviceSize bytes = std::min(buffer.size, maxBytes) / texelBytes * texelBytes;
+  VkBufferViewCreateInfo vi{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  vi.buffer = buffer.buffer;
+  vi.format = format;
+  vi.offset = 0;
+  vi.range = bytes;
+  VkBufferView view;
+  VK_CHECK(vkCreateBufferView(ctx.device, &vi, nullptr, &view));
+  buffer.view = BufferView(ctx.device, view);
+  buffer.viewBytes = bytes;
+  return bytes == buffer.size;
+}
+
+bool supportsUniformTexelFormat(Context& ctx, VkFormat format) {
+  VkFormatProperties props;
+  vkGetPhysicalDeviceFormatProperties(ctx.physical, format, &props);
+  return (props.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT) != 0;
+}
+
 VkCommandBuffer beginOneTime(Context& ctx) {
   VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
   ai.commandPool = ctx.commandPool;
@@ -99,10 +120,10 @@ void computeBarrier(VkCommandBuffer cmd) {
   mb.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_TRANSFER_BIT;
   mb.srcAccessMask = VK_ACCESS_2_SHADER_WRITE_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT;
   mb.dstStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_TRANSFER_BIT |
-                    VK_PIPELINE_STAGE_2_HOST_BIT;
+                    VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_2_HOST_BIT;
   mb.dstAccessMask = VK_ACCESS_2_SHADER_READ_BIT | VK_ACCESS_2_SHADER_WRITE_BIT |
                      VK_ACCESS_2_TRANSFER_READ_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT |
-                     VK_ACCESS_2_HOST_READ_BIT;
+                     VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_2_HOST_READ_BIT;
   VkDependencyInfo di{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
   di.memoryBarrierCount = 1;
   di.pMemoryBarriers = &mb;

@@ -26,6 +26,9 @@ struct Buffer {
   VkDeviceSize size = 0;
   VkDeviceAddress address = 0;
   void* mapped = nullptr;  // non-null when the memory is host visible
+  // A texel view of the buffer (createTexelView), bound to UNIFORM_TEXEL_BUFFER descriptors.
+  BufferView view;
+  VkDeviceSize viewBytes = 0;  // bytes the view covers (the whole buffer unless clipped)
 
   explicit operator bool() const { return static_cast<bool>(buffer); }
 };
@@ -33,6 +36,14 @@ struct Buffer {
 // Creates a buffer of `size` bytes (at least 16). Storage, transfer and device-address usage
 // are always added. Out-of-memory is returned as an error, not thrown.
 Result<Buffer> createBuffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, MemoryKind kind);
+
+// Creates the buffer's texel view of `format` (texelBytes per texel) over at most
+// maxTexelBufferElements texels. Returns whether the view covers the whole buffer: a larger
+// array is clipped, and kernels must then read it through its device address instead. The
+// buffer needs VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT.
+bool createTexelView(Context& ctx, Buffer& buffer, VkFormat format, uint32_t texelBytes);
+// Whether the device can read `format` through uniform texel buffers.
+bool supportsUniformTexelFormat(Context& ctx, VkFormat format);
 
 // Copies bytes into a buffer at an offset: directly when it is mapped, through a staging
 // buffer otherwise.
@@ -69,7 +80,8 @@ void submitAndWait(Context& ctx, F&& record) {
   submitCommandBuffer(ctx, cmd);
 }
 
-// A full memory barrier between compute/transfer work in one command buffer.
+// A full memory barrier: compute and transfer writes before compute, transfer, indirect-argument
+// and host reads.
 void computeBarrier(VkCommandBuffer cmd);
 
 }  // namespace whitted::vk

@@ -42,6 +42,7 @@ class DeviceHandle {
 
 using Buffer_ = DeviceHandle<VkBuffer, vkDestroyBuffer>;
 using Memory = DeviceHandle<VkDeviceMemory, vkFreeMemory>;
+using BufferView = DeviceHandle<VkBufferView, vkDestroyBufferView>;
 using ShaderModule = DeviceHandle<VkShaderModule, vkDestroyShaderModule>;
 using PipelineLayout = DeviceHandle<VkPipelineLayout, vkDestroyPipelineLayout>;
 using Pipeline_ = DeviceHandle<VkPipeline, vkDestroyPipeline>;

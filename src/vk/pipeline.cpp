@@ -1,5 +1,7 @@
 #include "vk/pipeline.h"
 
+#include <algorithm>
+
 #include "vk/spirv.h"
 #include "vk/vk_check.h"
 
@@ -67,11 +69,12 @@ Result<ComputePipeline> createComputePipeline(Context& ctx, const PipelineDesc& 
     return Error{"cannot create the compute pipeline '" + desc.shader + "': " + resultName(r)};
   p.pipeline = Pipeline_(ctx.device, pipeline);
 
-  uint32_t storage = 0, uniform = 0;
-  for (VkDescriptorType t : desc.bindings) (t == VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER ? uniform : storage)++;
   std::vector<VkDescriptorPoolSize> sizes;
-  if (storage) sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storage * desc.maxSets});
-  if (uniform) sizes.push_back({VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, uniform * desc.maxSets});
+  for (VkDescriptorType t : desc.bindings) {
+    auto it = std::find_if(sizes.begin(), sizes.end(), [t](const VkDescriptorPoolSize& e) { return e.type == t; });
+    if (it == sizes.end()) sizes.push_back({t, desc.maxSets});
+    else it->descriptorCount += desc.maxSets;
+  }
   if (!sizes.empty()) {
     VkDescriptorPoolCreateInfo dp{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     dp.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
@@ -95,18 +98,24 @@ VkDescriptorSet ComputePipeline::makeSet(Context& ctx, const std::vector<const B
   VK_CHECK(vkAllocateDescriptorSets(ctx.device, &ai, &set));
   std::vector<VkDescriptorBufferInfo> infos(buffers.size());
   std::vector<VkWriteDescriptorSet> writes(buffers.size());
+  std::vector<VkBufferView> views(buffers.size());
   for (uint32_t i = 0; i < buffers.size(); ++i) {
+    writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    writes[i].dstSet = set;
+    writes[i].dstBinding = i;
+    writes[i].descriptorCount = 1;
+    writes[i].descriptorType = desc.bindings[i];
+    if (desc.bindings[i] == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) {
+      views[i] = buffers[i]->view;  // createTexelView made it (clipped for huge arrays)
+      writes[i].pTexelBufferView = &views[i];
+      continue;
+    }
     // A binding addresses at most max*BufferRange bytes; larger buffers are bound clipped
     // (kernels reach the rest through the buffer's device address).
     VkDeviceSize limit = desc.bindings[i] == VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
                              ? ctx.properties.limits.maxUniformBufferRange
                              : ctx.properties.limits.maxStorageBufferRange;
     infos[i] = {buffers[i]->buffer, 0, buffers[i]->size > limit ? limit : VK_WHOLE_SIZE};
-    writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    writes[i].dstSet = set;
-    writes[i].dstBinding = i;
-    writes[i].descriptorCount = 1;
-    writes[i].descriptorType = desc.bindings[i];
     writes[i].pBufferInfo = &infos[i];
   }
   vkUpdateDescriptorSets(ctx.device, static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);

@@ -68,7 +68,8 @@ INSTANTIATE_TEST_SUITE_P(Scenes, RenderDepthAov,
 
 using RenderTiles = whitted::test::GpuTest;
 
-// Tiles only bound the length of a dispatch: any tile size gives the same image, bit for bit.
+// Tiles and the loop budget only bound the work of a dispatch: any tile size, and samples
+// suspended and resumed every few hundred loop iterations, give the same image, bit for bit.
 TEST_F(RenderTiles, TileSizeDoesNotChangeTheImage) {
   Scene scene = load("scenes/default.json");
   RenderSettings rs;
@@ -79,13 +80,13 @@ TEST_F(RenderTiles, TileSizeDoesNotChangeTheImage) {
   auto whole = renderScene(scene, rs);
   for (int tile : {8, 24, 64}) {
     rs.tileSize = tile;
-    rs.samplesPerDispatch = tile == 24 ? 1 : 16;
+    rs.loopBudget = tile == 24 ? 32768 : 300;
     auto tiled = renderScene(scene, rs);
     ASSERT_EQ(whole.out.color.pixels.size(), tiled.out.color.pixels.size());
     size_t diff = 0;
     for (size_t i = 0; i < whole.out.color.pixels.size(); ++i)
       diff += whole.out.color.pixels[i] != tiled.out.color.pixels[i];
-    EXPECT_EQ(diff, 0u) << "tile " << tile;
+    EXPECT_EQ(diff, 0u) << "tile " << tile << ", loop budget " << rs.loopBudget;
   }
 }
 

@@ -48,5 +48,5 @@ void main() {
   put(f.lightSamples); put(f.ambientSamples); put(f.sampleBase); put(f.tileX); put(f.tileY);
   put(f.tileWidth); put(f.tileHeight); put(f.sceneScale); put(f.flags);
   put(f.nodes); put(f.prims); put(f.shading); put(f.materials); put(f.lights); put(f.textures);
-  put(f.texels); put(f.pad2);
+  put(f.texels); put(f.loopBudget); put(f.contCapacity);
 }
