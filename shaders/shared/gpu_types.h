@@ -46,9 +46,7 @@ GPU_CONST uint kBindingContinuations = 12;  // storage vec4[2 * capacity * kCont
 GPU_CONST uint kBindingResumeArgs = 13;     // storage uint[4]: VkDispatchIndirectCommand
 GPU_CONST uint kContHeaderVec4 = 11;
 GPU_CONST uint kContRecordVec4 = 11 + 4 * 16;  // header + kMaxRayDepth stacked RayTasks
-// Work an invocation may do in one dispatch, in loop iterations (traversal steps, primitive
-// tests, light loops): half of lavapipe's 65535, so that the last query begun still fits.
-GPU_CONST uint kDefaultLoopBudget = 32768u;
+
 
 // ---- Bindings of shader unit tests (tests/shaders/*.comp).
 GPU_CONST uint kBindingTestIn = 0;

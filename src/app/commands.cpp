@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 
+#include <nlohmann/json.hpp>
+
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "util/cancel.h"
@@ -238,6 +240,13 @@ int cmdRender(const std::vector<std::string>& args) {
     std::fprintf(stderr, "whitted: %s\n", out.error().message.c_str());
     return validationVerdict(**ctx, cancelRequested() ? 130 : 1);
   }
+  if (out->rays.truncated > 0) {
+    std::fprintf(stderr,
+                 "whitted: %s: the driver cut %llu invocations short (its loop limit): the image is incomplete; "
+                 "rerun with a smaller --loop-budget\n",
+                 o.scene.c_str(), static_cast<unsigned long long>(out->rays.truncated));
+    return validationVerdict(**ctx, 1);
+  }
   glm::ivec2 bad = findNonFinite(out->color);
   if (bad.x >= 0) {
     std::fprintf(stderr, "whitted: %s: the render has a non-finite value at pixel (%d, %d)\n",
@@ -263,18 +272,25 @@ int cmdRender(const std::vector<std::string>& args) {
   }
   if (stats) {
     double ms = out->gpuMs > 0 ? out->gpuMs : out->wallMs;
-    std::printf(
-        "{\"scene\": \"%s\", \"width\": %d, \"height\": %d, \"primitives\": %zu, \"load_ms\": %.2f, "
-        "\"bvh_build_ms\": %.2f, \"upload_ms\": %.2f, \"render_ms\": %.3f, \"render_wall_ms\": %.3f, "
-        "\"rays\": {\"primary\": %llu, \"shadow\": %llu, \"reflection\": %llu, \"refraction\": %llu, "
-        "\"other\": %llu}, \"mrays_per_s\": %.3f, \"device\": \"%s\"}\n",
-        jsonEscape(o.scene).c_str(), s.width, s.height, compiled->bvh.prims.size(), loadMs, compiled->buildMs,
-        gpuScene->uploadMs, out->gpuMs, out->wallMs, static_cast<unsigned long long>(out->rays.primary),
-        static_cast<unsigned long long>(out->rays.shadow),
-        static_cast<unsigned long long>(out->rays.reflection),
-        static_cast<unsigned long long>(out->rays.refraction),
-        static_cast<unsigned long long>(out->rays.other), double(out->rays.total()) / (ms * 1e3),
-        jsonEscape((*ctx)->deviceName()).c_str());
+    nlohmann::ordered_json j;
+    j["scene"] = o.scene;
+    j["width"] = s.width;
+    j["height"] = s.height;
+    j["primitives"] = compiled->bvh.prims.size();
+    j["load_ms"] = loadMs;
+    j["bvh_build_ms"] = compiled->buildMs;
+    j["upload_ms"] = gpuScene->uploadMs;
+    j["render_ms"] = out->gpuMs;
+    j["render_wall_ms"] = out->wallMs;
+    // Rays actually traced (a shadow or sky ray that needs no traversal is not counted).
+    j["rays"] = {{"primary", out->rays.primary},       {"shadow", out->rays.shadow},
+                 {"reflection", out->rays.reflection}, {"refraction", out->rays.refraction},
+                 {"other", out->rays.other}};
+    j["mrays_per_s"] = double(out->rays.total()) / (ms * 1e3);
+    j["resume_submissions"] = out->resumeSubmissions;
+    j["truncated_invocations"] = out->rays.truncated;
+    j["device"] = (*ctx)->deviceName();
+    std::printf("%s\n", j.dump().c_str());
   }
   return validationVerdict(**ctx, 0);
 }

@@ -33,11 +33,14 @@ struct RenderSettings {
   int ambientSamples = 16;    // sky rays per hit for --ambient traced
   bool metalSchlick = false;  // metal: per-channel Schlick (rtrt) instead of constant ks
   int tileSize = 128;         // tile edge in pixels: bounds the length of one dispatch
-  // Loop iterations (traversal steps, primitive tests, light loops) one megakernel invocation
-  // runs in one dispatch before its sample is suspended and resumed by the next dispatch.
-  // lavapipe ends every loop of an invocation after 65535 iterations in all; half of that
-  // leaves room for the last query begun. Smaller values only cost dispatches.
-  int loopBudget = 32768;
+  // Work one megakernel invocation does in one dispatch before its sample is suspended and
+  // resumed by the next dispatch, in the kernel's own count of loop iterations (traversal
+  // steps and primitive tests of the largest lane, light loops). lavapipe ends every loop of an
+  // invocation after 65535 iterations of all its loops, which its count of inner loops makes
+  // about 4x what the kernel counts: on scenes/deep_glass.json a budget of 16384 was still cut
+  // (24 invocations) and 8192 never. 4096 leaves a factor 4 to spare; smaller values only cost
+  // resume dispatches (2048 rendered that scene as fast as 8192).
+  int loopBudget = 4096;
   uint32_t seed = 0;       // seed of the stochastic estimators
   bool specialize = true;  // compile only what the scene uses (false: everything)
   int bvhBins = 16;        // binned SAH: bins per axis
