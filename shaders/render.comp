@@ -38,6 +38,10 @@
 
 layout(constant_id = 1) const uint kShadowMode = kShadowSoft;
 layout(constant_id = 2) const uint kAmbientMode = kAmbientPaper;
+// The resume variant (dispatches with push.resume > 0): only it compiles the code that loads
+// continuation records; on lavapipe that code cost a fifth of every new sample's time when it
+// was merely skipped at run time (965 against 770 ms for scenes/default.json at 1280x720).
+layout(constant_id = 4) const bool kResume = false;
 
 // 8 x 8: lavapipe vectorises along local x in 8 lanes; 64 invocations suit real GPUs too.
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -356,7 +360,7 @@ void main() {
   gTop = 0u;
   uint slot = gl_WorkGroupID.x * 64u + gl_LocalInvocationIndex +
               gl_WorkGroupID.y * gl_NumWorkGroups.x * 64u;
-  if (push.resume > 0u) {
+  if (kResume) {
     // Resume the records of bank resume - 1 (a one-dimensional dispatch over its count).
     uint bank = push.resume - 1u;
     onImage = slot < min(stats[kStatPending + bank], frame.contCapacity);
@@ -435,7 +439,7 @@ void main() {
   if (onImage && complete) addToTarget(target, listMode, st.result);
   if (onImage && !complete) {
     // Suspend into the other bank (a fresh dispatch writes bank 0).
-    uint bank = push.resume == 1u ? 1u : 0u;
+    uint bank = kResume && push.resume == 1u ? 1u : 0u;
     uint index = atomicAdd(stats[kStatPending + bank], 1u);
     if (index < frame.contCapacity) {
       uint base = recordBase(bank, index);

@@ -135,10 +135,15 @@ bool lightDirection(SurfaceHit s, GpuLight light, out vec3 l, out float dist) {
 // Whether a light's terms are shadow-tested: the dielectric's highlight is not (rtrt).
 bool lightShadowTested(uint cls) { return !(hasFeature(kFeatureDielectric) && cls == kMaterialDielectric); }
 
+// Whether the kernel compiles area-light sampling and soft-shadow traversal: only for their
+// shadow mode in a scene with a light of non-zero radius (a point light's shadow is hard).
+bool areaLights() { return kShadowMode == kShadowArea && hasFeature(kFeatureSphereLights); }
+bool softLights() { return kShadowMode == kShadowSoft && hasFeature(kFeatureSphereLights); }
+
 // Samples per light of the shadow mode: lightSamples for area shadows of a light with a
 // radius, else one ray.
 uint shadowSamples(GpuLight light) {
-  return kShadowMode == kShadowArea && light.radius > 0.0 ? frame.lightSamples : 1u;
+  return areaLights() && light.radius > 0.0 ? frame.lightSamples : 1u;
 }
 
 // Shadow query towards a light (docs/MODEL.md, "Soft shadows"): area mode draws one direction
@@ -152,12 +157,12 @@ Query shadowQuery(SurfaceHit s, vec3 l, float dist, GpuLight light) {
   q.radius = 0.0;
   q.mode = kTraceShadowHard;
   q.trace = true;
-  if (kShadowMode == kShadowArea && light.radius > 0.0) {
+  if (areaLights() && light.radius > 0.0) {
     vec4 sampleDir = sampleSphereLight(q.origin, light.position, light.radius, nextRandom2());
     q.dir = sampleDir.xyz;
     q.dist = sampleDir.w;
     q.trace = sampleDir.w > 0.0;  // inside the light: nothing can occlude it
-  } else if (kShadowMode == kShadowSoft && light.radius > 0.0) {
+  } else if (softLights() && light.radius > 0.0) {
     q.radius = light.radius;
     q.mode = kTraceShadowSoft;
   }
@@ -185,7 +190,10 @@ float traceQuery(Query q, inout uint steps) {
   unused.u = 0.0;
   unused.v = 0.0;
   if (!q.trace) return 1.0;
-  return traverseBvh(gNodes, gPrims, makeRay(q.origin, q.dir), 0.0, q.dist, q.mode, q.radius, unused, steps);
+  // A constant mode where it can only be hard, so that no soft-shadow code is compiled.
+  uint mode = softLights() ? q.mode : kTraceShadowHard;
+  return traverseBvh(gNodes, gPrims, makeRay(q.origin, q.dir), 0.0, q.dist, mode, softLights() ? q.radius : 0.0,
+                     unused, steps);
 }
 
 // ---- The ray tree ----------------------------------------------------------------------

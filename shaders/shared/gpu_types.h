@@ -98,8 +98,9 @@ GPU_CONST uint kFeatureMetal = 1u << 3;
 GPU_CONST uint kFeatureDielectric = 1u << 4;
 GPU_CONST uint kFeaturePolished = 1u << 5;
 GPU_CONST uint kFeatureTextures = 1u << 6;
-GPU_CONST uint kFeatureSmoothNormals = 1u << 7;
-GPU_CONST uint kFeatureAll = 0xffu;
+GPU_CONST uint kFeatureSmoothNormals = 1u << 7;  // vertex normals that bend the shading
+GPU_CONST uint kFeatureSphereLights = 1u << 8;   // a light with a radius: soft and area shadows
+GPU_CONST uint kFeatureAll = 0x1ffu;
 
 // Flattened BVH node, 64 bytes, two child boxes per node (Aila and Laine 2009). Contract:
 // node 0 is the root. Child c (a or b) is a leaf when its count > 0: primitives

@@ -30,15 +30,38 @@ gpu::GpuMaterial toGpu(const Material& m) {
 
 }  // namespace
 
-uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prims) {
+namespace {
+// Whether a triangle's vertex normals bend its shading away from its face: flat normals (a
+// box's or a quad's) need no interpolation code.
+bool bendsNormals(const gpu::GpuPrim& p, const gpu::GpuTriShading& a) {
+  glm::vec3 face = glm::cross(p.p1 - p.p0, p.p2 - p.p0);
+  float len = glm::length(face);
+  if (!(len > 0.0f) || !std::isfinite(len)) return true;
+  face /= len;
+  for (glm::vec3 n : {glm::vec3(a.n0u0), glm::vec3(a.n1v0), glm::vec3(a.n2u1)}) {
+    float nl = glm::length(n);
+    // Either side: the kernel orients the shading normal to the geometric one.
+    if (!(nl > 0.0f) || std::fabs(glm::dot(n / nl, face)) < 1.0f - 1e-6f) return true;
+  }
+  return false;
+}
+}  // namespace
+
+uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prims,
+                       const std::vector<gpu::GpuTriShading>& shading) {
   uint32_t f = 0;
   std::vector<bool> used(scene.materials.size(), false);
   for (const gpu::GpuPrim& p : prims) {
     uint32_t kind = p.kindMaterial >> 24, mat = p.kindMaterial & 0xffffffu;
     f |= kind == gpu::kPrimSphere ? gpu::kFeatureSpheres : gpu::kFeatureTriangles;
-    if (kind == gpu::kPrimTriangle && p.id != 0xffffffffu) f |= gpu::kFeatureSmoothNormals;
+    if (kind == gpu::kPrimTriangle && p.id < shading.size() && !(f & gpu::kFeatureSmoothNormals) &&
+        bendsNormals(p, shading[p.id]))
+      f |= gpu::kFeatureSmoothNormals;
     if (mat < used.size()) used[mat] = true;
   }
+  // Soft-shadow code only for lights with a radius (a point light's shadow is hard).
+  for (const Light& l : scene.lights)
+    if (l.radius > 0.0f) f |= gpu::kFeatureSphereLights;
   for (size_t i = 0; i < used.size(); ++i) {
     if (!used[i]) continue;
     const Material& m = scene.materials[i];
@@ -109,7 +132,7 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
     o.bins = settings.bvhBins;
     o.maxLeafSize = settings.bvhLeafSize;
     c.bvh = bvh::buildSceneBvh(scene, o);
-    c.features = sceneFeatures(scene, c.bvh.prims);
+    c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading);
   } catch (const std::bad_alloc&) {
     return Error{world.source + ": out of memory while building the BVH"};
   }

@@ -19,7 +19,8 @@
 namespace whitted {
 
 // What the scene needs, as kFeature* bits of gpu_types.h.
-uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prims);
+uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prims,
+                       const std::vector<gpu::GpuTriShading>& shading);
 
 // The CPU half of a compiled scene: the flattened arrays exactly as they go to the device.
 struct CompiledScene {

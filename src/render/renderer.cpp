@@ -51,7 +51,8 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
   for (uint32_t i = 0; i < gpu::kSceneArrayCount; ++i)
     d.bindings[gpu::kBindingScene + i] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
   // The scene arrays through their texel views unless one is too large for a view.
-  d.specialization = {key.features, key.shadowMode, key.ambientMode, scene_.texelAccess ? 1u : 0u};
+  d.specialization = {key.features, key.shadowMode, key.ambientMode, scene_.texelAccess ? 1u : 0u,
+                      key.resume ? 1u : 0u};
   d.pushConstantBytes = sizeof(gpu::GpuRenderPush);
   d.maxSets = 256;
   auto p = vk::createComputePipeline(ctx_, d);
@@ -185,7 +186,9 @@ void Renderer::recordArgs(VkCommandBuffer cmd, RenderTarget& t, uint32_t mode, u
 void Renderer::recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
                             uint32_t bank, float blend) {
   recordArgs(cmd, t, 0, bank);
-  vk::ComputePipeline* p = pipelineFor(keyFor(s));
+  KernelKey key = keyFor(s);
+  key.resume = true;
+  vk::ComputePipeline* p = pipelineFor(key);
   p->bind(cmd, setFor(t, p, slot));
   gpu::GpuRenderPush push{};
   push.resume = bank + 1;
@@ -213,7 +216,7 @@ int Renderer::tileCount(const RenderTarget& t, const RenderSettings& s) const {
 }
 
 void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
-                          int tileIndex, uint32_t sampleBase, uint32_t sampleCount) {
+                          int tileIndex, uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds) {
   vk::ComputePipeline* p = pipelineFor(keyFor(s));
   p->bind(cmd, setFor(t, p, slot));
   const uint32_t local = 8;  // render.comp: local_size 8 x 8
@@ -224,8 +227,8 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
   uint32_t gy = (static_cast<uint32_t>(std::min(tile, t.height - ty * tile)) + local - 1) / local;
   for (uint32_t k = 0; k < sampleCount; ++k) {
     // Records a sample left suspended by the previous one count as truncated (after the
-    // previous sample's kResumeRounds rounds, bank kResumeRounds % 2 holds its suspensions).
-    recordArgs(cmd, t, 1, kResumeRounds % 2);
+    // previous sample's rounds, bank resumeRounds % 2 holds its suspensions).
+    recordArgs(cmd, t, 1, resumeRounds % 2);
     p->bind(cmd, setFor(t, p, slot));
     gpu::GpuRenderPush push{};
     push.tileX = static_cast<uint32_t>(tx * tile);
@@ -234,7 +237,7 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
     p->push(cmd, &push, sizeof(push));
     vkCmdDispatch(cmd, gx, gy, 1);
     vk::computeBarrier(cmd);
-    for (uint32_t r = 0; r < kResumeRounds; ++r) recordResume(cmd, t, slot, s, r % 2, 0.0f);
+    for (uint32_t r = 0; r < resumeRounds; ++r) recordResume(cmd, t, slot, s, r % 2, 0.0f);
   }
 }
 
@@ -302,10 +305,12 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
           recordClear(cmd, *target);
           timestamps->write(cmd, 0);
         }
-        recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1);
+        // No resume round recorded: the resume variant is created (and compiled) only for a
+        // render that suspends (about 150 ms of pipeline creation on lavapipe).
+        recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1, 0);
       });
       auto* counters = static_cast<uint32_t*>(target->stats.mapped);
-      uint32_t bank = kResumeRounds % 2;  // the bank the last round suspended into
+      uint32_t bank = 0;  // the new samples suspended into bank 0
       while (counters[gpu::kStatPending + bank] > 0) {
         if (cancelRequested()) {
           releaseTarget(*target);

@@ -41,6 +41,7 @@ struct KernelKey {
   uint32_t features = gpu::kFeatureAll;
   uint32_t shadowMode = gpu::kShadowSoft;
   uint32_t ambientMode = gpu::kAmbientPaper;
+  bool resume = false;  // render.comp's resume variant (kResume)
   bool operator==(const KernelKey&) const = default;
 };
 
@@ -89,11 +90,11 @@ class Renderer {
   void recordClear(VkCommandBuffer cmd, RenderTarget& target) const;
   // Records the dispatches of tile `tile` (row-major over tiles of settings.tileSize), adding
   // samples [sampleBase, sampleBase + sampleCount). Each sample is followed by
-  // kResumeRounds dispatches that resume the samples suspended at the loop budget (a resume
+  // resumeRounds dispatches that resume the samples suspended at the loop budget (a resume
   // with nothing suspended dispatches no workgroup); samples still suspended when the next one
   // begins are counted as truncated. render() instead resumes until none is left.
   void recordTile(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s, int tile,
-                  uint32_t sampleBase, uint32_t sampleCount);
+                  uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds = kResumeRounds);
   static constexpr uint32_t kResumeRounds = 2;
   // Records a frameless update: pixels [offset, offset + count) of the target's pixel list
   // (the frame of `slot` must carry kFrameFlagPixelList), blended with weight `blend`.
