@@ -258,6 +258,10 @@ bool startHit(inout Sample st) {
   return true;
 }
 
+// Whether every light takes at most one ray per hit and nothing else is sampled: the shading
+// loop is then the plain loop over lights.
+bool oneRayPerLight() { return !areaLights() && kAmbientMode != kAmbientTraced; }
+
 // ---- The walk --------------------------------------------------------------------------
 
 // Runs the sample until its tree is complete (returns true) or its next query could take the
@@ -291,7 +295,10 @@ bool runSample(inout Sample st) {
         hit.v = 0.0;
         work = 0u;
         traverseBvh(gNodes, gPrims, makeRay(st.task.origin, st.task.dir), 0.0, 3.0e38, kTraceClosest, 0.0, hit, work);
-        gRays[st.task.kind] += 1u;
+        // Constant indices only: a per-lane index into a local array is a scatter on lavapipe.
+        gRays[kStatPrimary] += st.task.kind == kStatPrimary ? 1u : 0u;
+        gRays[kStatReflection] += st.task.kind == kStatReflection ? 1u : 0u;
+        gRays[kStatRefraction] += st.task.kind == kStatRefraction ? 1u : 0u;
         st.hit = hit;
         shading = startHit(st);
         uint charge = subgroupMax(work) + 1u;
@@ -301,11 +308,39 @@ bool runSample(inout Sample st) {
     }
     resumedShading = false;
     if (suspended) break;
-    // The hit's visibility queries; the first pass of the loop only finds the first query.
+    // The hit's visibility queries.
     bool first = true;
     bool more = shading;
     Query q;
     q.trace = false;
+    if (oneRayPerLight()) {
+      // Hard or soft shadows and an analytic ambient: one iteration per light, as many as the
+      // general loop below minus the pass that only finds the first query.
+      uint cls = gMaterial.cls;
+      while (more && st.light < frame.lightCount) {
+        if (used + 2u * largest + 16u > frame.loopBudget) {
+          suspended = true;
+          break;
+        }
+        GpuLight light = loadLight(gLights, st.light);
+        vec3 l;
+        float dist;
+        bool lit = lightDirection(gSurface, light, l, dist);
+        float sh = 1.0;
+        work = 0u;
+        if (lit && lightShadowTested(cls)) {
+          q = shadowQuery(gSurface, l, dist, light);
+          sh = traceQuery(q, work);
+          gRays[kStatShadow] += 1u;
+        }
+        if (lit && sh > 0.0) st.color += shadeDirect(cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, light.color, sh);
+        st.light += 1u;
+        uint charge = subgroupMax(work) + 1u;
+        used += charge;
+        largest = max(largest, charge);
+      }
+      more = false;
+    }
     while (more) {
       if (!first) {
         if (used + 2u * largest + 16u > frame.loopBudget) {
@@ -451,8 +486,7 @@ void main() {
     }
   }
   if (onImage && loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
-  for (uint i = 0u; i < kStatCount; ++i) {
-    if (i == kStatPending || i == kStatPending + 1u) continue;
+  for (uint i = 0u; i < kStatPending; ++i) {
     uint total = subgroupAdd(gRays[i]);
     if (subgroupElect() && total > 0u) atomicAdd(stats[i], total);
   }
