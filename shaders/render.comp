@@ -248,6 +248,10 @@ bool startHit(inout Sample st) {
     return false;
   }
   deriveHit(st);
+  // A dielectric between equal indices is no surface: no highlight either.
+  if (hasFeature(kFeatureDielectric) && gMaterial.cls == kMaterialDielectric &&
+      invisibleInterface(interfaceAt(st.task, gSurface, gMaterial)))
+    st.light = frame.lightCount;
   if (hasAmbientTerm(gMaterial.cls)) {
     if (kAmbientMode == kAmbientTraced) {
       st.phase = kPhaseAmbient;

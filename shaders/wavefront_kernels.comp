@@ -72,6 +72,30 @@ vec2 nextRandom2() {
 
 #include "lib/whitted_shade.glsl"
 
+RayTask taskOf(GpuWaveRay r) {
+  RayTask t;
+  t.origin = r.origin;
+  t.depth = r.packed & 0xffu;
+  t.dir = r.dir;
+  t.mediaCount = (r.packed >> 16u) & 0xffu;
+  t.weight = r.weight;
+  t.kind = (r.packed >> 8u) & 0xffu;
+  t.media = r.media;
+  return t;
+}
+
+GpuWaveRay waveRayOf(RayTask t, uint pixel, uint path) {
+  GpuWaveRay r;
+  r.origin = t.origin;
+  r.pixel = pixel;
+  r.dir = t.dir;
+  r.packed = t.depth | (t.kind << 8u) | (t.mediaCount << 16u);
+  r.weight = t.weight;
+  r.path = path;
+  r.media = t.media;
+  return r;
+}
+
 // ---- Stage: generate -------------------------------------------------------------------
 
 void generateMain() {
@@ -92,15 +116,7 @@ void generateMain() {
   gPath = 1u;
   gDraw = 0u;
   vec2 offset = frame.spp == 1u ? vec2(0.5) : stratifiedOffset(push.sampleIndex, frame.spp, nextRandom2());
-  GpuWaveRay r;
-  r.origin = frame.camOrigin;
-  r.pixel = local;
-  r.dir = cameraRay(vec2(pixel) + offset);
-  r.packed = kStatPrimary << 8u;
-  r.weight = vec3(1.0);
-  r.path = 1u;
-  r.media = uvec4(0u);
-  queue[i] = r;
+  queue[i] = waveRayOf(cameraTask(cameraRay(vec2(pixel) + offset)), local, 1u);
 
   if ((frame.flags & kFrameFlagWriteAov) != 0u && push.sampleIndex == 0u) {
     bindScene();
@@ -200,30 +216,6 @@ void emit(GpuWaveRay child) {
   }
 }
 
-RayTask taskOf(GpuWaveRay r) {
-  RayTask t;
-  t.origin = r.origin;
-  t.depth = r.packed & 0xffu;
-  t.dir = r.dir;
-  t.mediaCount = (r.packed >> 16u) & 0xffu;
-  t.weight = r.weight;
-  t.kind = (r.packed >> 8u) & 0xffu;
-  t.media = r.media;
-  return t;
-}
-
-GpuWaveRay waveRayOf(RayTask t, uint pixel, uint path) {
-  GpuWaveRay r;
-  r.origin = t.origin;
-  r.pixel = pixel;
-  r.dir = t.dir;
-  r.packed = t.depth | (t.kind << 8u) | (t.mediaCount << 16u);
-  r.weight = t.weight;
-  r.path = path;
-  r.media = t.media;
-  return r;
-}
-
 void shadeMain() {
   for (uint k = 0u; k < kStatCount; ++k) gRays[k] = 0u;
   uint i = gl_GlobalInvocationID.x;
@@ -251,7 +243,9 @@ void shadeMain() {
       GpuMaterial m = loadMaterial(gMaterials, s.material);
       vec3 kd = surfaceKd(m, s);
       uint steps = 0u;
-      result = weight * localShading(s, m, kd, r.dir, steps);
+      bool invisible = hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric &&
+                       invisibleInterface(interfaceAt(task, s, m));
+      result = invisible ? vec3(0.0) : weight * localShading(s, m, kd, r.dir, steps);
       if (task.depth < frame.maxDepth) {
         RayTask refl, refr;
         bool haveRefl, haveRefr;

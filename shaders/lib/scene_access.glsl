@@ -13,6 +13,7 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Li
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer ShadingBuffer { GpuTriShading tris[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TextureBuffer { GpuTexture textures[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer TexelBuffer { uint texels[]; };
+layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer ObjectBuffer { uint objects[]; };
 
 #ifdef WHITTED_SCENE_TEXEL_BINDING
 #include "lib/scene_texels.glsl"
@@ -93,6 +94,14 @@ uint loadTexel(TexelBuffer texels, uint i) {
   if (kSceneTexel) return texelFetch(texSceneTexels, int(i)).x;
 #endif
   return texels.texels[i];
+}
+
+// The object primitive i belongs to (gpu_types.h, kSceneObjects).
+uint loadObject(ObjectBuffer objects, uint i) {
+#ifdef WHITTED_SCENE_TEXEL_BINDING
+  if (kSceneTexel) return texelFetch(texSceneObjects, int(i)).x;
+#endif
+  return objects.objects[i];
 }
 
 // sRGB decoding of an 8-bit channel value in [0,1] (IEC 61966-2-1).

@@ -12,6 +12,7 @@ layout(binding = WHITTED_SCENE_TEXEL_BINDING + 3) uniform usamplerBuffer texScen
 layout(binding = WHITTED_SCENE_TEXEL_BINDING + 4) uniform usamplerBuffer texSceneLights;
 layout(binding = WHITTED_SCENE_TEXEL_BINDING + 5) uniform usamplerBuffer texSceneTextures;
 layout(binding = WHITTED_SCENE_TEXEL_BINDING + 6) uniform usamplerBuffer texSceneTexels;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 7) uniform usamplerBuffer texSceneObjects;
 #ifndef WHITTED_SCENE_TEXEL_CONSTANT_ID
 #define WHITTED_SCENE_TEXEL_CONSTANT_ID 3
 #endif

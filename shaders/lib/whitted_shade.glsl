@@ -23,6 +23,7 @@ LightBuffer gLights;
 ShadingBuffer gShading;
 TextureBuffer gTextures;
 TexelBuffer gTexels;
+ObjectBuffer gObjects;
 
 void bindScene() {
   gNodes = NodeBuffer(frame.nodes);
@@ -32,6 +33,7 @@ void bindScene() {
   gShading = ShadingBuffer(frame.shading);
   gTextures = TextureBuffer(frame.textures);
   gTexels = TexelBuffer(frame.texels);
+  gObjects = ObjectBuffer(frame.objects);
 }
 
 vec3 cameraRay(vec2 pixelPos) {
@@ -49,10 +51,12 @@ struct SurfaceHit {
   bool front;     // the ray arrived on the side the geometric normal points to
   vec2 uv;
   uint material;
+  uint prim;      // the primitive hit (leaf order)
 };
 
 SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
   SurfaceHit s;
+  s.prim = hit.prim;
   GpuPrim p = loadPrim(gPrims, hit.prim);
   s.material = p.kindMaterial & 0xffffffu;
   s.uv = vec2(0.0);
@@ -62,6 +66,11 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
     s.position = sphereHitPoint(o, d, hit.t, p.p0, p.p1.x);
     ng = (s.position - p.p0) / p.p1.x;
     ns = ng;
+    if (hasFeature(kFeatureTextures)) {
+      // Longitude and latitude: u around +y from +x, v from the south pole (0) to the north (1).
+      float kPi = 3.14159265358979;
+      s.uv = vec2(atan(-ng.z, ng.x) / (2.0 * kPi) + 0.5, acos(clamp(-ng.y, -1.0, 1.0)) / kPi);
+    }
   } else {
     // Barycentric interpolation is more accurate than o + t d far from the ray origin.
     float w = 1.0 - hit.u - hit.v;
@@ -205,7 +214,7 @@ struct RayTask {
   uint mediaCount;  // dielectrics the ray is inside, innermost last
   vec3 weight;
   uint kind;        // kStat* of the ray
-  uvec4 media;      // their material indices
+  uvec4 media;      // a primitive of each (leaf order): its object and material stand for it
 };
 
 RayTask cameraTask(vec3 dir) {
@@ -213,25 +222,57 @@ RayTask cameraTask(vec3 dir) {
   t.origin = frame.camOrigin;
   t.depth = 0u;
   t.dir = dir;
-  t.mediaCount = 0u;
+  // A camera inside glass starts with it entered (the host finds which, Renderer::frameFor).
+  t.mediaCount = hasFeature(kFeatureDielectric) ? min(frame.cameraMediaCount, kMaxMedia) : 0u;
   t.weight = vec3(1.0);
   t.kind = kStatPrimary;
-  t.media = uvec4(0u);
+  t.media = frame.cameraMedia;
   return t;
 }
+
+// The material of the medium a media entry (a primitive of the object) stands for.
+uint mediumMaterial(uint prim) { return loadPrim(gPrims, prim).kindMaterial & 0xffffffu; }
 
 // Index of refraction of the medium the ray is in, ignoring its innermost `below` entries.
 float mediumIor(RayTask t, uint below) {
   if (t.mediaCount <= below) return 1.0;
-  return loadMaterial(gMaterials, t.media[t.mediaCount - 1u - below]).ior;
+  return loadMaterial(gMaterials, mediumMaterial(t.media[t.mediaCount - 1u - below])).ior;
 }
+
+// The interface a ray meets at a dielectric hit (docs/MODEL.md, "Media"): entering the hit's
+// object from the innermost medium, or leaving it into the medium around it. Objects, not
+// materials: a ball inside a block of the same glass is entered and left like any other.
+struct Interface {
+  bool entering;
+  float ni;  // index on the ray's side
+  float nt;  // index on the far side
+};
+
+Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
+  uint object = loadObject(gObjects, s.prim);
+  bool inside = false;
+  for (uint i = 0u; i < t.mediaCount; ++i) inside = inside || loadObject(gObjects, t.media[i]) == object;
+  Interface f;
+  f.entering = !inside;  // not s.front: a closed mesh may be wound inward (two-sided triangles)
+  // Leaving: the medium around is the innermost entry of another object.
+  float around = 1.0;
+  for (uint i = 0u; i < t.mediaCount; ++i)
+    if (loadObject(gObjects, t.media[i]) != object) around = loadMaterial(gMaterials, mediumMaterial(t.media[i])).ior;
+  f.ni = f.entering ? mediumIor(t, 0u) : m.ior;
+  f.nt = f.entering ? m.ior : around;
+  return f;
+}
+
+// Equal indices on both sides: no interface at all (no reflection, no bend, no highlight).
+bool invisibleInterface(Interface f) { return f.ni == f.nt; }
 
 // The ray's weight at the end of its segment: Beer's law over the segment in the medium the
 // ray is actually inside (docs/MODEL.md, "Media").
 vec3 segmentWeight(RayTask t, bool found, float tHit) {
   vec3 w = t.weight;
   if (hasFeature(kFeatureDielectric) && t.mediaCount > 0u)
-    w *= beerAttenuation(loadMaterial(gMaterials, t.media[t.mediaCount - 1u]).absorption, found ? tHit : infinity());
+    w *= beerAttenuation(loadMaterial(gMaterials, mediumMaterial(t.media[t.mediaCount - 1u])).absorption,
+                         found ? tHit : infinity());
   return w;
 }
 
@@ -251,14 +292,15 @@ void childRays(RayTask task, SurfaceHit s, GpuMaterial m, vec3 weight, out RayTa
     refl.weight = weight * reflectionWeight(m.cls, m, s.ns, -task.dir);
     haveRefl = maxComponent(refl.weight) >= frame.minWeight && maxComponent(refl.weight) > 0.0;
   } else if (hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric) {
-    // Entering: from the current medium into this one. Leaving: from this medium into the one
-    // around it (docs/MODEL.md, "Media": the ray knows which dielectrics it is inside).
-    bool inside = false;
-    for (uint i = 0u; i < task.mediaCount; ++i) inside = inside || task.media[i] == s.material;
-    bool entering = !inside;  // not s.front: a closed mesh may be wound inward (two-sided triangles)
-    float ni = entering ? mediumIor(task, 0u) : m.ior;
-    float nt = entering ? m.ior : mediumIor(task, 1u);
-    Fresnel f = fresnelDielectric(task.dir, s.ns, ni, nt);
+    Interface face = interfaceAt(task, s, m);
+    bool entering = face.entering;
+    Fresnel f = fresnelDielectric(task.dir, s.ns, face.ni, face.nt);
+    if (invisibleInterface(face)) {
+      f.ks = 0.0;
+      f.kt = 1.0;
+      f.tir = false;
+      f.t = task.dir;
+    }
     refl.weight = weight * f.ks;
     haveRefl = maxComponent(refl.weight) >= frame.minWeight && maxComponent(refl.weight) > 0.0;
     refr.weight = weight * f.kt;
@@ -268,12 +310,13 @@ void childRays(RayTask task, SurfaceHit s, GpuMaterial m, vec3 weight, out RayTa
     refr.origin = offsetRayOrigin(s.position, s.ng, refr.dir, frame.sceneScale);
     refr.kind = kStatRefraction;
     if (entering) {
-      if (refr.mediaCount < kMaxMedia) refr.media[refr.mediaCount++] = s.material;
+      if (refr.mediaCount < kMaxMedia) refr.media[refr.mediaCount++] = s.prim;
     } else {
-      // Remove this medium (normally the innermost) from the ray's list.
+      // Remove this object (normally the innermost) from the ray's list.
+      uint object = loadObject(gObjects, s.prim);
       uint j = 0u;
       for (uint i = 0u; i < task.mediaCount; ++i)
-        if (task.media[i] != s.material) refr.media[j++] = task.media[i];
+        if (loadObject(gObjects, task.media[i]) != object) refr.media[j++] = task.media[i];
       refr.mediaCount = j;
     }
   }

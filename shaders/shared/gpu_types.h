@@ -38,12 +38,12 @@ GPU_CONST uint kSceneMaterials = 3;  // GpuMaterial, 4 texels each
 GPU_CONST uint kSceneLights = 4;     // GpuLight, 2 texels each
 GPU_CONST uint kSceneTextures = 5;   // GpuTexture, 1 texel each
 GPU_CONST uint kSceneTexels = 6;     // packed RGBA8, 1 R32UI texel each
-GPU_CONST uint kSceneArrayCount = 7;
+GPU_CONST uint kSceneObjects = 7;    // the object of each primitive (leaf order), 1 R32UI texel
+GPU_CONST uint kSceneArrayCount = 8;
 // The megakernel's continuations (render.comp): two banks of kContRecordVec4-vec4 records of
 // samples suspended before their work reached the loop budget, and the indirect arguments of
 // the dispatch that resumes them (shaders/resume_args.comp).
-GPU_CONST uint kBindingContinuations = 12;  // storage vec4[2 * capacity * kContRecordVec4]
-GPU_CONST uint kBindingResumeArgs = 13;     // storage uint[4]: VkDispatchIndirectCommand
+GPU_CONST uint kBindingContinuations = 13;  // storage vec4[2 * capacity * kContRecordVec4]
 GPU_CONST uint kContHeaderVec4 = 11;
 GPU_CONST uint kContRecordVec4 = 11 + 4 * 16;  // header + kMaxRayDepth stacked RayTasks
 
@@ -211,6 +211,10 @@ struct GpuFrame {
   uvec2 texels;
   uint loopBudget;    // loop iterations a megakernel invocation runs before it suspends
   uint contCapacity;  // continuation records per bank
+  uvec2 objects;      // address of the per-primitive object array
+  uint cameraMediaCount;  // dielectric objects the camera is inside (at most kMaxMedia)
+  uint pad3;
+  uvec4 cameraMedia;  // a primitive of each, outermost first (docs/MODEL.md, "Media")
 };
 // Push constants of the render kernel: the tile and the samples this dispatch adds.
 // In pixel-list mode (kFrameFlagPixelList, the viewer's frameless rendering) invocation i of a
@@ -279,7 +283,7 @@ struct GpuWaveRay {
   uint packed;
   vec3 weight;
   uint path;
-  uvec4 media;  // material indices of the dielectrics the ray is inside, innermost last
+  uvec4 media;  // a primitive of each dielectric object the ray is inside, innermost last
 };
 
 // A closest hit of queue entry i; prim 0xffffffff is a miss.

@@ -52,6 +52,9 @@ struct Bvh {
   std::vector<gpu::GpuBvhNode> nodes;
   std::vector<gpu::GpuPrim> prims;          // leaf order
   std::vector<gpu::GpuTriShading> shading;  // indexed by GpuPrim::id of triangles
+  // The object of each primitive (leaf order), filled by buildSceneBvh: mesh m is object m,
+  // sphere k is object (meshes + k). Media are tracked by object (docs/MODEL.md, "Media").
+  std::vector<uint32_t> objects;
   BvhStats stats;
 };
 
@@ -63,8 +66,9 @@ struct Bvh {
 // zero-area ones (the cross product of the edges, in double, is zero) are dropped and counted
 // in *dropped: the watertight test cannot be relied on to miss them (collinear vertices stop
 // being collinear once the ray shear rounds them), and they would only cost time.
+// *objects (optional) receives the object of each primitive, in the returned order.
 std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::GpuTriShading>* shading,
-                                         uint32_t* dropped = nullptr);
+                                         uint32_t* dropped = nullptr, std::vector<uint32_t>* objects = nullptr);
 
 // Builds the tree over `prims` (any order; `original` is kept). Binned SAH over the centroid
 // bounds, median split by index when all centroids coincide or no SAH split beats a leaf of an

@@ -15,11 +15,12 @@ uint32_t kindMaterial(uint32_t kind, uint32_t material) { return kind << 24 | (m
 }  // namespace
 
 std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::GpuTriShading>* shading,
-                                         uint32_t* dropped) {
+                                         uint32_t* dropped, std::vector<uint32_t>* objects) {
   std::vector<gpu::GpuPrim> prims;
   prims.reserve(scene.triangleCount() + scene.spheres.size());
   uint32_t droppedCount = 0;
-  for (const Mesh& m : scene.meshes) {
+  for (size_t mi = 0; mi < scene.meshes.size(); ++mi) {
+    const Mesh& m = scene.meshes[mi];
     bool hasN = !m.normals.empty() && m.normals.size() == m.positions.size();
     bool hasUv = !m.uvs.empty() && m.uvs.size() == m.positions.size();
     for (const glm::uvec3& tri : m.indices) {
@@ -54,6 +55,7 @@ std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::Gp
         p.id = static_cast<uint32_t>(shading->size());
         shading->push_back(s);
       }
+      if (objects) objects->push_back(static_cast<uint32_t>(mi));
       prims.push_back(p);
     }
   }
@@ -66,6 +68,7 @@ std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::Gp
     p.kindMaterial = kindMaterial(gpu::kPrimSphere, s.material);
     p.id = static_cast<uint32_t>(i);
     p.original = static_cast<uint32_t>(prims.size());
+    if (objects) objects->push_back(static_cast<uint32_t>(scene.meshes.size() + i));
     prims.push_back(p);
   }
   if (dropped) *dropped = droppedCount;
@@ -76,9 +79,12 @@ Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options) {
   auto start = std::chrono::steady_clock::now();
   std::vector<gpu::GpuTriShading> shading;
   uint32_t dropped = 0;
-  auto prims = primsFromScene(scene, &shading, &dropped);
+  std::vector<uint32_t> objectOf;  // by original index
+  auto prims = primsFromScene(scene, &shading, &dropped, &objectOf);
   Bvh bvh = buildBvh(std::move(prims), options);
   bvh.shading = std::move(shading);
+  bvh.objects.resize(bvh.prims.size());
+  for (size_t i = 0; i < bvh.prims.size(); ++i) bvh.objects[i] = objectOf[bvh.prims[i].original];
   bvh.stats.droppedTriangles = dropped;
   bvh.stats.buildMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -21,5 +21,6 @@ static_assert(offsetof(GpuFrame, camU) == 16 && offsetof(GpuFrame, camW) == 48);
 static_assert(offsetof(GpuFrame, ambientUp) == 64 && offsetof(GpuFrame, background) == 112);
 static_assert(offsetof(GpuFrame, ambientSamples) == 128 && offsetof(GpuFrame, flags) == 156);
 static_assert(offsetof(GpuFrame, nodes) == 160 && offsetof(GpuFrame, texels) == 208);
-static_assert(sizeof(GpuFrame) == 224);
+static_assert(offsetof(GpuFrame, objects) == 224 && offsetof(GpuFrame, cameraMedia) == 240);
+static_assert(sizeof(GpuFrame) == 256);
 }  // namespace gpu

@@ -1,5 +1,7 @@
 #include "render/gpu_scene.h"
 
+#include "ref/geometry.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -75,7 +77,7 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
 }
 
 size_t CompiledScene::deviceBytes() const {
-  return bvh.nodes.size() * sizeof(gpu::GpuBvhNode) + bvh.prims.size() * sizeof(gpu::GpuPrim) +
+  return bvh.nodes.size() * sizeof(gpu::GpuBvhNode) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
          bvh.shading.size() * sizeof(gpu::GpuTriShading) + materials.size() * sizeof(gpu::GpuMaterial) +
          lights.size() * sizeof(gpu::GpuLight) + textures.size() * sizeof(gpu::GpuTexture) +
          texels.size() * 4;
@@ -154,10 +156,61 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
     c.texels.resize(base + n);
     std::memcpy(&c.texels[base], t.rgba.data(), n * 4);
   }
+  // Dielectric objects and their primitives.
+  for (size_t i = 0; i < c.bvh.prims.size(); ++i) {
+    const gpu::GpuPrim& p = c.bvh.prims[i];
+    uint32_t mat = p.kindMaterial & 0xffffffu;
+    if (mat >= scene.materials.size() || scene.materials[mat].cls != MaterialClass::Dielectric) continue;
+    uint32_t object = c.bvh.objects[i];
+    auto it = std::find_if(c.media.begin(), c.media.end(),
+                           [&](const CompiledScene::Medium& m) { return m.object == object; });
+    if (it == c.media.end()) {
+      c.media.push_back({object, (p.kindMaterial >> 24) == gpu::kPrimSphere, p.p0, p.p1.x, {}});
+      it = c.media.end() - 1;
+    }
+    it->prims.push_back(static_cast<uint32_t>(i));
+  }
+  for (CompiledScene::Medium& m : c.media) {
+    if (m.sphere) continue;
+    glm::vec3 lo(INFINITY), hi(-INFINITY);
+    for (uint32_t i : m.prims)
+      for (glm::vec3 v : {c.bvh.prims[i].p0, c.bvh.prims[i].p1, c.bvh.prims[i].p2})
+        lo = glm::min(lo, v), hi = glm::max(hi, v);
+    m.center = 0.5f * (lo + hi);
+    m.radius = 0.5f * glm::length(hi - lo);
+  }
   c.ambient = scene.ambient;
   c.background = scene.background;
   c.buildMs = msSince(t0);
   return c;
+}
+
+std::vector<uint32_t> mediaAt(const CompiledScene& c, glm::vec3 point) {
+  std::vector<const CompiledScene::Medium*> inside;
+  // A direction unlikely to run along any modelled edge or face.
+  const glm::vec3 dir = glm::normalize(glm::vec3(0.5773503f, 0.6172134f, 0.5345225f));
+  for (const CompiledScene::Medium& m : c.media) {
+    if (glm::length(point - m.center) > m.radius * (m.sphere ? 1.0f : 1.0001f)) continue;
+    if (m.sphere) {
+      inside.push_back(&m);
+      continue;
+    }
+    ref::RayInfo ray = ref::makeRay(point, dir);
+    uint32_t crossings = 0;
+    for (uint32_t i : m.prims) {
+      const gpu::GpuPrim& p = c.bvh.prims[i];
+      float t;
+      glm::vec2 uv;
+      if (ref::intersectTriangle(ray, p.p0, p.p1, p.p2, 0.0f, 3.0e38f, t, uv)) ++crossings;
+    }
+    if (crossings % 2 == 1) inside.push_back(&m);
+  }
+  // Outermost first: the larger object contains the smaller.
+  std::sort(inside.begin(), inside.end(), [](auto* a, auto* b) { return a->radius > b->radius; });
+  std::vector<uint32_t> out;
+  for (const auto* m : inside)
+    if (out.size() < gpu::kMaxMedia) out.push_back(m->prims.front());
+  return out;
 }
 
 Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
@@ -187,6 +240,7 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
       {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
       {&g.textures, c.textures.data(), c.textures.size() * sizeof(gpu::GpuTexture), kRecord},
       {&g.texels, c.texels.data(), c.texels.size() * 4, kWord},
+      {&g.objects, c.bvh.objects.data(), c.bvh.objects.size() * 4, kWord},
   };
   // WHITTED_SCENE_ACCESS=address forces the address path (for measurements and its tests).
   const char* access = std::getenv("WHITTED_SCENE_ACCESS");

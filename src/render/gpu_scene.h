@@ -36,11 +36,25 @@ struct CompiledScene {
   // World-space position of the device's coordinate origin: geometry and lights on the device
   // are relative to it (non-zero only for scenes far from the origin for their size).
   glm::dvec3 origin{0.0};
+  // The dielectric objects, for the media a ray starts in (cameraMedia).
+  struct Medium {
+    uint32_t object = 0;
+    bool sphere = false;
+    glm::vec3 center{0.0f};  // sphere centre (device coordinates)
+    float radius = 0.0f;     // sphere radius; for a mesh half its bounds diagonal
+    std::vector<uint32_t> prims;  // its primitives (leaf order)
+  };
+  std::vector<Medium> media;
   double buildMs = 0;
   size_t deviceBytes() const;
 };
 
 Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& settings);
+
+// The dielectric objects a point (device coordinates) is inside, outermost first, as a
+// primitive of each (at most gpu::kMaxMedia): spheres by distance, meshes by the parity of
+// their crossings along a ray (closed meshes; docs/MODEL.md, "Media").
+std::vector<uint32_t> mediaAt(const CompiledScene& compiled, glm::vec3 point);
 
 // The scene arrays on the device. Each has a texel view (uniform texel buffer, bindings
 // kBindingSceneNodes.. of gpu_types.h) and a device address. Kernels read the views: on
@@ -49,7 +63,7 @@ Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& set
 // maxTexelBufferElements or the formats lack texel-buffer support; kernels are then
 // specialised to read every array through its address.
 struct GpuScene {
-  vk::Buffer nodes, prims, shading, materials, lights, textures, texels;
+  vk::Buffer nodes, prims, shading, materials, lights, textures, texels, objects;
   bool texelAccess = true;
   double uploadMs = 0;
 };

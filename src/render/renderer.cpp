@@ -97,6 +97,11 @@ gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int
   f.lights = split(scene_.lights.address);
   f.textures = split(scene_.textures.address);
   f.texels = split(scene_.texels.address);
+  f.objects = split(scene_.objects.address);
+  // A camera inside glass starts with it entered (docs/MODEL.md, "Media").
+  std::vector<uint32_t> media = mediaAt(compiled_, f.camOrigin);
+  f.cameraMediaCount = static_cast<uint32_t>(media.size());
+  for (size_t i = 0; i < media.size(); ++i) f.cameraMedia[static_cast<int>(i)] = media[i];
   f.loopBudget = static_cast<uint32_t>(std::max(64, s.loopBudget));
   return f;
 }
@@ -155,7 +160,7 @@ VkDescriptorSet Renderer::setFor(RenderTarget& t, const vk::ComputePipeline* p, 
   VkDescriptorSet set = const_cast<vk::ComputePipeline*>(p)->makeSet(
       ctx_, {&t.frames[slot], &t.accum, &t.aov, &t.stats, &t.pixelList, &scene_.nodes, &scene_.prims,
              &scene_.shading, &scene_.materials, &scene_.lights, &scene_.textures, &scene_.texels,
-             &t.continuations});
+             &scene_.objects, &t.continuations});
   t.sets.push_back({p, slot, set});
   return set;
 }

@@ -108,7 +108,8 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
   for (uint32_t stage = 0; stage < kStages; ++stage)
     sets[stage] = kernels.pipelines[stage]->makeSet(
         ctx, {&target->frames[0], &target->accum, &target->aov, &*passStats, &*control, &*queue, &*hits,
-              &*radiance, &sc.nodes, &sc.prims, &sc.shading, &sc.materials, &sc.lights, &sc.textures, &sc.texels});
+              &*radiance, &sc.nodes, &sc.prims, &sc.shading, &sc.materials, &sc.lights, &sc.textures, &sc.texels,
+              &sc.objects});
   struct FreeSets {  // the sets go back to their pools on every return
     vk::Context& ctx;
     WavefrontKernels& k;

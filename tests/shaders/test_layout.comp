@@ -23,12 +23,13 @@ void put(uint u) { outputs[o++] = u; }
 void put(int i) { outputs[o++] = uint(i); }
 void put(vec3 v) { put(v.x); put(v.y); put(v.z); }
 void put(uvec2 v) { put(v.x); put(v.y); }
+void put(uvec4 v) { put(v.x); put(v.y); put(v.z); put(v.w); }
 void put(vec4 v) { put(v.xyz); put(v.w); }
 
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= harness.count) return;
-  o = i * 128u;
+  o = i * 136u;
   LayoutIn v = inputs[i];
   put(v.node.aMin); put(v.node.aIndex); put(v.node.aMax); put(v.node.aCount);
   put(v.node.bMin); put(v.node.bIndex); put(v.node.bMax); put(v.node.bCount);
@@ -40,7 +41,7 @@ void main() {
   put(v.light.position); put(v.light.radius); put(v.light.color); put(v.light.pad);
   put(v.texture.offset); put(v.texture.width); put(v.texture.height); put(v.texture.repeat);
   put(v.shading.n0u0); put(v.shading.n1v0); put(v.shading.n2u1); put(v.shading.v1u2v2);
-  // The 56 words of GpuFrame (read through a buffer reference, as std430 equals std140 here).
+  // The 64 words of GpuFrame (read through a buffer reference, as std430 equals std140 here).
   GpuFrame f = FrameRef(harness.extra[0]).frame;
   put(f.camOrigin); put(f.width); put(f.camU); put(f.height); put(f.camV); put(f.spp);
   put(f.camW); put(f.frameSeed); put(f.ambientUp); put(f.maxDepth); put(f.ambientSky);
@@ -48,5 +49,6 @@ void main() {
   put(f.lightSamples); put(f.ambientSamples); put(f.sampleBase); put(f.tileX); put(f.tileY);
   put(f.tileWidth); put(f.tileHeight); put(f.sceneScale); put(f.flags);
   put(f.nodes); put(f.prims); put(f.shading); put(f.materials); put(f.lights); put(f.textures);
-  put(f.texels); put(f.loopBudget); put(f.contCapacity);
+  put(f.texels); put(f.loopBudget); put(f.contCapacity); put(f.objects);
+  put(f.cameraMediaCount); put(f.pad3); put(f.cameraMedia);
 }
