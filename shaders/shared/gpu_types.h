@@ -22,10 +22,10 @@ using uint = uint32_t;
 
 // ---- Bindings of the render kernels (set 0). Scene arrays are reached through buffer device
 // addresses held in GpuFrame, so no array is limited by maxStorageBufferRange.
-GPU_CONST uint kBindingFrame = 0;   // uniform GpuFrame
-GPU_CONST uint kBindingAccum = 1;   // storage vec4[] HDR accumulation, width*height
-GPU_CONST uint kBindingAov = 2;     // storage vec4[] AOVs: xyz normal, w depth, width*height
-GPU_CONST uint kBindingStats = 3;   // storage uint[] ray counters (kStat*)
+GPU_CONST uint kBindingFrame = 0;      // uniform GpuFrame
+GPU_CONST uint kBindingAccum = 1;      // storage vec4[] HDR accumulation, width*height
+GPU_CONST uint kBindingAov = 2;        // storage vec4[] AOVs: xyz normal, w depth, width*height
+GPU_CONST uint kBindingStats = 3;      // storage uint[] ray counters (kStat*)
 GPU_CONST uint kBindingPixelList = 4;  // storage uint[] pixels of frameless updates (x | y << 16)
 // The scene arrays as uniform texel buffers (16-byte records as RGBA32UI, texels as R32UI),
 // seven consecutive bindings from kBindingScene in the order below; each is also reached by
@@ -46,7 +46,6 @@ GPU_CONST uint kSceneArrayCount = 8;
 GPU_CONST uint kBindingContinuations = 13;  // storage vec4[2 * capacity * kContRecordVec4]
 GPU_CONST uint kContHeaderVec4 = 11;
 GPU_CONST uint kContRecordVec4 = 11 + 4 * 16;  // header + kMaxRayDepth stacked RayTasks
-
 
 // ---- Bindings of shader unit tests (tests/shaders/*.comp).
 GPU_CONST uint kBindingTestIn = 0;
@@ -134,10 +133,10 @@ struct GpuPrim {
 
 // Per-vertex shading attributes of a triangle: normals n0..n2 and texture coordinates.
 struct GpuTriShading {
-  vec4 n0u0;   // xyz normal at p0, w u at p0
-  vec4 n1v0;   // xyz normal at p1, w v at p0
-  vec4 n2u1;   // xyz normal at p2, w u at p1
-  vec4 v1u2v2; // x v at p1, y u at p2, z v at p2, w unused
+  vec4 n0u0;    // xyz normal at p0, w u at p0
+  vec4 n1v0;    // xyz normal at p1, w v at p0
+  vec4 n2u1;    // xyz normal at p2, w u at p1
+  vec4 v1u2v2;  // x v at p1, y u at p2, z v at p2, w unused
 };
 
 // A material (MODEL.md, "Material classes"), 64 bytes.
@@ -149,8 +148,8 @@ struct GpuMaterial {
   vec3 absorption;  // Beer's law kappa per unit distance
   float ior;
   float r0;
-  int textureIndex; // index into the GpuTexture table, -1 = none
-  uint flags;       // kMaterialFlag*
+  int textureIndex;  // index into the GpuTexture table, -1 = none
+  uint flags;        // kMaterialFlag*
   float pad;
 };
 GPU_CONST uint kMaterialFlagMetalSchlick = 1u;
@@ -194,24 +193,24 @@ struct GpuFrame {
   uint lightSamples;
 
   uint ambientSamples;
-  uint sampleBase;    // index of the first sample of this pass (progressive accumulation)
-  uint tileX;         // tile origin in pixels
+  uint sampleBase;  // index of the first sample of this pass (progressive accumulation)
+  uint tileX;       // tile origin in pixels
   uint tileY;
   uint tileWidth;
   uint tileHeight;
-  float sceneScale;   // bounding-box diagonal, for the ray offset policy
-  uint flags;         // kFrameFlag*
+  float sceneScale;  // bounding-box diagonal, for the ray offset policy
+  uint flags;        // kFrameFlag*
 
-  uvec2 nodes;        // buffer device addresses (low, high)
+  uvec2 nodes;  // buffer device addresses (low, high)
   uvec2 prims;
   uvec2 shading;
   uvec2 materials;
   uvec2 lights;
   uvec2 textures;
   uvec2 texels;
-  uint loopBudget;    // loop iterations a megakernel invocation runs before it suspends
-  uint contCapacity;  // continuation records per bank
-  uvec2 objects;      // address of the per-primitive object array
+  uint loopBudget;        // loop iterations a megakernel invocation runs before it suspends
+  uint contCapacity;      // continuation records per bank
+  uvec2 objects;          // address of the per-primitive object array
   uint cameraMediaCount;  // dielectric objects the camera is inside (at most kMaxMedia)
   uint pad3;
   uvec4 cameraMedia;  // a primitive of each, outermost first (docs/MODEL.md, "Media")
@@ -223,13 +222,13 @@ struct GpuFrame {
 // A dispatch adds one sample per pixel, or (resume > 0) continues the samples suspended in
 // continuation bank resume - 1, suspending again into the other bank.
 struct GpuRenderPush {
-  uint tileX;        // tile origin in pixels
+  uint tileX;  // tile origin in pixels
   uint tileY;
-  uint sampleBase;   // the sample index this dispatch adds
-  uint resume;       // 0: new samples; 1 + b: resume the records of bank b
-  uint listOffset;   // pixel-list mode: first entry of the list
-  uint listCount;    // pixel-list mode: entries this dispatch renders
-  float blend;       // pixel-list mode: 0 accumulate, else new = mix(old, sample, blend)
+  uint sampleBase;  // the sample index this dispatch adds
+  uint resume;      // 0: new samples; 1 + b: resume the records of bank b
+  uint listOffset;  // pixel-list mode: first entry of the list
+  uint listCount;   // pixel-list mode: entries this dispatch renders
+  float blend;      // pixel-list mode: 0 accumulate, else new = mix(old, sample, blend)
   uint pad;
 };
 
@@ -247,8 +246,8 @@ struct GpuPresentPush {
   uint srcHeight;
   uint dstWidth;
   uint dstHeight;
-  float exposure;   // multiplies the linear average before the clamp
-  uint flags;       // kPresentFlag*
+  float exposure;  // multiplies the linear average before the clamp
+  uint flags;      // kPresentFlag*
   uint pad0;
   uint pad1;
 };
@@ -295,16 +294,16 @@ struct GpuWaveHit {
 };
 
 struct GpuWavePush {
-  uint tileX;       // tile origin in pixels
+  uint tileX;  // tile origin in pixels
   uint tileY;
-  uint tileWidth;   // pixels of this tile along x (clipped to the image)
-  uint passBegin;   // first tile-local pixel index of the pass
-  uint passCount;   // pixels of the pass
-  uint sampleIndex; // the one sample the pass traces per pixel
-  uint parity;      // queue half the level reads (trace, shade) or just filled (advance)
-  uint statSlot;    // the pass's counters: binding 3 words [statSlot * kStatCount, + kStatCount)
-  uint capacity;    // entries per queue half
-  uint commit;      // resolve even if rays were dropped (else a pass with drops is not resolved)
+  uint tileWidth;    // pixels of this tile along x (clipped to the image)
+  uint passBegin;    // first tile-local pixel index of the pass
+  uint passCount;    // pixels of the pass
+  uint sampleIndex;  // the one sample the pass traces per pixel
+  uint parity;       // queue half the level reads (trace, shade) or just filled (advance)
+  uint statSlot;     // the pass's counters: binding 3 words [statSlot * kStatCount, + kStatCount)
+  uint capacity;     // entries per queue half
+  uint commit;       // resolve even if rays were dropped (else a pass with drops is not resolved)
   uint pad0;
   uint pad1;
 };

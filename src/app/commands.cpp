@@ -241,10 +241,11 @@ int cmdRender(const std::vector<std::string>& args) {
     return validationVerdict(**ctx, cancelRequested() ? 130 : 1);
   }
   if (out->rays.truncated > 0) {
-    std::fprintf(stderr,
-                 "whitted: %s: the driver cut %llu invocations short (its loop limit): the image is incomplete; "
-                 "rerun with a smaller --loop-budget\n",
-                 o.scene.c_str(), static_cast<unsigned long long>(out->rays.truncated));
+    std::fprintf(
+        stderr,
+        "whitted: %s: the driver cut %llu invocations short (its loop limit): the image is incomplete; "
+        "rerun with a smaller --loop-budget\n",
+        o.scene.c_str(), static_cast<unsigned long long>(out->rays.truncated));
     return validationVerdict(**ctx, 1);
   }
   glm::ivec2 bad = findNonFinite(out->color);
@@ -283,8 +284,10 @@ int cmdRender(const std::vector<std::string>& args) {
     j["render_ms"] = out->gpuMs;
     j["render_wall_ms"] = out->wallMs;
     // Rays actually traced (a shadow or sky ray that needs no traversal is not counted).
-    j["rays"] = {{"primary", out->rays.primary},       {"shadow", out->rays.shadow},
-                 {"reflection", out->rays.reflection}, {"refraction", out->rays.refraction},
+    j["rays"] = {{"primary", out->rays.primary},
+                 {"shadow", out->rays.shadow},
+                 {"reflection", out->rays.reflection},
+                 {"refraction", out->rays.refraction},
                  {"other", out->rays.other}};
     j["mrays_per_s"] = double(out->rays.total()) / (ms * 1e3);
     j["resume_submissions"] = out->resumeSubmissions;

@@ -68,7 +68,8 @@ struct Bvh {
 // being collinear once the ray shear rounds them), and they would only cost time.
 // *objects (optional) receives the object of each primitive, in the returned order.
 std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::GpuTriShading>* shading,
-                                         uint32_t* dropped = nullptr, std::vector<uint32_t>* objects = nullptr);
+                                         uint32_t* dropped = nullptr,
+                                         std::vector<uint32_t>* objects = nullptr);
 
 // Builds the tree over `prims` (any order; `original` is kept). Binned SAH over the centroid
 // bounds, median split by index when all centroids coincide or no SAH split beats a leaf of an

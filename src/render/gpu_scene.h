@@ -40,8 +40,8 @@ struct CompiledScene {
   struct Medium {
     uint32_t object = 0;
     bool sphere = false;
-    glm::vec3 center{0.0f};  // sphere centre (device coordinates)
-    float radius = 0.0f;     // sphere radius; for a mesh half its bounds diagonal
+    glm::vec3 center{0.0f};       // sphere centre (device coordinates)
+    float radius = 0.0f;          // sphere radius; for a mesh half its bounds diagonal
     std::vector<uint32_t> prims;  // its primitives (leaf order)
   };
   std::vector<Medium> media;

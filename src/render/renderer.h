@@ -31,8 +31,8 @@ struct RenderOutput {
   Image depth;   // 1 channel: distance to the first hit along the pixel-centre ray, +inf on a miss
   Image normal;  // 3 channels: world-space shading normal at the first hit, 0 on a miss
   RayCounts rays;
-  double gpuMs = -1;  // GPU timestamps around all dispatches, -1 when unavailable
-  double wallMs = 0;  // host wall clock of the whole render
+  double gpuMs = -1;               // GPU timestamps around all dispatches, -1 when unavailable
+  double wallMs = 0;               // host wall clock of the whole render
   uint64_t resumeSubmissions = 0;  // extra submissions that resumed suspended samples
 };
 
@@ -121,8 +121,8 @@ class Renderer {
   // sample, counting records still live in `bank` as truncated).
   void recordArgs(VkCommandBuffer cmd, RenderTarget& t, uint32_t mode, uint32_t bank);
   // One resume round: the arguments, then the resume dispatch of `bank`.
-  void recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s, uint32_t bank,
-                    float blend);
+  void recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
+                    uint32_t bank, float blend);
 
   vk::Context& ctx_;
   const CompiledScene& compiled_;

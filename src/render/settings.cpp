@@ -22,7 +22,8 @@ const std::vector<KnobInfo>& knobTable() {
       {"--metal", "paper|schlick", "metal reflectance: constant ks (paper, default) or per-channel Schlick"},
       {"--tile", "N", "tile edge in pixels, 8-4096 (default 128): bounds each dispatch's length"},
       {"--loop-budget", "N",
-       "work per invocation and dispatch in loop iterations, 64-2^30 (default 4096): past it a sample suspends and resumes"},
+       "work per invocation and dispatch in loop iterations, 64-2^30 (default 4096): past it a sample "
+       "suspends and resumes"},
       {"--seed", "N", "seed of the stochastic estimators (default 0)"},
       {"--specialize", "on|off", "compile kernels for the scene's features only (default on)"},
       {"--bvh-bins", "N", "SAH bins per axis, 2-256 (default 16)"},

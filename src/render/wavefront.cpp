@@ -24,7 +24,6 @@ constexpr uint32_t kStages = 5;
 constexpr uint32_t kControlWords = 8;
 constexpr uint32_t kEndStamps = 62;  // timestamps for the last tile's submissions (retries)
 
-
 // One sample of the tile-local pixels [begin, begin + count).
 struct Pass {
   uint32_t begin = 0, count = 0, sample = 0;
@@ -108,14 +107,15 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
   for (uint32_t stage = 0; stage < kStages; ++stage)
     sets[stage] = kernels.pipelines[stage]->makeSet(
         ctx, {&target->frames[0], &target->accum, &target->aov, &*passStats, &*control, &*queue, &*hits,
-              &*radiance, &sc.nodes, &sc.prims, &sc.shading, &sc.materials, &sc.lights, &sc.textures, &sc.texels,
-              &sc.objects});
+              &*radiance, &sc.nodes, &sc.prims, &sc.shading, &sc.materials, &sc.lights, &sc.textures,
+              &sc.texels, &sc.objects});
   struct FreeSets {  // the sets go back to their pools on every return
     vk::Context& ctx;
     WavefrontKernels& k;
     std::array<VkDescriptorSet, kStages>& sets;
     ~FreeSets() {
-      for (uint32_t i = 0; i < kStages; ++i) vkFreeDescriptorSets(ctx.device, k.pipelines[i]->pool, 1, &sets[i]);
+      for (uint32_t i = 0; i < kStages; ++i)
+        vkFreeDescriptorSets(ctx.device, k.pipelines[i]->pool, 1, &sets[i]);
     }
   } freeSets{ctx, kernels, sets};
   auto timestamps = vk::Timestamps::create(ctx, 2 + kEndStamps);

@@ -71,7 +71,8 @@ Result<ComputePipeline> createComputePipeline(Context& ctx, const PipelineDesc& 
 
   std::vector<VkDescriptorPoolSize> sizes;
   for (VkDescriptorType t : desc.bindings) {
-    auto it = std::find_if(sizes.begin(), sizes.end(), [t](const VkDescriptorPoolSize& e) { return e.type == t; });
+    auto it =
+        std::find_if(sizes.begin(), sizes.end(), [t](const VkDescriptorPoolSize& e) { return e.type == t; });
     if (it == sizes.end()) sizes.push_back({t, desc.maxSets});
     else it->descriptorCount += desc.maxSets;
   }

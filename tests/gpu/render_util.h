@@ -15,6 +15,13 @@ struct Rendered {
   CompiledScene compiled;
 };
 
+// A scene of the repository by its path relative to the root; throws on a load error.
+inline Scene loadRepoScene(const std::string& rel) {
+  auto s = loadScene(std::string(WHITTED_SOURCE_DIR) + "/" + rel);
+  if (!s) throw std::runtime_error(s.error().message);
+  return std::move(s.value());
+}
+
 // Compiles, uploads and renders `scene` with `settings` (size must be set).
 inline Rendered renderScene(const Scene& scene, RenderSettings settings, bool aov = false) {
   Rendered r;

@@ -128,8 +128,8 @@ TEST_F(Media, MediaAtFindsNestedSpheresAndClosedMeshes) {
   auto c = whitted::compileScene(s, rs);
   ASSERT_TRUE(c);
   auto inBall = whitted::mediaAt(*c, {0.1f, 1.0f, 0.0f});
-  ASSERT_EQ(inBall.size(), 2u);  // the block, then the ball
-  EXPECT_EQ(c->bvh.objects[inBall[0]], 0u);                // mesh 0: the box
+  ASSERT_EQ(inBall.size(), 2u);                                     // the block, then the ball
+  EXPECT_EQ(c->bvh.objects[inBall[0]], 0u);                         // mesh 0: the box
   EXPECT_EQ(c->bvh.objects[inBall[1]], uint32_t(s.meshes.size()));  // sphere 0
   EXPECT_EQ(whitted::mediaAt(*c, {0.9f, 0.2f, 0.9f}).size(), 1u);   // in the block only
   EXPECT_TRUE(whitted::mediaAt(*c, {0.0f, 3.0f, 0.0f}).empty());    // above it

@@ -16,11 +16,7 @@ using whitted::test::renderScene;
 
 const std::string kRoot = WHITTED_SOURCE_DIR;
 
-Scene load(const std::string& rel) {
-  auto s = whitted::loadScene(kRoot + "/" + rel);
-  if (!s) throw std::runtime_error(s.error().message);
-  return std::move(s.value());
-}
+Scene load(const std::string& rel) { return whitted::test::loadRepoScene(rel); }
 
 class RenderDepthAov : public whitted::test::GpuTest, public ::testing::WithParamInterface<const char*> {};
 

@@ -13,13 +13,7 @@ using whitted::RenderOutput;
 using whitted::RenderSettings;
 using whitted::Scene;
 
-const std::string kRoot = WHITTED_SOURCE_DIR;
-
-Scene load(const std::string& rel) {
-  auto s = whitted::loadScene(kRoot + "/" + rel);
-  if (!s) throw std::runtime_error(s.error().message);
-  return std::move(s.value());
-}
+Scene load(const std::string& rel) { return whitted::test::loadRepoScene(rel); }
 
 RenderSettings small() {
   RenderSettings rs;

@@ -16,13 +16,7 @@ using whitted::RenderOutput;
 using whitted::RenderSettings;
 using whitted::Scene;
 
-const std::string kRoot = WHITTED_SOURCE_DIR;
-
-Scene load(const std::string& rel) {
-  auto s = whitted::loadScene(kRoot + "/" + rel);
-  if (!s) throw std::runtime_error(s.error().message);
-  return std::move(s.value());
-}
+Scene load(const std::string& rel) { return whitted::test::loadRepoScene(rel); }
 
 double mean(const whitted::Image& im) {
   double sum = 0.0;
@@ -86,7 +80,7 @@ TEST_F(WorkBound, DeepTreesTraceEveryRayOfTheTree) {
   EXPECT_EQ(mega.rays.refraction, wave.rays.refraction);
   EXPECT_EQ(mega.rays.shadow, wave.rays.shadow);
   EXPECT_GT(mega.rays.reflection, 20u * mega.rays.primary);  // the trees really are deep
-  EXPECT_GT(mega.resumeSubmissions, 0u);                      // and needed resuming
+  EXPECT_GT(mega.resumeSubmissions, 0u);                     // and needed resuming
   EXPECT_NEAR(mean(mega.color), mean(wave.color), 1e-4 * mean(wave.color));
 }
 
