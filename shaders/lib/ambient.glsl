@@ -1,5 +1,5 @@
 // Ambient illumination la from the two-hemisphere sky of Parker et al., "Interactive Ray
-// Tracing", I3D 1999, section 3.1.1 (MODEL.md, "Ambient"): intensity A (sky) over the
+// Tracing", I3D 1999, section 3.1.1 (docs/MODEL.md, "Ambient"): intensity A (sky) over the
 // hemisphere around the unit axis up, B (ground) over the other; θ between n and up.
 #ifndef WHITTED_LIB_AMBIENT_GLSL
 #define WHITTED_LIB_AMBIENT_GLSL
@@ -12,7 +12,7 @@
 // the normal's orientation ignored.
 vec3 ambientConstant(vec3 a, vec3 b) { return 0.5 * (a + b); }
 
-// The authors' code (MODEL.md): cos θ > 0: (1 - sinθ/2) A + (sinθ/2) B, else
+// The authors' code (docs/MODEL.md): cos θ > 0: (1 - sinθ/2) A + (sinθ/2) B, else
 // (sinθ/2) A + (1 - sinθ/2) B. Equals A, (A+B)/2, B at θ = 0, π/2, π.
 vec3 ambientPaper(vec3 n, vec3 up, vec3 a, vec3 b) {
   float c = dot(n, up);

@@ -174,7 +174,7 @@ float smoothTau(float tau) {
   return s;
 }
 
-// MODEL.md, "Soft shadows from one shadow ray": sphere occluder. dir unit, dL light distance,
+// docs/MODEL.md, "Soft shadows": sphere occluder. dir unit, dL light distance,
 // rL light radius; a point inside the occluder is dark unless the light is inside too.
 float sphereShadowTerm(vec3 p, vec3 dir, float dL, float rL, vec3 center, float radius) {
   precise vec3 pc = center - p;

@@ -66,7 +66,7 @@ vec3 sampleCone(vec3 axis, float sin2Max, vec2 u) {
 }
 
 // A direction from p towards a spherical light (centre c, radius r), uniform over the cone the
-// sphere subtends (sin²θmax = (r / |c - p|)², MODEL.md "Soft shadows"), in xyz; in w the
+// sphere subtends (sin²θmax = (r / |c - p|)², docs/MODEL.md "Soft shadows"), in xyz; in w the
 // distance along it to the sphere's near surface (the shadow ray's length), or to the point
 // of closest approach for a direction that grazes past it by rounding. p inside the light:
 // the hemisphere towards c, w = 0. Non-finite input: vec4(0).

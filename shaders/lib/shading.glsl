@@ -1,8 +1,8 @@
-// Local shading of the four material classes: the direct and ambient terms of MODEL.md
+// Local shading of the four material classes: the direct and ambient terms of docs/MODEL.md
 // equation 1, computing only each class's non-zero terms, and the weight of the mirror ray.
 // Sources: S. Parker et al., "Interactive Ray Tracing", I3D 1999, section 3.1 (equation 1,
 // classes); the rtrt Material.cc / MetalMaterial.cc / DielectricMaterial.cc /
-// CoupledMaterial.cc as reconstructed in MODEL.md; the coupled model of P. Shirley, H. Hu,
+// CoupledMaterial.cc as reconstructed in docs/MODEL.md; the coupled model of P. Shirley, H. Hu,
 // B. Smits, E. Lafortune, "A Practitioners' Assessment of Light Reflection Models", Pacific
 // Graphics 1997. Phong highlight with the Blinn half vector, h = normalize(l + v).
 //
@@ -32,7 +32,7 @@
 #endif
 bool shadeClass(uint cls, uint c, uint feature) { return (WHITTED_SHADE_FEATURES & feature) != 0u && cls == c; }
 
-// Phong highlight (h.n)^N, evaluated only where n.l > 0 (MODEL.md, "Dielectric": every
+// Phong highlight (h.n)^N, evaluated only where n.l > 0 (docs/MODEL.md, "Dielectric": every
 // highlight). 0 where the half vector is undefined (l = -v) or faces away from n, and for an
 // exponent that is negative, infinite or NaN.
 float phongHighlight(vec3 n, vec3 v, vec3 l, float exponent) {
@@ -48,13 +48,13 @@ float phongHighlight(vec3 n, vec3 v, vec3 l, float exponent) {
 // The angular factor of the coupled matte lobe, 1 - (1 - cos)^5 (Shirley et al. 1997).
 float coupledMatte(float cosTheta) { return 1.0 - pow5(1.0 - clampCosine(cosTheta)); }
 
-// The terms of one light (MODEL.md table, "Polished"):
+// The terms of one light (docs/MODEL.md table, "Polished"):
 //   diffuse     s kd le (n.l)
 //   metal       s ks le (h.n)^N
 //   dielectric  s le (h.n)^N        rtrt does not shadow-test it: pass s = 1
 //   polished    s kd le (1-(1-cosθ)^5)(1-(1-cosθ')^5) + s le (h.n)^N
 // with θ between n and v, θ' between n and l; N = m.phong. The polished matte term carries no
-// n.l and no (21/20)(1-R0) factor, as in rtrt (MODEL.md).
+// n.l and no (21/20)(1-R0) factor, as in rtrt (docs/MODEL.md).
 vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 le, float s) {
   vec3 c = vec3(0.0);
   if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
@@ -71,7 +71,7 @@ vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 
 }
 
 // The ambient term: kd la (diffuse), kd (1 - (1-cosθ)^5) la (polished: the coupled lobe
-// integrated against directionally uniform light, MODEL.md), 0 for metal and dielectric.
+// integrated against directionally uniform light, docs/MODEL.md), 0 for metal and dielectric.
 vec3 shadeAmbient(uint cls, vec3 kd, vec3 n, vec3 v, vec3 la) {
   vec3 c = vec3(0.0);
   if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
@@ -98,7 +98,7 @@ vec3 reflectionWeight(uint cls, GpuMaterial m, vec3 n, vec3 v) {
 }
 
 // The weight of a ray: the largest component of the product of the factors along its path
-// (ks, kt, Schlick terms, Beer attenuation); rtrt prunes below 0.02 (MODEL.md, "Ray tree").
+// (ks, kt, Schlick terms, Beer attenuation); rtrt prunes below 0.02 (docs/MODEL.md, "Ray tree").
 float maxComponent(vec3 c) { return max(c.x, max(c.y, c.z)); }
 
 #endif

@@ -93,16 +93,29 @@ const uint kTraceShadowSoft = 2u;
 // Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
 // (tMin, tBest) and `hit` records it. Hard shadow: returns 0 at the first hit in (tMin, tMax),
 // else 1. Soft shadow: boxes enlarged by `pad` (the light radius, the largest penumbra
-// half-width b = rL t / dL of MODEL.md), s = min over occluders of their terms, 0 at once on
+// half-width b = rL t / dL of docs/MODEL.md), s = min over occluders of their terms, 0 at once on
 // an opaque hit. Returns s for shadow queries, 1 or 0 (found) for closest.
 // `steps` grows by the loop iterations the query ran (node visits plus primitive tests): the
 // kernels charge them against the driver's loop budget (../shared/docs/LAVAPIPE.md).
+// The soft-shadow enlargement of a box. An occluder inside the box darkens the ray only where
+// the ray passes within the penumbra half-width b(t) = rL t / dL of it (docs/MODEL.md; t is where
+// the width is taken: the sphere's centre, the triangle's plane crossing). A ray point within
+// b(t) of the box has t <= tFar + b(t), tFar = the box centre's distance plus half its
+// diagonal, so t <= tFar dL / (dL - rL) and b(t) <= rL tFar / (dL - rL): a pad of that much
+// finds every such occluder. Near the shading point it is far below the light radius rL, the
+// pad at the light.
+float penumbraPad(RayInfo ray, vec3 bmin, vec3 bmax, float rL, float dL) {
+  vec3 c = 0.5 * (bmin + bmax);
+  float tFar = dot(c - ray.origin, ray.dir) + 0.5 * length(bmax - bmin);
+  float reach = dL - rL;
+  return reach > 0.0 ? rL * clamp(tFar / reach, 0.0, 1.0) * 1.0001 : rL;
+}
+
 float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, float tMax,
                   uint mode, float rL, inout HitInfo hit, inout uint steps) {
   if (!ray.valid) return mode == kTraceClosest ? 0.0 : 1.0;
   bool shadow = mode != kTraceClosest;
   bool soft = mode == kTraceShadowSoft;
-  float pad = soft ? rL : 0.0;
   float tBest = tMax;
   float s = 1.0;
   bool found = false;
@@ -113,10 +126,10 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
     steps += 1u;
     GpuBvhNode n = loadNode(nodes, node);
     float an, af, bn, bf;
-    bool hitA = intersectAabb(ray, n.aMin - pad, n.aMax + pad, tMin, tBest,
-                              an, af);
-    bool hitB = intersectAabb(ray, n.bMin - pad, n.bMax + pad, tMin, tBest,
-                              bn, bf);
+    float padA = soft ? penumbraPad(ray, n.aMin, n.aMax, rL, tMax) : 0.0;
+    float padB = soft ? penumbraPad(ray, n.bMin, n.bMax, rL, tMax) : 0.0;
+    bool hitA = intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
+    bool hitB = intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
     // Leaf children: a then b.
     for (uint c = 0u; c < 2u; ++c) {
       bool leafHit = c == 0u ? (hitA && n.aCount > 0u) : (hitB && n.bCount > 0u);
@@ -194,7 +207,7 @@ bool traceClosest(NodeBuffer nodes, PrimBuffer prims, vec3 origin, vec3 dir, flo
 
 // Shadow term towards a light at distance `dist` along the unit direction `dir` from an
 // offset origin (offset.glsl). Hard (soft = false or lightRadius <= 0 makes no penumbra): 0 if
-// anything is hit in (0, dist), else 1. Soft: MODEL.md single-sample soft shadows, s in [0, 1].
+// anything is hit in (0, dist), else 1. Soft: docs/MODEL.md single-sample soft shadows, s in [0, 1].
 float traceShadow(NodeBuffer nodes, PrimBuffer prims, vec3 origin, vec3 dir, float dist,
                   float lightRadius, bool soft) {
   HitInfo unused;

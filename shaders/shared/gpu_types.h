@@ -139,7 +139,7 @@ struct GpuTriShading {
   vec4 v1u2v2;  // x v at p1, y u at p2, z v at p2, w unused
 };
 
-// A material (MODEL.md, "Material classes"), 64 bytes.
+// A material (docs/MODEL.md, "Material classes"), 64 bytes.
 struct GpuMaterial {
   vec3 kd;
   uint cls;

@@ -104,7 +104,7 @@ struct Hit {
 // Nearest hit in (tMin, tMax); on a miss hit = false, t = tMax, prim = 0xffffffff.
 Hit closestHit(const Bvh& bvh, const Ray& ray, float tMin, float tMax);
 // Shadow term towards a light at `dist` along unit `dir` (traceShadow of traverse.glsl):
-// hard: 0 if anything is hit in (0, dist), else 1; soft: min over occluders of the MODEL.md
+// hard: 0 if anything is hit in (0, dist), else 1; soft: min over occluders of the docs/MODEL.md
 // terms, nodes enlarged by lightRadius.
 float shadowQuery(const Bvh& bvh, glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft);
 // The same queries over the arrays only (what the device gets).

@@ -19,8 +19,14 @@ float traverse(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu:
   if (!ray.valid || nodes.empty()) return mode == Mode::Closest ? 0.0f : 1.0f;
   bool shadow = mode != Mode::Closest;
   bool soft = mode == Mode::ShadowSoft;
-  float pad = soft ? rL : 0.0f;
-  glm::vec3 padV(pad);
+  // penumbraPad of traverse.glsl.
+  auto padFor = [&](glm::vec3 bmin, glm::vec3 bmax) {
+    if (!soft) return glm::vec3(0.0f);
+    glm::vec3 c = 0.5f * (bmin + bmax);
+    float tFar = glm::dot(c - ray.origin, ray.dir) + 0.5f * glm::length(bmax - bmin);
+    float reach = tMax - rL;
+    return glm::vec3(reach > 0.0f ? rL * std::clamp(tFar / reach, 0.0f, 1.0f) * 1.0001f : rL);
+  };
   float tBest = tMax;
   float s = 1.0f;
   bool found = false;
@@ -30,8 +36,9 @@ float traverse(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu:
   for (;;) {
     const gpu::GpuBvhNode& n = nodes[node];
     float an, af, bn, bf;
-    bool hitA = ref::intersectAabb(ray, n.aMin - padV, n.aMax + padV, tMin, tBest, an, af);
-    bool hitB = ref::intersectAabb(ray, n.bMin - padV, n.bMax + padV, tMin, tBest, bn, bf);
+    glm::vec3 padA = padFor(n.aMin, n.aMax), padB = padFor(n.bMin, n.bMax);
+    bool hitA = ref::intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
+    bool hitB = ref::intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
     for (int c = 0; c < 2; ++c) {
       bool leafHit = c == 0 ? (hitA && n.aCount > 0) : (hitB && n.bCount > 0);
       if (!leafHit) continue;

@@ -44,7 +44,7 @@ float segmentDistance2(glm::vec3 x, glm::vec3 a, glm::vec3 b) {
   return dot3(v, v);
 }
 
-// 3 tau^2 - 2 tau^3 (MODEL.md), evaluated as tau^2 (3 - 2 tau).
+// 3 tau^2 - 2 tau^3 (docs/MODEL.md), evaluated as tau^2 (3 - 2 tau).
 float smoothTau(float tau) { return tau * tau * (3.0f - 2.0f * tau); }
 
 }  // namespace

@@ -84,7 +84,7 @@ bool intersectTriangle(const RayInfo& ray, glm::vec3 p0, glm::vec3 p1, glm::vec3
 bool intersectSphere(glm::vec3 origin, glm::vec3 dir, glm::vec3 center, float radius, float tMin, float tMax,
                      float& t);
 
-// Single-sample soft shadow terms, MODEL.md "Soft shadows from one shadow ray" (Parker et al.
+// Single-sample soft shadow terms, docs/MODEL.md "Soft shadows" (Parker et al.
 // 1998/1999). p: shadow ray origin, dir: unit direction to the light, dL: distance to the
 // light, rL: light radius. Returns s in [0, 1] (0 fully occluded, 1 unoccluded).
 float sphereShadowTerm(glm::vec3 p, glm::vec3 dir, float dL, float rL, glm::vec3 center, float radius);

@@ -13,7 +13,7 @@
 //    intensity of an uncoloured light to the program; every uncoloured light gets 1/sqrt(N)
 //    (N = number of lights in the file), the SPD's suggestion, so that a few lights do not
 //    wash the image out; a coloured light keeps its colour.
-//  - `f r g b Kd Ks Shine T ior`, colour C = (r,g,b), mapped to MODEL.md's classes:
+//  - `f r g b Kd Ks Shine T ior`, colour C = (r,g,b), mapped to docs/MODEL.md's classes:
 //      T > 0                      -> dielectric: ior, absorption 0
 //      Ks > 0 and Ks >= Kd        -> metal: ks = Ks C (NFF's Ks weighs both the highlight and
 //                                    the mirror ray, which is the metal class's structure)

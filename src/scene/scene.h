@@ -1,6 +1,6 @@
 // The CPU scene: what every loader (glTF, NFF, JSON) produces and what the BVH builder and the
 // renderer consume. Geometry is in world space (loaders apply node transforms); colours are
-// linear RGB. See ../shared/docs/MODEL.md for the meaning of every material coefficient.
+// linear RGB. See docs/MODEL.md for the meaning of every material coefficient.
 #pragma once
 
 #include <cstdint>
@@ -13,7 +13,7 @@
 
 namespace whitted {
 
-// The four material classes of MODEL.md ("Material classes: compute only the non-zero terms").
+// The four material classes of docs/MODEL.md ("Material classes").
 enum class MaterialClass : uint32_t { Diffuse = 0, Metal = 1, Dielectric = 2, Polished = 3 };
 
 struct Material {
@@ -56,14 +56,14 @@ struct Sphere {
   uint32_t material = 0;
 };
 
-// A spherical light (MODEL.md, "Soft shadows"); radius 0 is a true point light.
+// A spherical light (docs/MODEL.md, "Soft shadows"); radius 0 is a true point light.
 struct Light {
   glm::vec3 position{0.0f};
   glm::vec3 color{1.0f};
   float radius = 0.0f;
 };
 
-// The two-hemisphere ambient of MODEL.md ("Ambient"): sky = A around `up`, ground = B.
+// The two-hemisphere ambient of docs/MODEL.md ("Ambient"): sky = A around `up`, ground = B.
 struct Ambient {
   glm::vec3 up{0.0f, 1.0f, 0.0f};
   glm::vec3 sky{0.2f};

@@ -1,7 +1,7 @@
 // Pixel values of analytic scenes against closed forms computed here in double precision,
 // independently of the shader library: a diffuse sphere under a point light with each ambient
 // form, a mirror sphere against a constant background, a glass slab at normal incidence, and
-// a sphere's single-sample soft shadow on a plane (MODEL.md).
+// a sphere's single-sample soft shadow on a plane (docs/MODEL.md).
 #include <cmath>
 
 #include "render_util.h"
@@ -58,7 +58,7 @@ glm::dvec3 ambientClosedForm(AmbientMode mode, glm::dvec3 n, const Scene& s) {
   double sinT = std::sqrt(std::max(0.0, 1.0 - c * c));
   switch (mode) {
     case AmbientMode::Constant: return 0.5 * (A + B);
-    case AmbientMode::Paper:  // the authors' code, MODEL.md "Ambient"
+    case AmbientMode::Paper:  // the authors' code, docs/MODEL.md "Ambient"
       return c > 0 ? (1 - sinT / 2) * A + (sinT / 2) * B : (sinT / 2) * A + (1 - sinT / 2) * B;
     case AmbientMode::Exact: return 0.5 * (1 + c) * A + 0.5 * (1 - c) * B;
     case AmbientMode::Traced: break;
@@ -168,7 +168,7 @@ TEST_F(RenderAnalytic, GlassSlabAtNormalIncidenceFollowsFresnelAndBeer) {
   }
 }
 
-// MODEL.md "Soft shadows from one shadow ray": a sphere occluder over a diffuse plane lit by a
+// docs/MODEL.md "Soft shadows": a sphere occluder over a diffuse plane lit by a
 // spherical light; each plane pixel must follow s = 1 / 0 / 3 tau^2 - 2 tau^3 exactly.
 TEST_F(RenderAnalytic, SoftShadowOfASphereFollowsTheModelFormula) {
   Scene s;

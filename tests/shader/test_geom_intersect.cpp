@@ -534,7 +534,7 @@ TEST_F(ShaderGeom, SoftShadowTermsMatchReference) {
   for (size_t i = in.size() - 200; i < in.size(); ++i) EXPECT_EQ(dev[i].x, 1.0f) << i;
 }
 
-// The sphere term against an independent double-precision transcription of MODEL.md.
+// The sphere term against an independent double-precision transcription of docs/MODEL.md.
 TEST(ShaderGeomCpu, SphereShadowTermIsTheModelFormula) {
   auto in = shadowInputs();
   size_t checked = 0;

@@ -1,5 +1,5 @@
 // lib/ambient.glsl on the device against src/ref/shading.cpp (every form, every normal
-// orientation, NaN and Inf), and the reference against MODEL.md's closed forms: A, (A+B)/2, B
+// orientation, NaN and Inf), and the reference against docs/MODEL.md's closed forms: A, (A+B)/2, B
 // at θ = 0, π/2, π; weight on A at 45°: 0.646 (paper) against 0.854 (exact); and a
 // Monte Carlo check that cosine-weighted rays into skyRadiance average to ambientExact.
 #include <cmath>
@@ -118,7 +118,7 @@ TEST(ShaderShadeAmbientReference, ClosedFormsOfModel) {
     EXPECT_NEAR(l180.x, 0.0f, 1e-6f);
     EXPECT_NEAR(l180.y, 1.0f, 1e-6f);
   }
-  // MODEL.md: weight on A at 45 degrees, 1 - sin(45°)/2 = 0.646 and (1 + cos 45°)/2 = 0.854.
+  // docs/MODEL.md: weight on A at 45 degrees, 1 - sin(45°)/2 = 0.646 and (1 + cos 45°)/2 = 0.854.
   EXPECT_NEAR(ref::ambientPaper(at(pi / 4), up, a, b).x, 0.646f, 5e-4f);
   EXPECT_NEAR(ref::ambientExact(at(pi / 4), up, a, b).x, 0.854f, 5e-4f);
   EXPECT_EQ(ref::ambientConstant(a, b), vec3(0.5f, 0.5f, 0.0f));

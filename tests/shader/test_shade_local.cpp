@@ -192,7 +192,7 @@ TEST_F(ShaderShadeLocal, EveryClassMatchesReference) {
       worstUnits, inexact, 3 * in.size());
 }
 
-// The terms MODEL.md lists, checked on the reference with numbers worked by hand.
+// The terms docs/MODEL.md lists, checked on the reference with numbers worked by hand.
 TEST(ShaderShadeLocalReference, ClassTermsAgreeWithModel) {
   gpu::GpuMaterial m{};
   m.ks = vec3(0.8f, 0.6f, 0.4f);
