@@ -290,6 +290,7 @@ int cmdRender(const std::vector<std::string>& args) {
                  {"refraction", out->rays.refraction},
                  {"other", out->rays.other}};
     j["mrays_per_s"] = double(out->rays.total()) / (ms * 1e3);
+    j["warmup_ms"] = out->warmupMs;
     j["resume_submissions"] = out->resumeSubmissions;
     j["truncated_invocations"] = out->rays.truncated;
     j["device"] = (*ctx)->deviceName();

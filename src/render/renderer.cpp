@@ -293,7 +293,21 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
   auto timestamps = vk::Timestamps::create(ctx_, 2);
   if (!timestamps) return timestamps.error();
 
+  // Warm-up: lavapipe turns a pipeline into machine code at its first dispatch (0.1-10 s, or
+  // about 0.2 s from Mesa's disk cache), inside whatever the timestamps bracket. One workgroup
+  // dispatched first keeps that out of gpuMs (it stays in wallMs); the clear of the first
+  // timed submission discards its samples.
+  vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
+    vk::ComputePipeline* p = pipelineFor(keyFor(s));
+    p->bind(cmd, setFor(*target, p, 0));
+    gpu::GpuRenderPush push{};
+    p->push(cmd, &push, sizeof(push));
+    vkCmdDispatch(cmd, 1, 1, 1);
+    vk::computeBarrier(cmd);
+  });
   RenderOutput out;
+  out.warmupMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
+  takeRayCounts(*target);
   int total = tileCount(*target, s);
   for (int tile = 0; tile < total; ++tile) {
     if (cancelRequested()) {
