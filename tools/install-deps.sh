@@ -8,6 +8,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
   glslang-tools glslang-dev spirv-tools
   libglm-dev libglfw3-dev libtinygltf-dev nlohmann-json3-dev libstb-dev
+  libopenexr-dev openexr
   googletest libgtest-dev
   xvfb xauth libxtst6
   clang libclang-rt-14-dev clang-format

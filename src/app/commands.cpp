@@ -166,13 +166,14 @@ int cmdInfo(const std::vector<std::string>& args) {
 
 int cmdRender(const std::vector<std::string>& args) {
   CommonOptions o;
-  std::string png, hdr, depth, normal;
+  std::string png, hdr, depth, normal, exr;
   bool stats = false, progress = isatty(STDERR_FILENO) != 0;
   int rc = parseCommon(args, o, true, [&](const std::string& flag, const std::string* value) -> int {
     std::string* target = flag == "-o" || flag == "--output" ? &png
                           : flag == "--hdr"                  ? &hdr
                           : flag == "--depth"                ? &depth
                           : flag == "--normal"               ? &normal
+                          : flag == "--exr"                  ? &exr
                                                              : nullptr;
     if (target) {
       if (!value) {
@@ -188,11 +189,11 @@ int cmdRender(const std::vector<std::string>& args) {
     return 0;
   });
   if (rc) return rc;
-  if (png.empty() && hdr.empty() && depth.empty() && normal.empty() && !stats)
-    return usageError("render: give at least one of -o, --hdr, --depth, --normal or --stats");
-  for (const std::string* f : {&png, &hdr, &depth, &normal}) {
+  if (png.empty() && hdr.empty() && depth.empty() && normal.empty() && exr.empty() && !stats)
+    return usageError("render: give at least one of -o, --hdr, --depth, --normal, --exr or --stats");
+  for (const std::string* f : {&png, &hdr, &depth, &normal, &exr}) {
     if (f->empty()) continue;
-    const char* want = f == &png ? ".png" : ".pfm";
+    const char* want = f == &png ? ".png" : f == &exr ? ".exr" : ".pfm";
     if (f->size() < 4 || strcasecmp(f->c_str() + f->size() - 4, want) != 0)
       return usageError(*f + ": expected a " + want + " file name");
   }
@@ -230,7 +231,7 @@ int cmdRender(const std::vector<std::string>& args) {
     return validationVerdict(**ctx, 1);
   }
   Renderer renderer(**ctx, *compiled, *gpuScene);
-  bool aov = !depth.empty() || !normal.empty();
+  bool aov = !depth.empty() || !normal.empty() || !exr.empty();
   auto out = renderer.render(*camera, s, aov, [&](int done, int total) {
     if (progress) std::fprintf(stderr, "\rwhitted: rendering %3d%%", done * 100 / total);
     if (progress && done == total) std::fprintf(stderr, "\n");
@@ -254,18 +255,26 @@ int cmdRender(const std::vector<std::string>& args) {
                  o.scene.c_str(), bad.x, bad.y);
     return validationVerdict(**ctx, 1);
   }
+  // The EXR file holds the beauty image and both AOVs, as layers of one part.
+  const std::vector<ExrLayer> exrLayers = {{&out->color, {"R", "G", "B"}},
+                                           {&out->depth, {"depth.Z"}},
+                                           {&out->normal, {"normal.X", "normal.Y", "normal.Z"}}};
+  enum class Format { Png, Pfm, Exr };
   struct Job {
     const std::string& path;
     const Image& image;
-    bool isPng;
+    Format format;
   };
-  const Job jobs[] = {{png, out->color, true},
-                      {hdr, out->color, false},
-                      {depth, out->depth, false},
-                      {normal, out->normal, false}};
+  const Job jobs[] = {{png, out->color, Format::Png},
+                      {hdr, out->color, Format::Pfm},
+                      {depth, out->depth, Format::Pfm},
+                      {normal, out->normal, Format::Pfm},
+                      {exr, out->color, Format::Exr}};
   for (const Job& j : jobs) {
     if (j.path.empty()) continue;
-    Status st = j.isPng ? writePng(j.path, j.image) : writePfm(j.path, j.image);
+    Status st = j.format == Format::Png   ? writePng(j.path, j.image)
+                : j.format == Format::Pfm ? writePfm(j.path, j.image)
+                                          : writeExr(j.path, exrLayers);
     if (!st) {
       std::fprintf(stderr, "whitted: %s\n", st.error().message.c_str());
       return validationVerdict(**ctx, 1);

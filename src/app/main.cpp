@@ -1,4 +1,4 @@
-// whitted: the command line. `render` (offscreen, PNG/PFM/AOVs), `view` (the real-time viewer),
+// whitted: the command line. `render` (offscreen, PNG/PFM/EXR/AOVs), `view` (the real-time viewer),
 // `bench` (throughput), `info` (scene and BVH statistics), `selfcheck` (device and one kernel).
 #include <cstdio>
 #include <cstring>
@@ -18,7 +18,8 @@ void printUsage(FILE* out) {
                "\n"
                "commands:\n"
                "  render SCENE [-o out.png] [--hdr out.pfm] [--depth d.pfm] [--normal n.pfm]\n"
-               "         [--stats] [--progress] [knobs]   render offscreen to files\n"
+               "         [--exr out.exr] [--stats] [--progress] [knobs]\n"
+               "                                          render offscreen to files\n"
                "  view SCENE [knobs] [--vsync on|off] [--frames N] [--screenshot out.png]\n"
                "                                          the interactive viewer\n"
                "  info SCENE [--bvh-bins N] [--bvh-leaf N] scene and BVH statistics as JSON\n"

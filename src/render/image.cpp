@@ -7,8 +7,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <fstream>
 
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStdIO.h>
 #include <stb_image.h>
 #include <stb_image_write.h>
 
@@ -98,6 +104,42 @@ Status writePfm(const std::string& path, const Image& image) {
   for (int y = 0; y < image.height; ++y)  // PFM: bottom row first
     std::memcpy(&bytes[base + row * size_t(image.height - 1 - y)], image.at(0, y), row);
   return writeFileAtomic(path, bytes);
+}
+
+Status writeExr(const std::string& path, const std::vector<ExrLayer>& layers) {
+  if (layers.empty() || !layers[0].image) return Error{path + ": nothing to write"};
+  const int w = layers[0].image->width, h = layers[0].image->height;
+  for (const ExrLayer& l : layers)
+    if (!l.image || l.image->width != w || l.image->height != h || w <= 0 || h <= 0 ||
+        l.channels.size() != size_t(l.image->channels))
+      return Error{path + ": EXR layers of different sizes or channel counts"};
+  std::string encoded;
+  try {
+    Imf::Header header(w, h);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    Imf::FrameBuffer frame;
+    for (const ExrLayer& l : layers) {
+      // Slices point straight into the interleaved pixels: OpenEXR only reads them.
+      char* base = reinterpret_cast<char*>(const_cast<float*>(l.image->pixels.data()));
+      const size_t xStride = sizeof(float) * size_t(l.image->channels);
+      for (size_t c = 0; c < l.channels.size(); ++c) {
+        header.channels().insert(l.channels[c], Imf::Channel(Imf::FLOAT));
+        frame.insert(l.channels[c],
+                     Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xStride, xStride * size_t(w)));
+      }
+    }
+    Imf::StdOSStream stream;
+    {
+      // The line-offset table is written when the file object is destroyed.
+      Imf::OutputFile file(stream, header);
+      file.setFrameBuffer(frame);
+      file.writePixels(h);
+    }
+    encoded = stream.str();
+  } catch (const std::exception& e) {
+    return Error{path + ": EXR encoding failed: " + e.what()};
+  }
+  return writeFileAtomic(path, std::vector<uint8_t>(encoded.begin(), encoded.end()));
 }
 
 Result<Image> readPfm(const std::string& path) {

@@ -1,6 +1,7 @@
-// Images in linear float RGB (row 0 = top), their files (PNG 8-bit sRGB, PFM linear float) and
-// error metrics. Every file is written atomically: a temporary file in the same directory,
-// flushed, then renamed over the target, so no partial output is ever left.
+// Images in linear float RGB (row 0 = top), their files (PNG 8-bit sRGB, PFM linear float,
+// OpenEXR multi-channel float) and error metrics. Every file is written atomically: a temporary
+// file in the same directory, flushed, then renamed over the target, so no partial output is
+// ever left.
 #pragma once
 
 #include <cstdint>
@@ -32,6 +33,15 @@ float srgbToLinear(float x);
 Status writePng(const std::string& path, const Image& image);  // clamped, sRGB-encoded
 Status writePfm(const std::string& path,
                 const Image& image);  // "PF" or "Pf", little endian, bottom row first
+// One layer of an EXR file: an image and one channel name per image channel, e.g. {"R", "G",
+// "B"} or {"depth.Z"} ("layer.channel" names group channels into layers).
+struct ExrLayer {
+  const Image* image = nullptr;
+  std::vector<std::string> channels;
+};
+// A single-part scanline EXR (32-bit float channels, ZIP compression) holding every layer;
+// all images must have the same size.
+Status writeExr(const std::string& path, const std::vector<ExrLayer>& layers);
 Result<Image> readPfm(const std::string& path);
 Result<Image> readPng(const std::string& path);  // decoded to linear
 
