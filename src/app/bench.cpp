@@ -12,7 +12,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -22,6 +21,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "app/commands.h"
 #include "bench/bench_types.h"
@@ -52,16 +53,6 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::string jsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\', o += c;
-    else if (static_cast<unsigned char>(c) < 0x20) o += ' ';
-    else o += c;
-  }
-  return o + "\"";
 }
 
 // ---- Options -----------------------------------------------------------------------------
@@ -353,15 +344,6 @@ double agreement(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, u
   return a.empty() ? 1.0 : double(n) / double(a.size());
 }
 
-__attribute__((format(printf, 2, 3))) void appendf(std::string& out, const char* fmt, ...) {
-  char buf[512];
-  va_list ap;
-  va_start(ap, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, ap);
-  va_end(ap);
-  out += buf;
-}
-
 double mrays(size_t count, double ms) { return ms > 0 ? double(count) / (ms * 1e3) : 0.0; }
 
 // ---- One scene ---------------------------------------------------------------------------
@@ -512,40 +494,62 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   std::string name =
       path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
 
-  std::string j = "{\"scene\": " + jsonString(name) + ", \"path\": " + jsonString(path);
-  appendf(j, ", \"width\": %d, \"height\": %d, \"primitives\": %zu, \"triangles\": %zu, \"spheres\": %zu",
-          s.width, s.height, compiled->bvh.prims.size(), scene->triangleCount(), scene->spheres.size());
-  appendf(j, ", \"load_ms\": %.2f, \"build_ms\": %.2f, \"sah_cost\": %.3f, \"depth\": %u, \"nodes\": %zu",
-          loadMs, compiled->buildMs, st.sahCost, st.depth, compiled->bvh.nodes.size());
-  appendf(j, ", \"node_bytes\": %zu, \"prim_bytes\": %zu, \"features\": %u", nodeBytes, primBytes, features);
-  appendf(j,
-          ", \"runs\": %d, \"warmup\": %d, \"kernel\": \"%s\", \"workgroup\": \"%ux%u\", \"order\": \"%s\"",
-          opt.runs, opt.warmup, opt.kernel.c_str(), opt.wgX, opt.wgY, opt.order.c_str());
-  if (opt.kernel == "exp")
-    appendf(j, ", \"exp\": {\"ordered\": %d, \"early_exit\": %d, \"stack\": %u, \"ssbo\": %d}",
-            int(opt.exp.ordered), int(opt.exp.earlyExit), opt.exp.stack, int(opt.exp.ssbo));
-  appendf(j, ", \"raygen_ms\": %.1f, \"refraction_rays\": %llu", rayGenMs,
-          static_cast<unsigned long long>(sets.refraction));
-  for (const KindResult& k : kinds)
-    appendf(j, ", \"%s_rays\": %zu, \"%s_ms\": %.3f, \"%s_mrays\": %.3f", k.name, k.rays, k.name, k.ms,
-            k.name, k.mrays);
-  appendf(j, ", \"agreement_ref_primary\": %.6f", refAgreement);
-  appendf(j, ", \"frame_ms\": %.3f, \"frame_runs\": %d, \"frame_rays\": %llu", frame_ms, frameRuns,
-          static_cast<unsigned long long>(frameRays.total()));
-  if (haveEmbree) {
-    appendf(j, ", \"embree_version\": \"%s\", \"embree_threads\": %d, \"embree_build_ms\": %.2f",
-            embreeVersion.c_str(), embreeThreads, embreeBuildMs);
-    for (const KindResult& k : kinds) {
-      appendf(j, ", \"embree_%s_mrays\": %.3f, \"embree_packet_%s_mrays\": %.3f", k.name, k.embreeMrays,
-              k.name, k.packetMrays);
-      appendf(j, ", \"ratio_%s\": %.4f, \"agreement_%s\": %.6f", k.name,
-              k.embreeMrays > 0 ? k.mrays / k.embreeMrays : 0.0, k.name, k.agreement);
-    }
-    appendf(j, ", \"agreement\": %.6f", totalAgreement);
+  nlohmann::ordered_json j;
+  j["scene"] = name;
+  j["path"] = path;
+  j["width"] = s.width;
+  j["height"] = s.height;
+  j["primitives"] = compiled->bvh.prims.size();
+  j["triangles"] = scene->triangleCount();
+  j["spheres"] = scene->spheres.size();
+  j["load_ms"] = loadMs;
+  j["build_ms"] = compiled->buildMs;
+  j["sah_cost"] = st.sahCost;
+  j["depth"] = st.depth;
+  j["nodes"] = compiled->bvh.nodes.size();
+  j["node_bytes"] = nodeBytes;
+  j["prim_bytes"] = primBytes;
+  j["features"] = features;
+  j["runs"] = opt.runs;
+  j["warmup"] = opt.warmup;
+  j["kernel"] = opt.kernel;
+  j["workgroup"] = std::to_string(opt.wgX) + "x" + std::to_string(opt.wgY);
+  j["order"] = opt.order;
+  if (opt.kernel == "exp")  // flags as 0/1, as the recorded experiments have them
+    j["exp"] = {{"ordered", int(opt.exp.ordered)},
+                {"early_exit", int(opt.exp.earlyExit)},
+                {"stack", opt.exp.stack},
+                {"ssbo", int(opt.exp.ssbo)}};
+  j["raygen_ms"] = rayGenMs;
+  j["refraction_rays"] = sets.refraction;
+  for (const KindResult& k : kinds) {
+    const std::string kind = k.name;
+    j[kind + "_rays"] = k.rays;
+    j[kind + "_ms"] = k.ms;
+    j[kind + "_mrays"] = k.mrays;
   }
-  appendf(j, ", \"device\": %s}", jsonString(ctx.deviceName()).c_str());
+  j["agreement_ref_primary"] = refAgreement;
+  j["frame_ms"] = frame_ms;
+  j["frame_runs"] = frameRuns;
+  j["frame_rays"] = frameRays.total();
+  if (haveEmbree) {
+    j["embree_version"] = embreeVersion;
+    j["embree_threads"] = embreeThreads;
+    j["embree_build_ms"] = embreeBuildMs;
+    for (const KindResult& k : kinds) {
+      const std::string kind = k.name;
+      j["embree_" + kind + "_mrays"] = k.embreeMrays;
+      j["embree_packet_" + kind + "_mrays"] = k.packetMrays;
+      j["ratio_" + kind] = k.embreeMrays > 0 ? k.mrays / k.embreeMrays : 0.0;
+      j["agreement_" + kind] = k.agreement;
+    }
+    j["agreement"] = totalAgreement;
+  }
+  j["device"] = ctx.deviceName();
   if (json) {
-    std::fprintf(json, "%s\n", j.c_str());
+    // A path that is not UTF-8 must not throw: its bad bytes become U+FFFD.
+    std::fprintf(json, "%s\n",
+                 j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
     std::fflush(json);
   }
 

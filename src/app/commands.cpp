@@ -37,16 +37,6 @@ int validationVerdict(const vk::Context& ctx, int rc) {
   return rc;
 }
 
-std::string jsonEscape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\', o += c;
-    else if (static_cast<unsigned char>(c) < 0x20) o += ' ';
-    else o += c;
-  }
-  return o;
-}
-
 }  // namespace
 
 int parseCommon(const std::vector<std::string>& args, CommonOptions& out, bool needScene,
@@ -153,14 +143,23 @@ int cmdInfo(const std::vector<std::string>& args) {
     return 1;
   }
   const bvh::BvhStats& st = compiled->bvh.stats;
-  std::printf(
-      "{\"scene\": \"%s\", \"triangles\": %zu, \"spheres\": %zu, \"materials\": %zu, \"lights\": %zu, "
-      "\"load_ms\": %.2f, \"build_ms\": %.2f, \"nodes\": %zu, \"depth\": %u, \"sah_cost\": %.3f, "
-      "\"node_bytes\": %zu, \"prim_bytes\": %zu, \"device_bytes\": %zu, \"features\": %u}\n",
-      jsonEscape(o.scene).c_str(), scene->triangleCount(), scene->spheres.size(), scene->materials.size(),
-      scene->lights.size(), loadMs, compiled->buildMs, compiled->bvh.nodes.size(), st.depth, st.sahCost,
-      compiled->bvh.nodes.size() * sizeof(gpu::GpuBvhNode), compiled->bvh.prims.size() * sizeof(gpu::GpuPrim),
-      compiled->deviceBytes(), compiled->features);
+  nlohmann::ordered_json j;
+  j["scene"] = o.scene;
+  j["triangles"] = scene->triangleCount();
+  j["spheres"] = scene->spheres.size();
+  j["materials"] = scene->materials.size();
+  j["lights"] = scene->lights.size();
+  j["load_ms"] = loadMs;
+  j["build_ms"] = compiled->buildMs;
+  j["nodes"] = compiled->bvh.nodes.size();
+  j["depth"] = st.depth;
+  j["sah_cost"] = st.sahCost;
+  j["node_bytes"] = compiled->bvh.nodes.size() * sizeof(gpu::GpuBvhNode);
+  j["prim_bytes"] = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
+  j["device_bytes"] = compiled->deviceBytes();
+  j["features"] = compiled->features;
+  // A path that is not UTF-8 must not throw: its bad bytes become U+FFFD.
+  std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
   return 0;
 }
 
