@@ -13,7 +13,7 @@ packages=(
   xvfb xauth libxtst6
   clang libclang-rt-14-dev clang-format
   libembree-dev
-  python3
+  python3 python3-matplotlib
 )
 
 missing=()
