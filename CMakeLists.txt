@@ -21,6 +21,8 @@ find_package(Threads REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 find_program(SPIRV_VAL spirv-val REQUIRED)
 find_package(embree 3 QUIET)
+# stb (header-only): Debian's libstb-dev puts it in /usr/include/stb; elsewhere on the include path.
+find_path(STB_INCLUDE_DIR stb_image.h HINTS /usr/include/stb PATH_SUFFIXES stb REQUIRED)
 
 # One interface target carries the warning set (errors on our code) and sanitizer flags.
 add_library(whitted_flags INTERFACE)
@@ -65,7 +67,7 @@ configure_file(${CMAKE_SOURCE_DIR}/src/vk/spirv_registry.cpp.in ${SPIRV_DIR}/spi
 
 # ---- Third-party implementations (tinygltf, stb), compiled once without our warning set.
 add_library(whitted_thirdparty STATIC src/thirdparty/impl.cpp)
-target_include_directories(whitted_thirdparty PUBLIC /usr/include/stb)
+target_include_directories(whitted_thirdparty PUBLIC ${STB_INCLUDE_DIR})
 target_compile_options(whitted_thirdparty PRIVATE -w)
 target_link_libraries(whitted_thirdparty PUBLIC nlohmann_json::nlohmann_json)
 if(WHITTED_SANITIZE)

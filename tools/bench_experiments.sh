@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # The traversal experiments of docs/bench/optimizations.md: each configuration of the bench
 # kernel on the same scenes, one JSON line per (configuration, scene) into OUT.
+# The SPD scenes come from $WHITTED_SCENES (default ../shared/scenes beside the repository;
+# tools/scenes-dir.sh).
 # usage: tools/bench_experiments.sh [BUILD_DIR] [OUT] [bench args...]
 set -uo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build-bench}"; out="${2:-/tmp/bench_exp.jsonl}"; shift $(( $# > 2 ? 2 : $# ))
-spd=/work/shared/scenes/spd
+source "$root/tools/scenes-dir.sh"
+scene_root="$(scenes_dir "$root")" || exit 1
+spd="$scene_root/spd"
 scenes=("$spd/balls_s4.nff" "$spd/teapot_s12.nff")
 configs=(
   "--kernel prod"

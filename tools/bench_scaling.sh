@@ -1,15 +1,20 @@
 #!/usr/bin/env bash
-# Scaling sweep of docs/bench/scaling.svg: SPD databases at growing size factors (and the
-# 1M-triangle glTF model), traced at 320x180 with 3 timed runs, no full frame.
-# usage: tools/bench_scaling.sh [BUILD_DIR] [OUT] [bench args...]; then tools/bench_plot.py
+# Scaling sweep of docs/bench/scaling.{png,svg}: SPD databases at growing size factors (and the
+# 1M-triangle glTF model), traced at 320x180 with 3 timed runs, no full frame. The scenes come
+# from $WHITTED_SCENES (default ../shared/scenes beside the repository; tools/scenes-dir.sh).
+# usage: tools/bench_scaling.sh [BUILD_DIR] [OUT] [bench args...]; then
+#        tools/bench_plot.py OUT docs/bench/scaling.svg
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build-bench}"; out="${2:-$root/docs/bench/scaling.jsonl}"; shift $(( $# > 2 ? 2 : $# ))
-spd=/work/shared/scenes/spd
+source "$root/tools/scenes-dir.sh"
+scene_root="$(scenes_dir "$root")"
+spd="$scene_root/spd"
 "$build/whitted" bench \
-  $spd/tetra_s1.nff $spd/tetra_s5.nff $spd/tetra_s6.nff $spd/large/tetra_s8.nff \
-  $spd/teapot_s2.nff $spd/teapot_s4.nff $spd/teapot_s12.nff $spd/large/teapot_s24.nff \
-  $spd/mount_s5.nff $spd/mount_s6.nff $spd/large/mount_s8.nff \
-  $spd/balls_s1.nff $spd/balls_s3.nff $spd/balls_s4.nff $spd/large/balls_s5.nff $spd/large/balls_s6.nff \
-  /work/shared/scenes/gltf/MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb \
+  "$spd/tetra_s1.nff" "$spd/tetra_s5.nff" "$spd/tetra_s6.nff" "$spd/large/tetra_s8.nff" \
+  "$spd/teapot_s2.nff" "$spd/teapot_s4.nff" "$spd/teapot_s12.nff" "$spd/large/teapot_s24.nff" \
+  "$spd/mount_s5.nff" "$spd/mount_s6.nff" "$spd/large/mount_s8.nff" \
+  "$spd/balls_s1.nff" "$spd/balls_s3.nff" "$spd/balls_s4.nff" "$spd/large/balls_s5.nff" \
+  "$spd/large/balls_s6.nff" \
+  "$scene_root/gltf/MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb" \
   --width 320 --height 180 --runs 3 --frame-runs 0 --no-packets --json "$out" "$@"

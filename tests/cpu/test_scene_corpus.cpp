@@ -1,19 +1,21 @@
-// Every third-party scene under ../shared/scenes loads (SPD NFF, glTF sample models); every
-// malformed glTF file is either refused with a message naming it or loads and validates; the
-// fuzz regressions under tests/fuzz/regressions never crash.
+// Every third-party sample scene (SPD NFF, glTF sample models; $WHITTED_SCENES, default
+// ../shared/scenes, see sample_scenes.h) loads; every malformed glTF file is either refused with
+// a message naming it or loads and validates; the fuzz regressions under tests/fuzz/regressions
+// never crash.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 
+#include "sample_scenes.h"
 #include "scene/scene.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path sharedScenes() { return fs::path(WHITTED_SOURCE_DIR) / ".." / "shared" / "scenes"; }
+fs::path sharedScenes() { return whitted::test::sampleScenes(); }
 
 std::vector<std::string> filesUnder(const fs::path& dir, std::initializer_list<const char*> exts,
                                     bool skipMalformed) {
@@ -48,7 +50,7 @@ class SceneCorpus : public testing::TestWithParam<std::string> {};
 
 TEST_P(SceneCorpus, Loads) {
   const std::string& path = GetParam();
-  if (path.empty()) GTEST_SKIP() << "../shared/scenes is absent";
+  if (path.empty()) GTEST_SKIP() << whitted::test::sampleScenesAbsent(sharedScenes());
   auto t0 = std::chrono::steady_clock::now();
   whitted::Result<whitted::Scene> r = whitted::loadScene(path);
   double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -83,7 +85,7 @@ class SceneMalformed : public testing::TestWithParam<std::string> {};
 
 TEST_P(SceneMalformed, ErrorsOrValidates) {
   const std::string& path = GetParam();
-  if (path.empty()) GTEST_SKIP() << "../shared/scenes is absent";
+  if (path.empty()) GTEST_SKIP() << whitted::test::sampleScenesAbsent(sharedScenes());
   whitted::Result<whitted::Scene> r = whitted::loadScene(path);
   if (r.ok()) {
     EXPECT_TRUE(whitted::validateScene(*r).ok()) << validateScene(*r).error().message;

@@ -1,4 +1,5 @@
-// glTF loader: real sample models (../shared/scenes, skipped when absent) and small files
+// glTF loader: real sample models ($WHITTED_SCENES, default ../shared/scenes, skipped when
+// absent; sample_scenes.h) and small files
 // written here with embedded (data URI) buffers.
 #include <gtest/gtest.h>
 
@@ -7,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "sample_scenes.h"
 #include "scene/scene.h"
 
 namespace {
@@ -14,11 +16,11 @@ namespace {
 namespace fs = std::filesystem;
 using whitted::MaterialClass;
 
-fs::path shared() { return fs::path(WHITTED_SOURCE_DIR) / ".." / "shared" / "scenes" / "gltf"; }
+fs::path shared() { return whitted::test::sampleScenes() / "gltf"; }
 fs::path repoScenes() { return fs::path(WHITTED_SOURCE_DIR) / "scenes"; }
 
 #define SKIP_WITHOUT(path) \
-  if (!fs::exists(path)) GTEST_SKIP() << (path) << " is absent"
+  if (!fs::exists(path)) GTEST_SKIP() << whitted::test::sampleScenesAbsent(path)
 
 std::string base64(const std::string& bytes) {
   static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

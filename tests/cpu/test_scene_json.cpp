@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "sample_scenes.h"
 #include "scene/scene.h"
 
 namespace {
@@ -117,9 +118,8 @@ TEST(SceneJson, MeshFilesKeepOrOverrideMaterials) {
 }
 
 TEST(SceneJson, TexturedMaterial) {
-  fs::path png = fs::path(WHITTED_SOURCE_DIR) / ".." / "shared" / "scenes" / "gltf" / "BoxTextured" / "glTF" /
-                 "CesiumLogoFlat.png";
-  if (!fs::exists(png)) GTEST_SKIP() << png << " is absent";
+  fs::path png = whitted::test::sampleScenes() / "gltf" / "BoxTextured" / "glTF" / "CesiumLogoFlat.png";
+  if (!fs::exists(png)) GTEST_SKIP() << whitted::test::sampleScenesAbsent(png);
   auto r = loadJson(
       "tex.json",
       R"({"materials":{"logo":{"class":"diffuse","texture":")" + png.string() +
