@@ -160,11 +160,12 @@ TEST_F(RenderAnalytic, GlassSlabAtNormalIncidenceFollowsFresnelAndBeer) {
     double a = std::exp(-double(glass.absorption[c]) * D);
     double expect =
         s.background[c] * (R + T * T * R * a * a / (1 - R * R * a * a) + T * T * a / (1 - R * R * a * a));
-    // Measured on lavapipe: within 4.4e-4 relative in the most absorbing channel, as if the
-    // path inside were 2.2e-4 (of 0.8) short; the ray-origin offsets explain only a tenth of
-    // that (README, "Known limitations"). 1e-3 relative still pins the thickness down to
-    // 5e-4 in the kappa = 2 channel and Fresnel's R (4 % of the value) to 2.5 %.
-    EXPECT_NEAR(px[c], expect, 1e-3 * expect) << "channel " << c;
+    // Measured on lavapipe: 1.5e-6, 6.6e-6 and 2.2e-5 relative in the three channels (the
+    // 4.4e-4 of earlier versions came from the old offset floor). What is left is Beer's law
+    // measured from the offset ray origins: each segment inside is short by about two offsets
+    // (2^-20 of the scene size each), which at kappa = 2 is 2.2e-5. 5e-5 relative pins the
+    // thickness down to 2.5e-5 in the kappa = 2 channel and Fresnel's R to 0.1 %.
+    EXPECT_NEAR(px[c], expect, 5e-5 * expect) << "channel " << c;
   }
 }
 
