@@ -34,7 +34,7 @@ struct RenderOutput {
   double gpuMs = -1;               // GPU timestamps around all dispatches, -1 when unavailable
   double wallMs = 0;               // host wall clock of the whole render
   uint64_t resumeSubmissions = 0;  // extra submissions that resumed suspended samples
-  double warmupMs = 0;  // wall clock until the warm-up dispatch (pipeline and JIT) finished
+  double warmupMs = 0;             // wall clock until the warm-up dispatch (pipeline and JIT) finished
 };
 
 // The specialization of the render kernel: feature mask and the settings that select code.
