@@ -44,11 +44,7 @@ layout(push_constant) uniform BenchPush {
   uint pad1;
 } push;
 
-// The experiments run on the binary tree (GpuBvhNode), uploaded by the bench beside the
-// renderer's four-wide one.
-layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Node2Buffer { GpuBvhNode nodes[]; };
-
-GpuBvhNode expLoadNode(Node2Buffer nb, uint i) {
+GpuBvhNode expLoadNode(NodeBuffer nb, uint i) {
   GpuBvhNode n;
   if (kSsbo) {
     n = ssboNodes[i];
@@ -68,7 +64,7 @@ GpuPrim expLoadPrim(PrimBuffer pb, uint i) {
 }
 
 // Hard queries only (closest or any hit); returns whether something was hit in (tMin, tBest).
-bool traverseExp(Node2Buffer nb, PrimBuffer pb, RayInfo ray, float tMin, inout float tBest,
+bool traverseExp(NodeBuffer nb, PrimBuffer pb, RayInfo ray, float tMin, inout float tBest,
                  bool shadow, out uint bestPrim) {
   bestPrim = 0xffffffffu;
   if (!ray.valid) return false;
@@ -128,7 +124,7 @@ void main() {
   uint index = id.y * push.rowWidth + id.x;
   if (id.x >= push.rowWidth || index >= push.count) return;
   BenchRay r = rays[index];
-  Node2Buffer nb = Node2Buffer(push.nodes);
+  NodeBuffer nb = NodeBuffer(push.nodes);
   PrimBuffer pb = PrimBuffer(push.prims);
   bool shadow = kBenchMode != 0u;
   float tBest = r.tMax;

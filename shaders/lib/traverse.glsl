@@ -22,7 +22,7 @@
 layout(constant_id = 0) const uint kFeatures = kFeatureAll;
 
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer NodeBuffer {
-  GpuBvh4Node nodes[];
+  GpuBvhNode nodes[];
 };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer PrimBuffer {
   GpuPrim prims[];
@@ -38,17 +38,20 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Pr
 #ifdef WHITTED_SCENE_TEXEL_BINDING
 #include "lib/scene_texels.glsl"
 // (if/else rather than ?: : glslang emits an invalid OpSelect between two struct types.)
-GpuBvh4Node loadNode(NodeBuffer nodes, uint i) {
+GpuBvhNode loadNode(NodeBuffer nodes, uint i) {
   if (kSceneTexel) {
-    GpuBvh4Node n;
-    for (int c = 0; c < 4; ++c) {
-      uvec4 lo = texelFetch(texSceneNodes, int(i) * 8 + 2 * c);
-      uvec4 hi = texelFetch(texSceneNodes, int(i) * 8 + 2 * c + 1);
-      n.c[c].lo = uintBitsToFloat(lo.xyz);
-      n.c[c].index = lo.w;
-      n.c[c].hi = uintBitsToFloat(hi.xyz);
-      n.c[c].count = hi.w;
-    }
+    int b = int(i) * 4;
+    uvec4 t0 = texelFetch(texSceneNodes, b), t1 = texelFetch(texSceneNodes, b + 1);
+    uvec4 t2 = texelFetch(texSceneNodes, b + 2), t3 = texelFetch(texSceneNodes, b + 3);
+    GpuBvhNode n;
+    n.aMin = uintBitsToFloat(t0.xyz);
+    n.aIndex = t0.w;
+    n.aMax = uintBitsToFloat(t1.xyz);
+    n.aCount = t1.w;
+    n.bMin = uintBitsToFloat(t2.xyz);
+    n.bIndex = t2.w;
+    n.bMax = uintBitsToFloat(t3.xyz);
+    n.bCount = t3.w;
     return n;
   }
   return nodes.nodes[i];
@@ -70,7 +73,7 @@ GpuPrim loadPrim(PrimBuffer prims, uint i) {
   return prims.prims[i];
 }
 #else
-GpuBvh4Node loadNode(NodeBuffer nodes, uint i) { return nodes.nodes[i]; }
+GpuBvhNode loadNode(NodeBuffer nodes, uint i) { return nodes.nodes[i]; }
 GpuPrim loadPrim(PrimBuffer prims, uint i) { return prims.prims[i]; }
 #endif
 
@@ -108,17 +111,6 @@ float penumbraPad(RayInfo ray, vec3 bmin, vec3 bmax, float rL, float dL) {
   return reach > 0.0 ? rL * clamp(tFar / reach, 0.0, 1.0) * 1.0001 : rL;
 }
 
-// One compare-exchange of the sorting network: (ka, ia) <= (kb, ib) afterwards, ties kept.
-void sortPair(inout float ka, inout uint ia, inout float kb, inout uint ib) {
-  bool swap = kb < ka;
-  float k = ka;
-  uint i = ia;
-  ka = swap ? kb : ka;
-  ia = swap ? ib : ia;
-  kb = swap ? k : kb;
-  ib = swap ? i : ib;
-}
-
 float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, float tMax,
                   uint mode, float rL, inout HitInfo hit, inout uint steps) {
   if (!ray.valid) return mode == kTraceClosest ? 0.0 : 1.0;
@@ -127,26 +119,23 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   float tBest = tMax;
   float s = 1.0;
   bool found = false;
-  uint stack[kBvh4StackSize];
+  uint stack[kBvhStackSize];
   uint sp = 0u;
   uint node = 0u;
-  bool done = false;
-  while (!done) {
+  for (;;) {
     steps += 1u;
-    GpuBvh4Node n = loadNode(nodes, node);
-    // The four boxes, against the nearest hit so far.
-    float tn[4];
-    bool hitC[4];
-    for (int c = 0; c < 4; ++c) {
-      float pad = soft ? penumbraPad(ray, n.c[c].lo, n.c[c].hi, rL, tMax) : 0.0;
-      float tf;
-      hitC[c] = intersectAabb(ray, n.c[c].lo - pad, n.c[c].hi + pad, tMin, tBest, tn[c], tf);
-    }
-    // Leaf children, in child order.
-    for (int c = 0; c < 4; ++c) {
-      if (!(hitC[c] && n.c[c].count > 0u)) continue;
-      uint first = n.c[c].index;
-      uint end = first + n.c[c].count;
+    GpuBvhNode n = loadNode(nodes, node);
+    float an, af, bn, bf;
+    float padA = soft ? penumbraPad(ray, n.aMin, n.aMax, rL, tMax) : 0.0;
+    float padB = soft ? penumbraPad(ray, n.bMin, n.bMax, rL, tMax) : 0.0;
+    bool hitA = intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
+    bool hitB = intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
+    // Leaf children: a then b.
+    for (uint c = 0u; c < 2u; ++c) {
+      bool leafHit = c == 0u ? (hitA && n.aCount > 0u) : (hitB && n.bCount > 0u);
+      if (!leafHit) continue;
+      uint first = c == 0u ? n.aIndex : n.bIndex;
+      uint end = first + (c == 0u ? n.aCount : n.bCount);
       steps += end - first;
       for (uint i = first; i < end; ++i) {
         GpuPrim p = loadPrim(prims, i);
@@ -186,30 +175,18 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
         if (s == 0.0) return 0.0;
       }
     }
-    // Interior children, nearest entry first: a five-comparator network sorts the keys
-    // (+inf for children not entered), the nearest is visited next and the others are pushed
-    // farthest first, without branches.
-    float key[4];
-    uint idx[4];
-    for (int c = 0; c < 4; ++c) {
-      bool inner = hitC[c] && n.c[c].count == 0u;
-      key[c] = inner ? tn[c] : 3.4e38;
-      idx[c] = inner ? n.c[c].index : 0xffffffffu;
-    }
-    sortPair(key[0], idx[0], key[1], idx[1]);
-    sortPair(key[2], idx[2], key[3], idx[3]);
-    sortPair(key[0], idx[0], key[2], idx[2]);
-    sortPair(key[1], idx[1], key[3], idx[3]);
-    sortPair(key[1], idx[1], key[2], idx[2]);
-    for (int c = 3; c >= 1; --c) {
-      stack[sp] = idx[c];
-      sp += idx[c] != 0xffffffffu ? 1u : 0u;
-    }
-    if (idx[0] != 0xffffffffu) {
-      node = idx[0];
-    } else if (sp == 0u) {
-      done = true;
+    bool innerA = hitA && n.aCount == 0u;
+    bool innerB = hitB && n.bCount == 0u;
+    if (innerA && innerB) {
+      bool aFirst = an <= bn;
+      stack[sp++] = aFirst ? n.bIndex : n.aIndex;
+      node = aFirst ? n.aIndex : n.bIndex;
+    } else if (innerA) {
+      node = n.aIndex;
+    } else if (innerB) {
+      node = n.bIndex;
     } else {
+      if (sp == 0u) break;
       node = stack[--sp];
     }
   }

@@ -31,7 +31,7 @@ GPU_CONST uint kBindingPixelList = 4;  // storage uint[] pixels of frameless upd
 // seven consecutive bindings from kBindingScene in the order below; each is also reached by
 // the address in GpuFrame when the scene is too large for texel views.
 GPU_CONST uint kBindingScene = 5;
-GPU_CONST uint kSceneNodes = 0;      // GpuBvh4Node, 8 texels each
+GPU_CONST uint kSceneNodes = 0;      // GpuBvhNode, 4 texels each
 GPU_CONST uint kScenePrims = 1;      // GpuPrim, 3 texels each
 GPU_CONST uint kSceneShading = 2;    // GpuTriShading, 4 texels each
 GPU_CONST uint kSceneMaterials = 3;  // GpuMaterial, 4 texels each
@@ -115,25 +115,6 @@ struct GpuBvhNode {
   vec3 bMax;
   uint bCount;
 };
-
-// The device's tree: four-wide nodes of 128 bytes, each two levels of the binary tree above
-// collapsed into one (bvh::collapseToBvh4): child c is the box [lo, hi] with (index, count) as
-// in GpuBvhNode: a leaf over prims [index, index + count) when count > 0, else the interior
-// node `index`; an unused child has an inverted box (never entered) and count 1. Node 0 is
-// the root. The tree is half as deep, so the traversal visits about half the nodes, each
-// testing four boxes (../shared/docs/LAVAPIPE.md measured 1.18x over two-wide nodes).
-struct GpuBvh4Child {
-  vec3 lo;
-  uint index;
-  vec3 hi;
-  uint count;
-};
-struct GpuBvh4Node {
-  GpuBvh4Child c[4];
-};
-// Traversal stack of the four-wide tree: at most 3 entries pushed per level, and the tree is
-// at most (kBvhStackSize - 2) / 2 = 23 levels deep.
-GPU_CONST uint kBvh4StackSize = 72;
 
 // One primitive, 48 bytes, in BVH leaf order.
 //   triangle: p0, p1, p2 the vertices.

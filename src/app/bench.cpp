@@ -260,7 +260,6 @@ struct GpuBench {
   const GpuScene& scene;
   uint32_t features;
   const BenchOptions& opt;
-  const vk::Buffer* binaryNodes;  // the binary tree, for bench_trace_exp.comp
   std::vector<std::pair<std::vector<uint32_t>, std::unique_ptr<vk::ComputePipeline>>> pipelines;
 
   vk::ComputePipeline& pipeline(bool shadow) {
@@ -302,13 +301,12 @@ struct GpuBench {
     auto ts = vk::Timestamps::create(ctx, 2);
     if (!ts) return ts.error();
     vk::ComputePipeline& p = pipeline(shadow);
-    const vk::Buffer& nodes = opt.kernel == "exp" ? *binaryNodes : scene.nodes;
-    VkDescriptorSet set = p.makeSet(ctx, {&*rayBuf, &*hitBuf, &nodes, &scene.prims});
+    VkDescriptorSet set = p.makeSet(ctx, {&*rayBuf, &*hitBuf, &scene.nodes, &scene.prims});
     struct Push {
       uint32_t nodes[2], prims[2];
       uint32_t count, rowWidth, pad0, pad1;
     } push{};
-    push.nodes[0] = uint32_t(nodes.address), push.nodes[1] = uint32_t(nodes.address >> 32);
+    push.nodes[0] = uint32_t(scene.nodes.address), push.nodes[1] = uint32_t(scene.nodes.address >> 32);
     push.prims[0] = uint32_t(scene.prims.address), push.prims[1] = uint32_t(scene.prims.address >> 32);
     push.count = uint32_t(rays.size());
     push.rowWidth = uint32_t(rowWidth);
@@ -394,12 +392,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   double rayGenMs = msSince(tRays);
 
   uint32_t features = opt.specialize ? compiled->features : gpu::kFeatureAll;
-  auto binaryNodes = vk::createBufferWith(ctx, compiled->bvh.nodes);
-  if (!binaryNodes) {
-    std::fprintf(stderr, "whitted: bench: %s\n", binaryNodes.error().message.c_str());
-    return 1;
-  }
-  GpuBench gpuBench{ctx, *gpuScene, features, opt, &*binaryNodes, {}};
+  GpuBench gpuBench{ctx, *gpuScene, features, opt, {}};
   KindResult kinds[4] = {{"primary"}, {"shadow"}, {"secondary"}, {"diffuse"}};
   const std::vector<BenchRay>* lists[4] = {&sets.primary, &sets.shadow, &sets.secondary, &sets.diffuse};
 
@@ -496,7 +489,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   double frame_ms = median(frameMs);
 
   const bvh::BvhStats& st = compiled->bvh.stats;
-  size_t nodeBytes = compiled->bvh.nodes4.size() * sizeof(gpu::GpuBvh4Node);
+  size_t nodeBytes = compiled->bvh.nodes.size() * sizeof(gpu::GpuBvhNode);
   size_t primBytes = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
   std::string name =
       path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);

@@ -291,9 +291,8 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   bvh.nodes = std::move(b.nodes);
   bvh.prims.resize(prims.size());
   for (size_t i = 0; i < refs.size(); ++i) bvh.prims[i] = prims[refs[i].prim];
-  bvh.nodes4 = collapseToBvh4(bvh.nodes);
   bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
-  bvh.stats.nodeBytes = bvh.nodes4.size() * sizeof(gpu::GpuBvh4Node);  // what the device holds
+  bvh.stats.nodeBytes = bvh.nodes.size() * sizeof(gpu::GpuBvhNode);
   bvh.stats.primBytes = bvh.prims.size() * sizeof(gpu::GpuPrim);
   bvh.stats.sahCost = sahCost(bvh, options);
   bvh.stats.buildMs =

@@ -51,7 +51,6 @@ struct BvhStats {
 struct Bvh {
   std::vector<gpu::GpuBvhNode> nodes;
   std::vector<gpu::GpuPrim> prims;          // leaf order
-  std::vector<gpu::GpuBvh4Node> nodes4;     // the device's four-wide tree (collapseToBvh4)
   std::vector<gpu::GpuTriShading> shading;  // indexed by GpuPrim::id of triangles
   // The object of each primitive (leaf order), filled by buildSceneBvh: mesh m is object m,
   // sphere k is object (meshes + k). Media are tracked by object (docs/MODEL.md, "Media").
@@ -79,9 +78,6 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options = {
 
 // primsFromScene + buildBvh, with shading and droppedTriangles filled in.
 Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options = {});
-
-// The four-wide tree of a flattened binary one (src/bvh/bvh4.cpp; GpuBvh4Node contract).
-std::vector<gpu::GpuBvh4Node> collapseToBvh4(const std::vector<gpu::GpuBvhNode>& nodes);
 
 // SAH cost of a flattened tree: sum over interior nodes of area/rootArea * traversalCost plus
 // sum over leaves of area/rootArea * count * intersectionCost (root area: union of the root's
@@ -111,13 +107,7 @@ Hit closestHit(const Bvh& bvh, const Ray& ray, float tMin, float tMax);
 // hard: 0 if anything is hit in (0, dist), else 1; soft: min over occluders of the docs/MODEL.md
 // terms, nodes enlarged by lightRadius.
 float shadowQuery(const Bvh& bvh, glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft);
-// The same queries over the four-wide tree the device traverses (Bvh::nodes4), in the
-// device's order: the closest-hit primitive agrees with the device's even on exact ties.
-Hit closestHit(const std::vector<gpu::GpuBvh4Node>& nodes, const std::vector<gpu::GpuPrim>& prims,
-               const Ray& ray, float tMin, float tMax);
-float shadowQuery(const std::vector<gpu::GpuBvh4Node>& nodes, const std::vector<gpu::GpuPrim>& prims,
-                  glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft);
-// The same queries over the binary tree's arrays.
+// The same queries over the arrays only (what the device gets).
 Hit closestHit(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
                const Ray& ray, float tMin, float tMax);
 float shadowQuery(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu::GpuPrim>& prims,

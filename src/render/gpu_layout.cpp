@@ -6,8 +6,6 @@
 
 namespace gpu {
 static_assert(sizeof(GpuBvhNode) == 64);
-static_assert(sizeof(GpuBvh4Child) == 32 && sizeof(GpuBvh4Node) == 128);
-static_assert(offsetof(GpuBvh4Child, hi) == 16 && offsetof(GpuBvh4Child, count) == 28);
 static_assert(offsetof(GpuBvhNode, aIndex) == 12 && offsetof(GpuBvhNode, aMax) == 16);
 static_assert(offsetof(GpuBvhNode, bMin) == 32 && offsetof(GpuBvhNode, bCount) == 60);
 static_assert(sizeof(GpuPrim) == 48);

@@ -77,7 +77,7 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
 }
 
 size_t CompiledScene::deviceBytes() const {
-  return bvh.nodes4.size() * sizeof(gpu::GpuBvh4Node) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
+  return bvh.nodes.size() * sizeof(gpu::GpuBvhNode) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
          bvh.shading.size() * sizeof(gpu::GpuTriShading) + materials.size() * sizeof(gpu::GpuMaterial) +
          lights.size() * sizeof(gpu::GpuLight) + textures.size() * sizeof(gpu::GpuTexture) +
          texels.size() * 4;
@@ -233,7 +233,7 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
   };
   constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_UINT;
   const Item items[] = {
-      {&g.nodes, c.bvh.nodes4.data(), c.bvh.nodes4.size() * sizeof(gpu::GpuBvh4Node), kRecord},
+      {&g.nodes, c.bvh.nodes.data(), c.bvh.nodes.size() * sizeof(gpu::GpuBvhNode), kRecord},
       {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord},
       {&g.shading, c.bvh.shading.data(), c.bvh.shading.size() * sizeof(gpu::GpuTriShading), kRecord},
       {&g.materials, c.materials.data(), c.materials.size() * sizeof(gpu::GpuMaterial), kRecord},

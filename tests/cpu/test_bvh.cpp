@@ -164,30 +164,7 @@ void checkTree(const bvh::Bvh& b, const bvh::BvhBuildOptions& opt, size_t inputC
   EXPECT_EQ(b.stats.depth, maxDepth);
   EXPECT_EQ(b.stats.leafCount, leaves);
   EXPECT_EQ(b.stats.nodeCount, b.nodes.size());
-  EXPECT_EQ(b.stats.nodeBytes, b.nodes4.size() * 128u);
-  // The four-wide tree covers every primitive once, is at most half as deep, and its
-  // traversal (at most 3 pushes per level below the root) fits kBvh4StackSize.
-  {
-    std::vector<uint32_t> covered(b.prims.size(), 0);
-    uint32_t depth4 = 0;
-    std::vector<std::pair<uint32_t, uint32_t>> todo4 = {{0u, 1u}};
-    while (!b.nodes4.empty() && !todo4.empty()) {
-      auto [n, d] = todo4.back();
-      todo4.pop_back();
-      depth4 = std::max(depth4, d);
-      for (const gpu::GpuBvh4Child& c : b.nodes4[n].c) {
-        if (c.count == 0) {
-          ASSERT_LT(c.index, b.nodes4.size());
-          todo4.push_back({c.index, d + 1});
-        } else if (c.lo.x <= c.hi.x) {
-          for (uint32_t i = c.index; i < c.index + c.count; ++i) ++covered[i];
-        }
-      }
-    }
-    for (size_t i = 0; i < covered.size(); ++i) ASSERT_EQ(covered[i], 1u) << "prim " << i;
-    EXPECT_LE(depth4, std::max<uint32_t>(1u, (maxDepth + 1) / 2));
-    EXPECT_LE(3 * depth4, gpu::kBvh4StackSize);
-  }
+  EXPECT_EQ(b.stats.nodeBytes, b.nodes.size() * 64u);
   EXPECT_EQ(b.stats.primBytes, b.prims.size() * 48u);
   hist.resize(std::max(hist.size(), b.stats.leafSizes.size()), 0);
   std::vector<uint32_t> statHist = b.stats.leafSizes;
