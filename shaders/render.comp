@@ -100,10 +100,13 @@ vec3 gKd;
 
 uint gQueryDraw;  // gDraw before the pending query drew its random numbers
 
+Interface gInterface;  // of a dielectric hit: the media on both sides
+
 void deriveHit(Sample st) {
   gSurface = surfaceAt(st.task.origin, st.task.dir, st.hit);
   gMaterial = loadMaterial(gMaterials, gSurface.material);
   gKd = surfaceKd(gMaterial, gSurface);
+  gInterface = interfaceAt(st.task, gSurface, gMaterial);
 }
 
 // ---- Continuation records (gpu_types.h, kBindingContinuations) --------------------------
@@ -211,7 +214,7 @@ bool finishHit(inout Sample st, bool spawn) {
   if (spawn && st.task.depth < frame.maxDepth) {
     RayTask refl, refr;
     bool haveRefl, haveRefr;
-    childRays(st.task, gSurface, gMaterial, st.weight, refl, haveRefl, refr, haveRefr);
+    childRays(st.task, gSurface, gMaterial, gInterface, st.weight, refl, haveRefl, refr, haveRefr);
     if (haveRefl) {
       next = refl;
       haveNext = true;
@@ -249,8 +252,7 @@ bool startHit(inout Sample st) {
   }
   deriveHit(st);
   // A dielectric between equal indices is no surface: no highlight either.
-  if (hasFeature(kFeatureDielectric) && gMaterial.cls == kMaterialDielectric &&
-      invisibleInterface(interfaceAt(st.task, gSurface, gMaterial)))
+  if (hasFeature(kFeatureDielectric) && gMaterial.cls == kMaterialDielectric && invisibleInterface(gInterface))
     st.light = frame.lightCount;
   if (hasAmbientTerm(gMaterial.cls)) {
     if (kAmbientMode == kAmbientTraced) {

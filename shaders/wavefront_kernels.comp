@@ -243,13 +243,13 @@ void shadeMain() {
       GpuMaterial m = loadMaterial(gMaterials, s.material);
       vec3 kd = surfaceKd(m, s);
       uint steps = 0u;
-      bool invisible = hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric &&
-                       invisibleInterface(interfaceAt(task, s, m));
+      Interface face = interfaceAt(task, s, m);
+      bool invisible = hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric && invisibleInterface(face);
       result = invisible ? vec3(0.0) : weight * localShading(s, m, kd, r.dir, steps);
       if (task.depth < frame.maxDepth) {
         RayTask refl, refr;
         bool haveRefl, haveRefr;
-        childRays(task, s, m, weight, refl, haveRefl, refr, haveRefr);
+        childRays(task, s, m, face, weight, refl, haveRefl, refr, haveRefr);
         if (haveRefl) emit(waveRayOf(refl, r.pixel, r.path * 2u));
         if (haveRefr) emit(waveRayOf(refr, r.pixel, r.path * 2u + 1u));
       }

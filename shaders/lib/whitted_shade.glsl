@@ -233,11 +233,6 @@ RayTask cameraTask(vec3 dir) {
 // The material of the medium a media entry (a primitive of the object) stands for.
 uint mediumMaterial(uint prim) { return loadPrim(gPrims, prim).kindMaterial & 0xffffffu; }
 
-// Index of refraction of the medium the ray is in, ignoring its innermost `below` entries.
-float mediumIor(RayTask t, uint below) {
-  if (t.mediaCount <= below) return 1.0;
-  return loadMaterial(gMaterials, mediumMaterial(t.media[t.mediaCount - 1u - below])).ior;
-}
 
 // The interface a ray meets at a dielectric hit (docs/MODEL.md, "Media"): entering the hit's
 // object from the innermost medium, or leaving it into the medium around it. Objects, not
@@ -249,16 +244,25 @@ struct Interface {
 };
 
 Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
+  Interface f;
+  f.entering = true;
+  f.ni = 1.0;
+  f.nt = 1.0;
+  if (!(hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric)) return f;
+  // One pass over the list: whether the hit's object is in it, the innermost medium, and the
+  // innermost medium of another object (the one around it when leaving).
   uint object = loadObject(gObjects, s.prim);
   bool inside = false;
-  for (uint i = 0u; i < t.mediaCount; ++i) inside = inside || loadObject(gObjects, t.media[i]) == object;
-  Interface f;
+  float innermost = 1.0, around = 1.0;
+  for (uint i = 0u; i < t.mediaCount; ++i) {
+    float ior = loadMaterial(gMaterials, mediumMaterial(t.media[i])).ior;
+    bool same = loadObject(gObjects, t.media[i]) == object;
+    inside = inside || same;
+    innermost = ior;
+    if (!same) around = ior;
+  }
   f.entering = !inside;  // not s.front: a closed mesh may be wound inward (two-sided triangles)
-  // Leaving: the medium around is the innermost entry of another object.
-  float around = 1.0;
-  for (uint i = 0u; i < t.mediaCount; ++i)
-    if (loadObject(gObjects, t.media[i]) != object) around = loadMaterial(gMaterials, mediumMaterial(t.media[i])).ior;
-  f.ni = f.entering ? mediumIor(t, 0u) : m.ior;
+  f.ni = f.entering ? innermost : m.ior;
   f.nt = f.entering ? m.ior : around;
   return f;
 }
@@ -276,11 +280,12 @@ vec3 segmentWeight(RayTask t, bool found, float tHit) {
   return w;
 }
 
-// The reflected and refracted children of a hit (docs/MODEL.md, "Ray tree"), each with a
+// The reflected and refracted children of a hit (docs/MODEL.md, "Ray tree"; `face` =
+// interfaceAt(task, s, m) for a dielectric), each with a
 // flag saying whether it is spawned: weight at or above minWeight, not zero, and below the
 // maximum depth (checked by the caller).
-void childRays(RayTask task, SurfaceHit s, GpuMaterial m, vec3 weight, out RayTask refl, out bool haveRefl,
-               out RayTask refr, out bool haveRefr) {
+void childRays(RayTask task, SurfaceHit s, GpuMaterial m, Interface face, vec3 weight, out RayTask refl,
+               out bool haveRefl, out RayTask refr, out bool haveRefr) {
   RayTask child = task;
   child.depth = task.depth + 1u;
   refl = child;
@@ -292,7 +297,6 @@ void childRays(RayTask task, SurfaceHit s, GpuMaterial m, vec3 weight, out RayTa
     refl.weight = weight * reflectionWeight(m.cls, m, s.ns, -task.dir);
     haveRefl = maxComponent(refl.weight) >= frame.minWeight && maxComponent(refl.weight) > 0.0;
   } else if (hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric) {
-    Interface face = interfaceAt(task, s, m);
     bool entering = face.entering;
     Fresnel f = fresnelDielectric(task.dir, s.ns, face.ni, face.nt);
     if (invisibleInterface(face)) {
