@@ -181,7 +181,7 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
       float dist;
       bool lit = lightDirection(gSurface, light, l, dist);
       uint n = shadowSamples(light);
-      if (lit && st.sampleIndex < n && lightShadowTested(gMaterial.cls)) {
+      if (lit && st.sampleIndex < n && lightShadowTested(gMaterial)) {
         gQueryDraw = gDraw;
         q = shadowQuery(gSurface, l, dist, light);
         found = true;
@@ -334,7 +334,7 @@ bool runSample(inout Sample st) {
         bool lit = lightDirection(gSurface, light, l, dist);
         float sh = 1.0;
         work = 0u;
-        if (lit && lightShadowTested(cls)) {
+        if (lit && lightShadowTested(gMaterial)) {
           q = shadowQuery(gSurface, l, dist, light);
           sh = traceQuery(q, work);
           gRays[kStatShadow] += 1u;

@@ -179,7 +179,7 @@ vec3 localShading(SurfaceHit s, GpuMaterial m, vec3 kd, vec3 d, inout uint steps
     float dist;
     if (!lightDirection(s, light, l, dist)) continue;
     float sh = 1.0;
-    if (lightShadowTested(cls)) {
+    if (lightShadowTested(m)) {
       uint n = shadowSamples(light);
       float visible = 0.0;
       for (uint k = 0u; k < n; ++k) {

@@ -51,10 +51,10 @@ float coupledMatte(float cosTheta) { return 1.0 - pow5(1.0 - clampCosine(cosThet
 // The terms of one light (docs/MODEL.md table, "Polished"):
 //   diffuse     s kd le (n.l)
 //   metal       s ks le (h.n)^N
-//   dielectric  s le (h.n)^N        rtrt does not shadow-test it: pass s = 1
+//   dielectric  s le (h.n)^N        rtrt does not shadow-test it (kMaterialFlagHighlightUnshadowed): s = 1
 //   polished    s kd le (1-(1-cosθ)^5)(1-(1-cosθ')^5) + s le (h.n)^N
 // with θ between n and v, θ' between n and l; N = m.phong. The polished matte term carries no
-// n.l and no (21/20)(1-R0) factor, as in rtrt (docs/MODEL.md).
+// (21/20)(1-R0) factor and, as in rtrt, no n.l unless kMaterialFlagPolishedNl (docs/MODEL.md).
 vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 le, float s) {
   vec3 c = vec3(0.0);
   if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
@@ -65,6 +65,7 @@ vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 
     c = s * le * phongHighlight(n, v, l, m.phong);
   } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
     float matte = coupledMatte(dot(n, v)) * coupledMatte(dot(n, l));
+    if ((m.flags & kMaterialFlagPolishedNl) != 0u) matte *= clampCosine(dot(n, l));
     c = s * le * (kd * matte + phongHighlight(n, v, l, m.phong));
   }
   return finiteOrZero(c);

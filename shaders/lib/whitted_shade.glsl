@@ -141,8 +141,12 @@ bool lightDirection(SurfaceHit s, GpuLight light, out vec3 l, out float dist) {
   return dist > 0.0 && dot(s.ns, l) > 0.0;
 }
 
-// Whether a light's terms are shadow-tested: the dielectric's highlight is not (rtrt).
-bool lightShadowTested(uint cls) { return !(hasFeature(kFeatureDielectric) && cls == kMaterialDielectric); }
+// Whether a light's terms are shadow-tested: always in the paper's equation 1; rtrt does not
+// shadow-test the dielectric's highlight (kMaterialFlagHighlightUnshadowed).
+bool lightShadowTested(GpuMaterial m) {
+  return !(hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric &&
+           (m.flags & kMaterialFlagHighlightUnshadowed) != 0u);
+}
 
 // Whether the kernel compiles area-light sampling and soft-shadow traversal: only for their
 // shadow mode in a scene with a light of non-zero radius (a point light's shadow is hard).

@@ -153,6 +153,11 @@ struct GpuMaterial {
   float pad;
 };
 GPU_CONST uint kMaterialFlagMetalSchlick = 1u;
+// The polished class's direct matte term also carries n.l (--polished-direct nl).
+GPU_CONST uint kMaterialFlagPolishedNl = 2u;
+// The dielectric's highlight is not shadow-tested, as in rtrt (--glass-highlight unshadowed);
+// the paper's equation 1 puts the shadow term on every highlight (the default).
+GPU_CONST uint kMaterialFlagHighlightUnshadowed = 4u;
 
 // A texture in the shared texel buffer: RGBA8 sRGB texels, row 0 at v = 0.
 struct GpuTexture {

@@ -118,7 +118,7 @@ std::string referenceKey(const std::string& sceneBytes, const Camera& cam, const
   k.value(s.width), k.value(s.height), k.value(s.spp), k.value(s.maxDepth), k.value(s.minWeight);
   k.value(static_cast<uint32_t>(s.shadows)), k.value(s.lightSamples);
   k.value(static_cast<uint32_t>(s.ambient)), k.value(s.ambientSamples);
-  k.value(s.metalSchlick), k.value(s.seed);
+  k.value(s.metalSchlick), k.value(s.polishedNl), k.value(s.glassHighlightShadowed), k.value(s.seed);
   // The kernel itself: a changed shader must not be compared with an image of the old one.
   if (const vk::SpirvModule* m = vk::findSpirv("render")) k.bytes(m->words, m->wordCount * 4);
   return k.hex();

@@ -102,6 +102,7 @@ vec3 shadeDirect(uint32_t cls, const gpu::GpuMaterial& m, vec3 kd, vec3 n, vec3 
     c = s * le * phongHighlight(n, v, l, m.phong);
   } else if (cls == gpu::kMaterialPolished) {
     float matte = coupledMatte(glm::dot(n, v)) * coupledMatte(glm::dot(n, l));
+    if (m.flags & gpu::kMaterialFlagPolishedNl) matte *= clampCosine(glm::dot(n, l));
     c = s * le * (kd * matte + phongHighlight(n, v, l, m.phong));
   }
   return finiteOrZero(c);

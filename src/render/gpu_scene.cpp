@@ -143,6 +143,8 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
   for (const Material& m : scene.materials) {
     gpu::GpuMaterial g = toGpu(m);
     if (settings.metalSchlick) g.flags |= gpu::kMaterialFlagMetalSchlick;
+    if (settings.polishedNl) g.flags |= gpu::kMaterialFlagPolishedNl;
+    if (!settings.glassHighlightShadowed) g.flags |= gpu::kMaterialFlagHighlightUnshadowed;
     c.materials.push_back(g);
   }
   if (c.materials.empty()) c.materials.push_back(toGpu(Material{}));

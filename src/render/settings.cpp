@@ -20,6 +20,10 @@ const std::vector<KnobInfo>& knobTable() {
       {"--ambient", "constant|paper|exact|traced", "ambient term (default paper: the authors' formula)"},
       {"--ambient-samples", "N", "sky rays per hit with --ambient traced, 1-4096 (default 16)"},
       {"--metal", "paper|schlick", "metal reflectance: constant ks (paper, default) or per-channel Schlick"},
+      {"--polished-direct", "rtrt|nl",
+       "polished direct matte term: without n.l as in rtrt (default) or times n.l (the paper's is unknown)"},
+      {"--glass-highlight", "shadowed|unshadowed",
+       "dielectric highlight: shadow-tested as in the paper's equation 1 (default) or not, as in rtrt"},
       {"--tile", "N", "tile edge in pixels, 8-4096 (default 128): bounds each dispatch's length"},
       {"--loop-budget", "N",
        "work per invocation and dispatch in loop iterations, 64-2^30 (default 4096): past it a sample "
@@ -88,6 +92,16 @@ Status assign(T& dst, Result<T> r) {
   return okStatus();
 }
 
+// A two-valued knob: `no` sets false, `yes` true.
+Status assignChoice(bool& dst, const std::string& flag, const std::string& v, const char* no,
+                    const char* yes) {
+  if (v == no || v == yes) {
+    dst = v == yes;
+    return okStatus();
+  }
+  return Error{flag + ": expected " + no + " or " + yes + ", got '" + v + "'"};
+}
+
 Status assignInt(int& dst, const std::string& flag, const std::string& v, long lo, long hi) {
   auto r = parseInt(flag, v, lo, hi);
   if (!r) return r.error();
@@ -131,18 +145,11 @@ Status applyKnob(RenderSettings& s, const std::string& flag, const std::string& 
     else return Error{flag + ": expected constant, paper, exact or traced, got '" + v + "'"};
     return okStatus();
   }
-  if (flag == "--metal") {
-    if (v == "paper") s.metalSchlick = false;
-    else if (v == "schlick") s.metalSchlick = true;
-    else return Error{flag + ": expected paper or schlick, got '" + v + "'"};
-    return okStatus();
-  }
-  if (flag == "--kernel") {
-    if (v == "mega") s.wavefront = false;
-    else if (v == "wavefront") s.wavefront = true;
-    else return Error{flag + ": expected mega or wavefront, got '" + v + "'"};
-    return okStatus();
-  }
+  if (flag == "--polished-direct") return assignChoice(s.polishedNl, flag, v, "rtrt", "nl");
+  if (flag == "--glass-highlight")
+    return assignChoice(s.glassHighlightShadowed, flag, v, "unshadowed", "shadowed");
+  if (flag == "--metal") return assignChoice(s.metalSchlick, flag, v, "paper", "schlick");
+  if (flag == "--kernel") return assignChoice(s.wavefront, flag, v, "mega", "wavefront");
   if (flag == "--specialize") {
     if (v == "on") s.specialize = true;
     else if (v == "off") s.specialize = false;

@@ -30,9 +30,11 @@ struct RenderSettings {
   ShadowMode shadows = ShadowMode::Soft;
   int lightSamples = 16;  // shadow rays per light for --shadows area
   AmbientMode ambient = AmbientMode::Paper;
-  int ambientSamples = 16;    // sky rays per hit for --ambient traced
-  bool metalSchlick = false;  // metal: per-channel Schlick (rtrt) instead of constant ks
-  int tileSize = 128;         // tile edge in pixels: bounds the length of one dispatch
+  int ambientSamples = 16;             // sky rays per hit for --ambient traced
+  bool metalSchlick = false;           // metal: per-channel Schlick (rtrt) instead of constant ks
+  bool polishedNl = false;             // polished: the direct matte term times n.l (else rtrt's, without)
+  bool glassHighlightShadowed = true;  // dielectric highlight shadow-tested (paper) or not (rtrt)
+  int tileSize = 128;                  // tile edge in pixels: bounds the length of one dispatch
   // Work one megakernel invocation does in one dispatch before its sample is suspended and
   // resumed by the next dispatch, in the kernel's own count of loop iterations (traversal
   // steps and primitive tests of the largest lane, light loops). lavapipe ends every loop of an

@@ -63,6 +63,20 @@ inline void addQuad(Scene& s, glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d
   s.meshes.push_back(m);
 }
 
+// Sets the scene's camera (from, at, up +y, vertical fov in degrees) and image size.
+inline void setView(Scene& s, glm::vec3 from, glm::vec3 at, float fov, int width, int height) {
+  s.camera = Camera{from, at, {0.0f, 1.0f, 0.0f}, fov};
+  s.hasCamera = true;
+  s.width = width;
+  s.height = height;
+}
+
+// No light but the scene's lights: a black background and no ambient.
+inline void darkSurroundings(Scene& s) {
+  s.background = glm::vec3(0.0f);
+  s.ambient.sky = s.ambient.ground = glm::vec3(0.0f);
+}
+
 // An axis-aligned box of 12 triangles.
 inline void addBox(Scene& s, glm::vec3 lo, glm::vec3 hi, uint32_t material) {
   Mesh m;

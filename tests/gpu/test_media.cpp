@@ -43,10 +43,7 @@ Scene blockScene(bool withBall) {
   if (withBall) s.spheres.push_back(Sphere{{0.1f, 1.0f, 0.0f}, 0.6f, 0});
   s.lights.push_back(Light{{2.0f, 5.0f, 4.0f}, {1.0f, 1.0f, 1.0f}, 0.0f});
   s.background = {0.4f, 0.5f, 0.6f};
-  s.camera = Camera{{0.5f, 1.6f, 5.0f}, {0.0f, 1.0f, 0.0f}, {0, 1, 0}, 35.0f};
-  s.hasCamera = true;
-  s.width = 40;
-  s.height = 30;
+  whitted::test::setView(s, {0.5f, 1.6f, 5.0f}, {0.0f, 1.0f, 0.0f}, 35.0f, 40, 30);
   return s;
 }
 
