@@ -85,21 +85,6 @@ bool intersectAabb(RayInfo ray, vec3 bmin, vec3 bmax, float tMin, float tMax, ou
   return hit;
 }
 
-// The same test from the origin and inverse direction alone (the bias is recovered from
-// |invDir| = 2^64, which only replaced components have): identical results, 6 more operations.
-bool intersectAabb(vec3 origin, vec3 invDir, vec3 bmin, vec3 bmax, float tMin, float tMax,
-                   out float tNear, out float tFar) {
-  RayInfo r;
-  r.origin = origin;
-  r.dir = vec3(0.0);
-  r.invDir = invDir;
-  r.slabBias = mix(vec3(0.0), vec3(kSlabBias), greaterThanEqual(abs(invDir), vec3(1.0 / kTinyDir)));
-  r.shear = vec3(0.0);
-  r.kz = 0u;
-  r.valid = true;
-  return intersectAabb(r, bmin, bmax, tMin, tMax, tNear, tFar);
-}
-
 // Woop, Benthin, Wald 2013, "Watertight Ray/Triangle Intersection", two-sided, without the
 // double-precision fallback (none in GLSL; the CPU reference omits it too). Watertightness
 // holds without it: a shared edge's function is the same antisymmetric float expression of the

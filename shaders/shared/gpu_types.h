@@ -50,7 +50,6 @@ GPU_CONST uint kContRecordVec4 = 11 + 4 * 16;  // header + kMaxRayDepth stacked 
 // ---- Bindings of shader unit tests (tests/shaders/*.comp).
 GPU_CONST uint kBindingTestIn = 0;
 GPU_CONST uint kBindingTestOut = 1;
-GPU_CONST uint kBindingTestParams = 2;
 
 // ---- Ray counters.
 GPU_CONST uint kStatPrimary = 0;

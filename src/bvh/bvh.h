@@ -6,7 +6,7 @@
 // numbered depth-first, child a's subtree before child b's. A child with count > 0 is a leaf
 // over prims [index, index + count); count == 0 is the interior node `index`. The unused child
 // of a root that is itself a leaf (1 .. maxLeafSize primitives), and both children of the root
-// of an empty tree, are empty: box min = +1e25, max = -1e25 (ref::kEmptyBox*), index 0,
+// of an empty tree, are empty: box min = +1e18, max = -1e18 (ref::kEmptyBox*), index 0,
 // count 1; an inverted box is never entered, so the count is never read.
 #pragma once
 

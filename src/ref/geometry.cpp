@@ -98,16 +98,6 @@ bool intersectAabb(const RayInfo& ray, glm::vec3 bmin, glm::vec3 bmax, float tMi
   return false;
 }
 
-bool intersectAabb(glm::vec3 origin, glm::vec3 invDir, glm::vec3 bmin, glm::vec3 bmax, float tMin, float tMax,
-                   float& tNear, float& tFar) {
-  RayInfo r;
-  r.origin = origin;
-  r.invDir = invDir;
-  for (int k = 0; k < 3; ++k) r.slabBias[k] = std::fabs(invDir[k]) >= 1.0f / kTinyDir ? kSlabBias : 0.0f;
-  r.valid = true;
-  return intersectAabb(r, bmin, bmax, tMin, tMax, tNear, tFar);
-}
-
 bool intersectTriangle(const RayInfo& ray, glm::vec3 p0, glm::vec3 p1, glm::vec3 p2, float tMin, float tMax,
                        float& t, glm::vec2& uv) {
   t = 0.0f;

@@ -63,9 +63,6 @@ glm::vec3 permuteToRay(glm::vec3 v, uint32_t kz);
 // must be valid (the traversal checks once per ray).
 bool intersectAabb(const RayInfo& ray, glm::vec3 bmin, glm::vec3 bmax, float tMin, float tMax, float& tNear,
                    float& tFar);
-// The same from origin and inverse direction alone (bias recovered from |invDir| = 2^64).
-bool intersectAabb(glm::vec3 origin, glm::vec3 invDir, glm::vec3 bmin, glm::vec3 bmax, float tMin, float tMax,
-                   float& tNear, float& tFar);
 
 // Woop, Benthin, Wald 2013, "Watertight Ray/Triangle Intersection" (JCGT 2(1)), two-sided,
 // without the double-precision fallback for edge functions that are exactly zero (so the CPU

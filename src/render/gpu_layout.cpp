@@ -1,5 +1,5 @@
 // Host-side checks of the layout contract of shaders/shared/gpu_types.h: std430/std140 offsets
-// and sizes as GLSL computes them. tests/gpu/test_layout.cpp checks the same on the device.
+// and sizes as GLSL computes them. tests/shader/test_layout.cpp checks the same on the device.
 #include <cstddef>
 
 #include "shared/gpu_types.h"
