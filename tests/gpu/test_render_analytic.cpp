@@ -221,4 +221,37 @@ TEST_F(RenderAnalytic, SoftShadowOfASphereFollowsTheModelFormula) {
   EXPECT_GT(lit, 500);
 }
 
+// A textured sphere shows its texture: spheres get longitude/latitude coordinates,
+// u = atan2(-z, x) / 2pi + 1/2 around +y and v from the south pole, so with a texture of four
+// bands in u (red, green, blue, white) the sphere's +x side (u = 1/2) is blue and its -x side
+// (u = 0 or 1, the seam between white and red) red to white. Without coordinates the whole
+// sphere would be one texel's colour.
+TEST_F(RenderAnalytic, TexturedSphereShowsItsTexture) {
+  Scene s;
+  s.source = "textured sphere";
+  whitted::Texture t;
+  t.width = 4;
+  t.height = 1;
+  t.rgba = {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255};
+  s.textures.push_back(t);
+  Material m;
+  m.kd = glm::vec3(1.0f);
+  m.texture = 0;
+  s.materials = {m};
+  s.spheres.push_back(Sphere{{0.0f, 0.0f, 0.0f}, 1.0f, 0});
+  s.background = glm::vec3(0.0f);
+  s.ambient.sky = s.ambient.ground = glm::vec3(1.0f);  // constant la = 1: the pixel is kd
+  whitted::test::setView(s, {0.0f, 0.0f, -4.0f}, {0.0f, 0.0f, 0.0f}, 40.0f, 33, 17);
+  RenderSettings rs;
+  rs.ambient = AmbientMode::Constant;
+  rs.maxDepth = 0;
+  auto r = renderScene(s, rs);
+  // Seen from -z with +y up, the sphere's +x side is on the image's left.
+  const float* left = r.out.color.at(11, 8);
+  const float* right = r.out.color.at(21, 8);
+  EXPECT_GT(left[2], 0.5f);  // blue
+  EXPECT_LT(left[0], 0.2f);
+  EXPECT_GT(right[0], 0.5f);  // red to white, at the seam
+}
+
 }  // namespace
