@@ -230,10 +230,12 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
   int tx = tileIndex % tilesX, ty = tileIndex / tilesX;
   uint32_t gx = (static_cast<uint32_t>(std::min(tile, t.width - tx * tile)) + local - 1) / local;
   uint32_t gy = (static_cast<uint32_t>(std::min(tile, t.height - ty * tile)) + local - 1) / local;
+  if (resumeRounds == kAutoResume) resumeRounds = resumeSeen_ ? kResumeRounds : 0;
+  static_assert(kResumeRounds % 2 == 0, "the live bank is bank 0 after no round and after kResumeRounds");
   for (uint32_t k = 0; k < sampleCount; ++k) {
     // Records a sample left suspended by the previous one count as truncated (after the
-    // previous sample's rounds, bank resumeRounds % 2 holds its suspensions).
-    recordArgs(cmd, t, 1, resumeRounds % 2);
+    // previous sample's rounds, bank 0 holds its suspensions).
+    recordArgs(cmd, t, 1, 0);
     p->bind(cmd, setFor(t, p, slot));
     gpu::GpuRenderPush push{};
     push.tileX = static_cast<uint32_t>(tx * tile);
@@ -249,7 +251,8 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
 void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
                                uint32_t offset, uint32_t count, uint32_t sampleBase, float blend) {
   vk::ComputePipeline* p = pipelineFor(keyFor(s));
-  recordArgs(cmd, t, 1, kResumeRounds % 2);
+  uint32_t rounds = resumeSeen_ ? kResumeRounds : 0;
+  recordArgs(cmd, t, 1, 0);
   p->bind(cmd, setFor(t, p, slot));
   // render.comp reads the list in rows of 64 invocations (8 groups of 8 along x).
   gpu::GpuRenderPush push{};
@@ -261,7 +264,7 @@ void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t sl
   uint32_t rows = (count + 63) / 64;
   vkCmdDispatch(cmd, 8, (rows + 7) / 8, 1);
   vk::computeBarrier(cmd);
-  for (uint32_t r = 0; r < kResumeRounds; ++r) recordResume(cmd, t, slot, s, r % 2, blend);
+  for (uint32_t r = 0; r < rounds; ++r) recordResume(cmd, t, slot, s, r % 2, blend);
 }
 
 RayCounts Renderer::takeRayCounts(RenderTarget& t) const {
@@ -273,6 +276,7 @@ RayCounts Renderer::takeRayCounts(RenderTarget& t) const {
   r.refraction = counters[gpu::kStatRefraction];
   r.other = counters[gpu::kStatOther];
   r.truncated = counters[gpu::kStatTruncated];
+  if (r.truncated > 0) resumeSeen_ = true;
   std::memset(counters, 0, gpu::kStatCount * 4);
   return r;
 }

@@ -94,9 +94,12 @@ class Renderer {
   // resumeRounds dispatches that resume the samples suspended at the loop budget (a resume
   // with nothing suspended dispatches no workgroup); samples still suspended when the next one
   // begins are counted as truncated. render() instead resumes until none is left.
-  void recordTile(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s, int tile,
-                  uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds = kResumeRounds);
+  // kAutoResume: no rounds (and no resume pipeline to create and compile) until a sample of
+  // this renderer was left suspended, kResumeRounds from then on.
   static constexpr uint32_t kResumeRounds = 2;
+  static constexpr uint32_t kAutoResume = ~0u;
+  void recordTile(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s, int tile,
+                  uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds = kAutoResume);
   // Records a frameless update: pixels [offset, offset + count) of the target's pixel list
   // (the frame of `slot` must carry kFrameFlagPixelList), blended with weight `blend`.
   void recordPixelList(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s,
@@ -130,6 +133,7 @@ class Renderer {
   const GpuScene& scene_;
   std::vector<std::pair<KernelKey, std::unique_ptr<vk::ComputePipeline>>> pipelines_;
   std::unique_ptr<vk::ComputePipeline> args_;
+  mutable bool resumeSeen_ = false;  // a sample was left suspended (takeRayCounts saw it)
   std::vector<std::pair<KernelKey, std::unique_ptr<WavefrontKernels>>> wavefront_;
 };
 
