@@ -26,12 +26,14 @@
 
 #include "shared/gpu_types.h"
 #define WHITTED_SCENE_TEXEL_BINDING 5  // kBindingScene
+#define WHITTED_TRAVERSE_FILTER  // alpha and single-sided triangles (lib/whitted_shade.glsl)
 #include "lib/traverse.glsl"  // constant_id 0: kFeatures, 3: kSceneTexel
 #include "lib/scene_access.glsl"
 #include "lib/offset.glsl"
 #include "lib/fresnel.glsl"
 #define WHITTED_SHADE_FEATURES kFeatures
 #include "lib/shading.glsl"
+#include "lib/pbr.glsl"
 #include "lib/ambient.glsl"
 #include "lib/random.glsl"
 #include "lib/sampling.glsl"
@@ -95,8 +97,9 @@ struct Sample {
 
 // The per-hit values derived from the state (recomputed, never stored).
 SurfaceHit gSurface;
-GpuMaterial gMaterial;
-vec3 gKd;
+HitMaterial gHit;
+GpuMaterial gMaterial;  // gHit.m
+vec3 gKd;               // gHit.m.kd
 
 uint gQueryDraw;  // gDraw before the pending query drew its random numbers
 
@@ -104,8 +107,9 @@ Interface gInterface;  // of a dielectric hit: the media on both sides
 
 void deriveHit(Sample st) {
   gSurface = surfaceAt(st.task.origin, st.task.dir, st.hit);
-  gMaterial = loadMaterial(gMaterials, gSurface.material);
-  gKd = surfaceKd(gMaterial, gSurface);
+  gHit = hitMaterial(gSurface, st.task.dir, st.task.cone);
+  gMaterial = gHit.m;
+  gKd = gHit.m.kd;
   gInterface = interfaceAt(st.task, gSurface, gMaterial);
 }
 
@@ -114,24 +118,22 @@ void deriveHit(Sample st) {
 uint recordBase(uint bank, uint slot) { return (bank * frame.contCapacity + slot) * kContRecordVec4; }
 
 void storeTask(uint at, RayTask t) {
-  cont[at] = vec4(t.origin, uintBitsToFloat(t.depth));
-  cont[at + 1u] = vec4(t.dir, uintBitsToFloat(t.mediaCount));
-  cont[at + 2u] = vec4(t.weight, uintBitsToFloat(t.kind));
-  cont[at + 3u] = uintBitsToFloat(t.media);
+  vec4 a, b, c;
+  uvec4 d;
+  packTask(t, a, b, c, d);
+  cont[at] = a;
+  cont[at + 1u] = b;
+  cont[at + 2u] = c;
+  cont[at + 3u] = uintBitsToFloat(d);
 }
 
 RayTask loadTask(uint at) {
-  RayTask t;
-  vec4 a = cont[at], b = cont[at + 1u], c = cont[at + 2u];
-  t.origin = a.xyz;
-  t.depth = floatBitsToUint(a.w);
-  t.dir = b.xyz;
-  t.mediaCount = floatBitsToUint(b.w);
-  t.weight = c.xyz;
-  t.kind = floatBitsToUint(c.w);
-  t.media = floatBitsToUint(cont[at + 3u]);
-  return t;
+  return unpackTask(cont[at], cont[at + 1u], cont[at + 2u], floatBitsToUint(cont[at + 3u]));
 }
+
+// Whether a hit can have two children, one of which waits on the stack: a dielectric's
+// reflection and refraction, or a partly transparent surface's reflection and the ray through.
+bool twoChildren() { return hasFeature(kFeatureDielectric) || hasFeature(kFeatureBlend); }
 
 // The record of a suspended sample: the target index (pixel or list entry) it adds to, the
 // random-number key, the state and the stack.
@@ -162,7 +164,8 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
       q = ambientQuery(gSurface, sky);
       return true;
     }
-    st.color += shadeAmbient(gMaterial.cls, gKd, gSurface.ns, -st.task.dir, st.ambientSum / float(frame.ambientSamples));
+    st.color += shadeAmbient(gMaterial.cls, gKd, gSurface.ns, -st.task.dir,
+                             gHit.occlusion * st.ambientSum / float(frame.ambientSamples));
     st.phase = kPhaseLight;
     st.light = 0u;
     st.sampleIndex = 0u;
@@ -191,9 +194,9 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
           // All samples of this light are in: its terms with s = the visible fraction.
           float s = st.visible / float(n);
           if (s > 0.0)
-            st.color += shadeDirect(gMaterial.cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, light.color, s);
+            st.color += shadeDirect(gMaterial.cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, lightColor(light, l), s);
         } else if (lit) {
-          st.color += shadeDirect(gMaterial.cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, light.color, 1.0);
+          st.color += shadeDirect(gMaterial.cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, lightColor(light, l), 1.0);
         }
         st.light += 1u;
         st.sampleIndex = 0u;
@@ -208,25 +211,26 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
 // result and continue with a child or a stacked ray. Returns false when the sample's tree is
 // complete.
 bool finishHit(inout Sample st, bool spawn) {
-  st.result += st.weight * st.color;
+  // (On a miss st.color is 0: the stale opacity of an earlier hit multiplies nothing.)
+  st.result += st.weight * (st.color * gHit.opacity);
   bool haveNext = false;
   RayTask next = st.task;
   if (spawn && st.task.depth < frame.maxDepth) {
     RayTask refl, refr;
     bool haveRefl, haveRefr;
-    childRays(st.task, gSurface, gMaterial, gInterface, st.weight, refl, haveRefl, refr, haveRefr);
+    childRays(st.task, gSurface, gHit, gInterface, st.weight, refl, haveRefl, refr, haveRefr);
     if (haveRefl) {
       next = refl;
       haveNext = true;
     }
-    if (hasFeature(kFeatureDielectric) && haveRefr) {
-      // The reflected ray waits; follow the refracted one.
+    if (twoChildren() && haveRefr) {
+      // The reflected ray waits; follow the refracted (or straight-through) one.
       if (haveNext && gTop < kStackSize) gStack[gTop++] = next;
       next = refr;
       haveNext = true;
     }
   }
-  if (!haveNext && hasFeature(kFeatureDielectric) && gTop > 0u) {
+  if (!haveNext && twoChildren() && gTop > 0u) {
     next = gStack[--gTop];
     haveNext = true;
   }
@@ -247,10 +251,11 @@ bool startHit(inout Sample st) {
   st.ambientSum = vec3(0.0);
   st.phase = kPhaseLight;
   if (!found) {
-    st.result += st.weight * frame.background;
+    st.result += st.weight * missRadiance(st.task.dir);
     return false;
   }
   deriveHit(st);
+  st.color = gHit.emission;
   // A dielectric between equal indices is no surface: no highlight either.
   if (hasFeature(kFeatureDielectric) && gMaterial.cls == kMaterialDielectric && invisibleInterface(gInterface))
     st.light = frame.lightCount;
@@ -258,7 +263,7 @@ bool startHit(inout Sample st) {
     if (kAmbientMode == kAmbientTraced) {
       st.phase = kPhaseAmbient;
     } else {
-      st.color += shadeAmbient(gMaterial.cls, gKd, gSurface.ns, -st.task.dir, ambientAnalytic(gSurface));
+      st.color += shadeAmbient(gMaterial.cls, gKd, gSurface.ns, -st.task.dir, gHit.occlusion * ambientAnalytic(gSurface));
     }
   }
   return true;
@@ -339,7 +344,8 @@ bool runSample(inout Sample st) {
           sh = traceQuery(q, work);
           gRays[kStatShadow] += 1u;
         }
-        if (lit && sh > 0.0) st.color += shadeDirect(cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, light.color, sh);
+        if (lit && sh > 0.0)
+          st.color += shadeDirect(cls, gMaterial, gKd, gSurface.ns, -st.task.dir, l, lightColor(light, l), sh);
         st.light += 1u;
         uint charge = subgroupMax(work) + 1u;
         used += charge;
@@ -427,7 +433,7 @@ void main() {
       gSample = floatBitsToUint(h5.w);
       gPixel = uvec2(floatBitsToUint(h6.x), floatBitsToUint(h6.y));
       st.task = loadTask(base + 7u);
-      if (hasFeature(kFeatureDielectric))
+      if (twoChildren())
         for (uint k = 0u; k < gTop; ++k) gStack[k] = loadTask(base + kContHeaderVec4 + 4u * k);
     }
   } else {
@@ -485,7 +491,7 @@ void main() {
     if (index < frame.contCapacity) {
       uint base = recordBase(bank, index);
       storeSample(base, target, st);
-      if (hasFeature(kFeatureDielectric))
+      if (twoChildren())
         for (uint k = 0u; k < gTop; ++k) storeTask(base + kContHeaderVec4 + 4u * k, gStack[k]);
     } else {
       gRays[kStatTruncated] += 1u;  // no record left: the sample is lost, and counted

@@ -19,12 +19,14 @@
 #include "shared/gpu_types.h"
 #define WHITTED_SCENE_TEXEL_BINDING 8  // bindings 8..14: the scene arrays (kScene*)
 #define WHITTED_SCENE_TEXEL_CONSTANT_ID 4
+#define WHITTED_TRAVERSE_FILTER  // alpha and single-sided triangles (lib/whitted_shade.glsl)
 #include "lib/traverse.glsl"  // constant_id 0: kFeatures, 4: kSceneTexel
 #include "lib/scene_access.glsl"
 #include "lib/offset.glsl"
 #include "lib/fresnel.glsl"
 #define WHITTED_SHADE_FEATURES kFeatures
 #include "lib/shading.glsl"
+#include "lib/pbr.glsl"
 #include "lib/ambient.glsl"
 #include "lib/random.glsl"
 #include "lib/sampling.glsl"
@@ -73,26 +75,25 @@ vec2 nextRandom2() {
 #include "lib/whitted_shade.glsl"
 
 RayTask taskOf(GpuWaveRay r) {
-  RayTask t;
-  t.origin = r.origin;
-  t.depth = r.packed & 0xffu;
-  t.dir = r.dir;
-  t.mediaCount = (r.packed >> 16u) & 0xffu;
-  t.weight = r.weight;
-  t.kind = (r.packed >> 8u) & 0xffu;
-  t.media = r.media;
-  return t;
+  return unpackTask(vec4(r.origin, uintBitsToFloat(r.packed)), vec4(r.dir, r.cone), vec4(r.weight, r.tStart), r.media);
 }
 
 GpuWaveRay waveRayOf(RayTask t, uint pixel, uint path) {
+  vec4 a, b, c;
+  uvec4 d;
+  packTask(t, a, b, c, d);
   GpuWaveRay r;
-  r.origin = t.origin;
+  r.origin = a.xyz;
   r.pixel = pixel;
-  r.dir = t.dir;
-  r.packed = t.depth | (t.kind << 8u) | (t.mediaCount << 16u);
-  r.weight = t.weight;
+  r.dir = b.xyz;
+  r.packed = floatBitsToUint(a.w);
+  r.weight = c.xyz;
   r.path = path;
-  r.media = t.media;
+  r.media = d;
+  r.cone = b.w;
+  r.tStart = c.w;
+  r.pad0 = 0u;
+  r.pad1 = 0u;
   return r;
 }
 
@@ -153,9 +154,11 @@ void traceMain() {
 
 // Local shading of a hit with its shadow and ambient rays traced inline (the megakernel
 // interleaves the same queries with its walk instead).
-vec3 localShading(SurfaceHit s, GpuMaterial m, vec3 kd, vec3 d, inout uint steps) {
+vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, inout uint steps) {
+  GpuMaterial m = hm.m;
+  vec3 kd = m.kd;
   vec3 v = -d;
-  vec3 color = vec3(0.0);
+  vec3 color = hm.emission;
   uint cls = m.cls;
   if (hasAmbientTerm(cls)) {
     vec3 la = ambientAnalytic(s);
@@ -171,7 +174,7 @@ vec3 localShading(SurfaceHit s, GpuMaterial m, vec3 kd, vec3 d, inout uint steps
       }
       la = sum / float(frame.ambientSamples);
     }
-    color += shadeAmbient(cls, kd, s.ns, v, la);
+    color += shadeAmbient(cls, kd, s.ns, v, hm.occlusion * la);
   }
   for (uint i = 0u; i < frame.lightCount; ++i) {
     GpuLight light = loadLight(gLights, i);
@@ -190,9 +193,9 @@ vec3 localShading(SurfaceHit s, GpuMaterial m, vec3 kd, vec3 d, inout uint steps
       sh = visible / float(n);
     }
     if (sh <= 0.0) continue;
-    color += shadeDirect(cls, m, kd, s.ns, v, l, light.color, sh);
+    color += shadeDirect(cls, m, kd, s.ns, v, l, lightColor(light, l), sh);
   }
-  return color;
+  return color * hm.opacity;
 }
 
 // Float addition on a word of the radiance buffer by compare-and-swap (core 32-bit integer
@@ -229,7 +232,7 @@ void shadeMain() {
     vec3 weight = segmentWeight(task, found, h.t);
     vec3 result;
     if (!found) {
-      result = weight * frame.background;
+      result = weight * missRadiance(r.dir);
     } else {
       gPixel = pixelOf(r.pixel);
       gPath = r.path;
@@ -240,16 +243,16 @@ void shadeMain() {
       hit.u = h.u;
       hit.v = h.v;
       SurfaceHit s = surfaceAt(r.origin, r.dir, hit);
-      GpuMaterial m = loadMaterial(gMaterials, s.material);
-      vec3 kd = surfaceKd(m, s);
+      HitMaterial hm = hitMaterial(s, r.dir, task.cone);
+      GpuMaterial m = hm.m;
       uint steps = 0u;
       Interface face = interfaceAt(task, s, m);
       bool invisible = hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric && invisibleInterface(face);
-      result = invisible ? vec3(0.0) : weight * localShading(s, m, kd, r.dir, steps);
+      result = invisible ? vec3(0.0) : weight * localShading(s, hm, r.dir, steps);
       if (task.depth < frame.maxDepth) {
         RayTask refl, refr;
         bool haveRefl, haveRefr;
-        childRays(task, s, m, face, weight, refl, haveRefl, refr, haveRefr);
+        childRays(task, s, hm, face, weight, refl, haveRefl, refr, haveRefr);
         if (haveRefl) emit(waveRayOf(refl, r.pixel, r.path * 2u));
         if (haveRefr) emit(waveRayOf(refr, r.pixel, r.path * 2u + 1u));
       }

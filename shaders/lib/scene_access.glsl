@@ -14,6 +14,9 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Sh
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TextureBuffer { GpuTexture textures[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer TexelBuffer { uint texels[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer ObjectBuffer { uint objects[]; };
+// Any scene array as 16-byte words, for the records read word by word (GpuPbrMaterial,
+// GpuTriExtra).
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer WordBuffer { uvec4 words[]; };
 
 #ifdef WHITTED_SCENE_TEXEL_BINDING
 #include "lib/scene_texels.glsl"
@@ -24,9 +27,10 @@ layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer Obj
 GpuMaterial loadMaterial(MaterialBuffer materials, uint i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
   if (kSceneTexel) {
-    int b = int(i) * 4;
+    int b = int(i) * 5;
     uvec4 t0 = texelFetch(texSceneMaterials, b), t1 = texelFetch(texSceneMaterials, b + 1);
     uvec4 t2 = texelFetch(texSceneMaterials, b + 2), t3 = texelFetch(texSceneMaterials, b + 3);
+    uvec4 t4 = texelFetch(texSceneMaterials, b + 4);
     GpuMaterial m;
     m.kd = uintBitsToFloat(t0.xyz);
     m.cls = t0.w;
@@ -38,6 +42,10 @@ GpuMaterial loadMaterial(MaterialBuffer materials, uint i) {
     m.textureIndex = int(t3.y);
     m.flags = t3.z;
     m.pad = uintBitsToFloat(t3.w);
+    m.highlight = uintBitsToFloat(t4.x);
+    m.mirror = uintBitsToFloat(t4.y);
+    m.pbr = t4.z;
+    m.pad1 = t4.w;
     return m;
   }
 #endif
@@ -47,12 +55,16 @@ GpuMaterial loadMaterial(MaterialBuffer materials, uint i) {
 GpuLight loadLight(LightBuffer lights, uint i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
   if (kSceneTexel) {
-    uvec4 t0 = texelFetch(texSceneLights, int(i) * 2), t1 = texelFetch(texSceneLights, int(i) * 2 + 1);
+    int b = int(i) * 3;
+    uvec4 t0 = texelFetch(texSceneLights, b), t1 = texelFetch(texSceneLights, b + 1);
+    uvec4 t2 = texelFetch(texSceneLights, b + 2);
     GpuLight l;
     l.position = uintBitsToFloat(t0.xyz);
     l.radius = uintBitsToFloat(t0.w);
     l.color = uintBitsToFloat(t1.xyz);
-    l.pad = uintBitsToFloat(t1.w);
+    l.cosOuter = uintBitsToFloat(t1.w);
+    l.direction = uintBitsToFloat(t2.xyz);
+    l.cosInner = uintBitsToFloat(t2.w);
     return l;
   }
 #endif
@@ -74,6 +86,20 @@ GpuTriShading loadShading(ShadingBuffer shading, uint i) {
   return shading.tris[i];
 }
 
+// Word `k` (16 bytes) of the material array and of the shading array.
+uvec4 loadMaterialWord(MaterialBuffer materials, uint k) {
+#ifdef WHITTED_SCENE_TEXEL_BINDING
+  if (kSceneTexel) return texelFetch(texSceneMaterials, int(k));
+#endif
+  return WordBuffer(uvec2(materials)).words[k];
+}
+uvec4 loadShadingWord(ShadingBuffer shading, uint k) {
+#ifdef WHITTED_SCENE_TEXEL_BINDING
+  if (kSceneTexel) return texelFetch(texSceneShading, int(k));
+#endif
+  return WordBuffer(uvec2(shading)).words[k];
+}
+
 GpuTexture loadTexture(TextureBuffer textures, int i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
   if (kSceneTexel) {
@@ -82,7 +108,7 @@ GpuTexture loadTexture(TextureBuffer textures, int i) {
     g.offset = t.x;
     g.width = t.y;
     g.height = t.z;
-    g.repeat = t.w;
+    g.flags = t.w;
     return g;
   }
 #endif
@@ -109,38 +135,67 @@ float srgbDecode(float c) {
   return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
 }
 
-vec3 fetchTexel(TexelBuffer texels, GpuTexture t, int x, int y) {
+// One texel as linear RGBA: sRGB-decoded colour channels for colour textures, alpha linear.
+vec4 fetchTexel(TexelBuffer texels, GpuTexture t, int x, int y) {
   uint packed = loadTexel(texels, t.offset + uint(y) * t.width + uint(x));
-  vec3 c = unpackUnorm4x8(packed).rgb;
-  return vec3(srgbDecode(c.r), srgbDecode(c.g), srgbDecode(c.b));
+  vec4 c = unpackUnorm4x8(packed);
+  if ((t.flags & kTextureFlagSrgb) != 0u) c.rgb = vec3(srgbDecode(c.r), srgbDecode(c.g), srgbDecode(c.b));
+  return c;
 }
 
-int wrapTexel(int i, int size, bool repeat) {
-  if (repeat) {
-    int m = i % size;
-    return m < 0 ? m + size : m;
+// Texel index i on an axis of `size` texels under wrap mode 0 repeat, 1 mirrored repeat,
+// 2 clamp to edge (the glTF sampler's modes).
+int wrapTexel(int i, int size, uint mode) {
+  if (mode == 2u) return clamp(i, 0, size - 1);
+  if (mode == 1u) {
+    int period = 2 * size;
+    int m = i % period;
+    m = m < 0 ? m + period : m;
+    return m < size ? m : period - 1 - m;
   }
-  return clamp(i, 0, size - 1);
+  int m = i % size;
+  return m < 0 ? m + size : m;
 }
 
-// Bilinear filtering of a base-colour texture at uv (v = 0 the first row), in linear RGB.
-// Non-finite uv reads texel (0,0) so a broken attribute never produces NaN.
-vec3 sampleTexture(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv) {
-  GpuTexture t = loadTexture(textures, index);
-  if (t.width == 0u || t.height == 0u) return vec3(1.0);
+// Keeps a coordinate small before the float-to-int conversion: repeat is periodic in 1,
+// mirrored repeat in 2, clamp needs nothing beyond [-1, 2].
+float wrapCoordinate(float x, uint mode) {
+  if (mode == 0u) return fract(x);
+  if (mode == 1u) return x - 2.0 * floor(0.5 * x);
+  return clamp(x, -1.0, 2.0);
+}
+
+// The texture `index` (base record) at uv (v = 0 the first row), linear RGBA, from the mip
+// level nearest to `lod` (log2 of the footprint in level-0 texels; 0 for level 0), bilinear
+// unless the sampler says nearest. Non-finite uv reads texel (0,0) so a broken attribute never
+// produces NaN.
+vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv, float lod) {
+  GpuTexture t0 = loadTexture(textures, index);
+  uint levels = max((t0.flags >> 8u) & 31u, 1u);
+  int level = isnan(lod) ? 0 : int(clamp(floor(lod + 0.5), 0.0, float(levels - 1u)));
+  GpuTexture t = level == 0 ? t0 : loadTexture(textures, index + level);
+  if (t.width == 0u || t.height == 0u) return vec4(1.0);
   if (any(isnan(uv)) || any(isinf(uv))) uv = vec2(0.0);
-  bool repeat = t.repeat != 0u;
-  // Keep the coordinate small before the float-to-int conversion: repeat is periodic.
-  if (repeat) uv = fract(uv);
+  uint ws = t.flags & 3u, wt = (t.flags >> 2u) & 3u;
+  uv = vec2(wrapCoordinate(uv.x, ws), wrapCoordinate(uv.y, wt));
+  int w = int(t.width), h = int(t.height);
+  if ((t.flags & kTextureFlagNearest) != 0u) {
+    ivec2 p = ivec2(floor(uv * vec2(t.width, t.height)));
+    return fetchTexel(texels, t, wrapTexel(p.x, w, ws), wrapTexel(p.y, h, wt));
+  }
   vec2 p = uv * vec2(t.width, t.height) - 0.5;
   vec2 f = fract(p);
   ivec2 i0 = ivec2(floor(p));
-  int w = int(t.width), h = int(t.height);
-  int x0 = wrapTexel(i0.x, w, repeat), x1 = wrapTexel(i0.x + 1, w, repeat);
-  int y0 = wrapTexel(i0.y, h, repeat), y1 = wrapTexel(i0.y + 1, h, repeat);
-  vec3 a = mix(fetchTexel(texels, t, x0, y0), fetchTexel(texels, t, x1, y0), f.x);
-  vec3 b = mix(fetchTexel(texels, t, x0, y1), fetchTexel(texels, t, x1, y1), f.x);
+  int x0 = wrapTexel(i0.x, w, ws), x1 = wrapTexel(i0.x + 1, w, ws);
+  int y0 = wrapTexel(i0.y, h, wt), y1 = wrapTexel(i0.y + 1, h, wt);
+  vec4 a = mix(fetchTexel(texels, t, x0, y0), fetchTexel(texels, t, x1, y0), f.x);
+  vec4 b = mix(fetchTexel(texels, t, x0, y1), fetchTexel(texels, t, x1, y1), f.x);
   return mix(a, b, f.y);
+}
+
+// Level 0, RGB: the base-colour texture of a classic material.
+vec3 sampleTexture(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv) {
+  return sampleTextureLod(textures, texels, index, uv, 0.0).rgb;
 }
 
 #endif

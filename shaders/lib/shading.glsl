@@ -31,6 +31,12 @@
 #define WHITTED_SHADE_FEATURES kFeatureAll
 #endif
 bool shadeClass(uint cls, uint c, uint feature) { return (WHITTED_SHADE_FEATURES & feature) != 0u && cls == c; }
+// The rough remainder of a glTF metal or dielectric (lib/pbr.glsl): kd lit as a diffuse
+// surface. Classic metals and dielectrics have kd = 0 and scenes without glTF materials do not
+// compile it.
+bool shadeRemainder(uint cls) {
+  return (WHITTED_SHADE_FEATURES & kFeaturePbr) != 0u && (cls == kMaterialMetal || cls == kMaterialDielectric);
+}
 
 // Phong highlight (h.n)^N, evaluated only where n.l > 0 (docs/MODEL.md, "Dielectric": every
 // highlight). 0 where the half vector is undefined (l = -v) or faces away from n, and for an
@@ -50,32 +56,36 @@ float coupledMatte(float cosTheta) { return 1.0 - pow5(1.0 - clampCosine(cosThet
 
 // The terms of one light (docs/MODEL.md table, "Polished"):
 //   diffuse     s kd le (n.l)
-//   metal       s ks le (h.n)^N
-//   dielectric  s le (h.n)^N        rtrt does not shadow-test it (kMaterialFlagHighlightUnshadowed): s = 1
-//   polished    s kd le (1-(1-cosθ)^5)(1-(1-cosθ')^5) + s le (h.n)^N
-// with θ between n and v, θ' between n and l; N = m.phong. The polished matte term carries no
-// (21/20)(1-R0) factor and, as in rtrt, no n.l unless kMaterialFlagPolishedNl (docs/MODEL.md).
+//   metal       s ks le H (h.n)^N
+//   dielectric  s le H (h.n)^N        rtrt does not shadow-test it (kMaterialFlagHighlightUnshadowed): s = 1
+//   polished    s kd le (1-(1-cosθ)^5)(1-(1-cosθ')^5) + s le H (h.n)^N
+// with θ between n and v, θ' between n and l; N = m.phong, H = m.highlight (1 but for glTF
+// materials). The polished matte term carries no (21/20)(1-R0) factor and, as in rtrt, no n.l
+// unless kMaterialFlagPolishedNl (docs/MODEL.md). A glTF metal or dielectric adds its rough
+// remainder s kd le (n.l).
 vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 le, float s) {
   vec3 c = vec3(0.0);
   if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
     c = s * kd * le * clampCosine(dot(n, l));
   } else if (shadeClass(cls, kMaterialMetal, kFeatureMetal)) {
-    c = s * m.ks * le * phongHighlight(n, v, l, m.phong);
+    c = s * m.ks * le * (m.highlight * phongHighlight(n, v, l, m.phong));
   } else if (shadeClass(cls, kMaterialDielectric, kFeatureDielectric)) {
-    c = s * le * phongHighlight(n, v, l, m.phong);
+    c = s * le * (m.highlight * phongHighlight(n, v, l, m.phong));
   } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
     float matte = coupledMatte(dot(n, v)) * coupledMatte(dot(n, l));
     if ((m.flags & kMaterialFlagPolishedNl) != 0u) matte *= clampCosine(dot(n, l));
-    c = s * le * (kd * matte + phongHighlight(n, v, l, m.phong));
+    c = s * le * (kd * matte + m.highlight * phongHighlight(n, v, l, m.phong));
   }
+  if (shadeRemainder(cls)) c += s * kd * le * clampCosine(dot(n, l));
   return finiteOrZero(c);
 }
 
 // The ambient term: kd la (diffuse), kd (1 - (1-cosθ)^5) la (polished: the coupled lobe
-// integrated against directionally uniform light, docs/MODEL.md), 0 for metal and dielectric.
+// integrated against directionally uniform light, docs/MODEL.md), 0 for metal and dielectric
+// but for a glTF one's rough remainder (kd la).
 vec3 shadeAmbient(uint cls, vec3 kd, vec3 n, vec3 v, vec3 la) {
   vec3 c = vec3(0.0);
-  if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
+  if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse) || shadeRemainder(cls)) {
     c = kd * la;
   } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
     c = kd * coupledMatte(dot(n, v)) * la;
@@ -83,7 +93,7 @@ vec3 shadeAmbient(uint cls, vec3 kd, vec3 n, vec3 v, vec3 la) {
   return finiteOrZero(c);
 }
 
-// Weight ks of the mirror ray r = mirrorReflect(-v, n):
+// Weight ks of the mirror ray r = mirrorReflect(-v, n), times m.mirror (1 but for glTF):
 //   metal     m.ks (the paper), or per-channel Schlick of m.ks when kMaterialFlagMetalSchlick
 //             is set (rtrt);
 //   polished  R0 + (1 - R0)(1 - cosθ)^5 with R0 = m.r0;
@@ -95,7 +105,7 @@ vec3 reflectionWeight(uint cls, GpuMaterial m, vec3 n, vec3 v) {
   } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
     w = vec3(schlick(m.r0, dot(n, v)));
   }
-  return finiteOrZero(w);
+  return finiteOrZero(w * m.mirror);
 }
 
 // The weight of a ray: the largest component of the product of the factors along its path

@@ -86,6 +86,14 @@ struct HitInfo {
   float v;
 };
 
+// Kernels that shade glTF materials define WHITTED_TRAVERSE_FILTER and define this function
+// (lib/whitted_shade.glsl): the transmittance of an alpha-tested or blended triangle where the
+// ray crosses it. Single-sided triangles (kPrimFlagSingleSided) are culled from behind here,
+// for closest-hit queries only.
+#ifdef WHITTED_TRAVERSE_FILTER
+float surfaceTransmittance(uint primIndex, GpuPrim p, vec2 bary, bool shadow);
+#endif
+
 const uint kTraceClosest = 0u;
 const uint kTraceShadowHard = 1u;
 const uint kTraceShadowSoft = 2u;
@@ -156,12 +164,37 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
             }
           }
         } else if ((kFeatures & kFeatureTriangles) != 0u) {
-          if (soft) {
+          // A triangle the traversal must ask about (alpha, single-sided) gets the exact test
+          // in every mode: soft shadows do not widen cut-outs.
+          bool asked = false;
+#ifdef WHITTED_TRAVERSE_FILTER
+          asked = ((kFeatures & (kFeatureAlpha | kFeatureSingleSided)) != 0u) &&
+                  (p.kindMaterial & (kPrimFlagAlpha | kPrimFlagSingleSided)) != 0u;
+#endif
+          if (soft && !asked) {
             s = min(s, triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
           } else {
             float t;
             vec2 uv;
-            if (intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv)) {
+            bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv);
+            float pass = 0.0;  // the triangle's transmittance where the ray crosses it
+#ifdef WHITTED_TRAVERSE_FILTER
+            if (crossed && asked) {
+              // Seen from behind by a closest-hit ray: not there. Shadow rays are blocked from
+              // either side (light does not leak through a single-sided wall).
+              if ((kFeatures & kFeatureSingleSided) != 0u && (p.kindMaterial & kPrimFlagSingleSided) != 0u &&
+                  !shadow && dot(cross(p.p1 - p.p0, p.p2 - p.p0), ray.dir) > 0.0)
+                pass = 1.0;
+              if ((kFeatures & kFeatureAlpha) != 0u && (p.kindMaterial & kPrimFlagAlpha) != 0u && pass < 1.0)
+                pass = surfaceTransmittance(i, p, uv, shadow);
+            }
+#endif
+            if (crossed && shadow && pass > 0.0) {
+              s *= pass;  // a partly transparent occluder
+              crossed = false;
+            }
+            if (crossed && pass >= 1.0) crossed = false;
+            if (crossed) {
               if (shadow) return 0.0;
               tBest = t;
               hit.t = t;

@@ -3,9 +3,9 @@
 // and the children of the ray tree (docs/MODEL.md, "Equation 1", "Material classes", "Media",
 // "Ray tree").
 //
-// The including kernel first includes lib/traverse.glsl (kFeatures), lib/scene_access.glsl,
-// lib/offset.glsl, lib/fresnel.glsl, lib/shading.glsl, lib/ambient.glsl, lib/sampling.glsl and
-// lib/random.glsl; it declares the uniform `frame` (GpuFrame), the specialization constants
+// The including kernel first defines WHITTED_TRAVERSE_FILTER and includes lib/traverse.glsl
+// (kFeatures), lib/scene_access.glsl, lib/offset.glsl, lib/fresnel.glsl, lib/shading.glsl,
+// lib/pbr.glsl, lib/ambient.glsl, lib/sampling.glsl and lib/random.glsl; it declares the uniform `frame` (GpuFrame), the specialization constants
 // kShadowMode and kAmbientMode, the ray counters `uint gRays[kStatCount]`, and defines
 // `vec2 nextRandom2()` (each kernel keys its random numbers its own way).
 #ifndef WHITTED_LIB_WHITTED_SHADE_GLSL
@@ -42,6 +42,14 @@ vec3 cameraRay(vec2 pixelPos) {
   return normalize(frame.camW + ndc.x * frame.camU - ndc.y * frame.camV);
 }
 
+// What a ray sees where it misses everything: the background colour, or for glTF files the
+// ambient's sky-to-ground gradient (ambientPaper of the direction, docs/MODEL.md, "Ambient").
+vec3 missRadiance(vec3 dir) {
+  if ((frame.flags & kFrameFlagSkyBackground) != 0u)
+    return ambientPaper(dir, frame.ambientUp, frame.ambientSky, frame.ambientGround);
+  return frame.background;
+}
+
 // ---- Hit attributes --------------------------------------------------------------------
 
 struct SurfaceHit {
@@ -52,14 +60,44 @@ struct SurfaceHit {
   vec2 uv;
   uint material;
   uint prim;      // the primitive hit (leaf order)
+  float t;        // distance from the ray's origin
+  // glTF attributes (kFeaturePbr): the interpolated vertex normal as stored (not oriented),
+  // the tangent (w handedness; 0 = none), TEXCOORD_1, COLOR_0, and for each coordinate set
+  // log2 sqrt(uv area / surface area), the texture-space density the mip level needs.
+  vec3 nv;
+  vec4 tangent;
+  vec2 uv1;
+  vec4 color;
+  vec2 uvDensity;
 };
+
+// The shading normal n on the geometric normal's side; where it is tipped away from the
+// viewer, the geometric normal.
+vec3 orientShading(vec3 n, vec3 ng, vec3 d) {
+  if (dot(n, ng) < 0.0) n = -n;
+  return dot(n, -d) > 0.0 ? n : ng;
+}
+
+// log2 sqrt of the uv area over the surface area of a triangle (the ray-cone level of detail of
+// T. Akenine-Möller et al., "Texture Level of Detail Strategies for Real-Time Ray Tracing",
+// Ray Tracing Gems ch. 20, 2019); -20 for a degenerate triangle.
+float uvDensity(vec2 a, vec2 b, vec2 c, float worldArea2) {
+  vec2 e1 = b - a, e2 = c - a;
+  float uvArea2 = abs(e1.x * e2.y - e1.y * e2.x);
+  return uvArea2 > 0.0 && worldArea2 > 0.0 ? 0.5 * log2(uvArea2 / worldArea2) : -20.0;
+}
 
 SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
   SurfaceHit s;
   s.prim = hit.prim;
+  s.t = hit.t;
   GpuPrim p = loadPrim(gPrims, hit.prim);
   s.material = p.kindMaterial & 0xffffffu;
   s.uv = vec2(0.0);
+  s.tangent = vec4(0.0);
+  s.uv1 = vec2(0.0);
+  s.color = vec4(1.0);
+  s.uvDensity = vec2(-20.0);
   vec3 ng;
   vec3 ns;
   if (hasFeature(kFeatureSpheres) && (!hasFeature(kFeatureTriangles) || (p.kindMaterial >> 24) == kPrimSphere)) {
@@ -70,6 +108,8 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
       // Longitude and latitude: u around +y from +x, v from the south pole (0) to the north (1).
       float kPi = 3.14159265358979;
       s.uv = vec2(atan(-ng.z, ng.x) / (2.0 * kPi) + 0.5, acos(clamp(-ng.y, -1.0, 1.0)) / kPi);
+      // At the equator du = ds / (2 pi r), dv = ds / (pi r).
+      s.uvDensity = vec2(-0.5 * log2(2.0 * kPi * kPi * p.p1.x * p.p1.x));
     }
   } else {
     // Barycentric interpolation is more accurate than o + t d far from the ray origin.
@@ -77,38 +117,213 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
     s.position = triangleHitPoint(p.p0, p.p1, p.p2, vec2(hit.u, hit.v));
     ng = normalize(cross(p.p1 - p.p0, p.p2 - p.p0));
     ns = ng;
-    if ((hasFeature(kFeatureSmoothNormals) || hasFeature(kFeatureTextures)) && p.id != 0xffffffffu) {
+    if ((hasFeature(kFeatureSmoothNormals) || hasFeature(kFeatureTextures) || hasFeature(kFeaturePbr)) &&
+        p.id != 0xffffffffu) {
       GpuTriShading a = loadShading(gShading, p.id);
       if (hasFeature(kFeatureSmoothNormals)) {
         vec3 n = w * a.n0u0.xyz + hit.u * a.n1v0.xyz + hit.v * a.n2u1.xyz;
         float len = length(n);
         if (len > 0.0 && !isnan(len) && !isinf(len)) ns = n / len;
       }
-      if (hasFeature(kFeatureTextures))
-        s.uv = w * vec2(a.n0u0.w, a.n1v0.w) + hit.u * vec2(a.n2u1.w, a.v1u2v2.x) + hit.v * a.v1u2v2.yz;
+      vec2 uv0 = vec2(a.n0u0.w, a.n1v0.w), uv1 = vec2(a.n2u1.w, a.v1u2v2.x), uv2 = a.v1u2v2.yz;
+      if (hasFeature(kFeatureTextures)) s.uv = w * uv0 + hit.u * uv1 + hit.v * uv2;
+      if (hasFeature(kFeaturePbr)) {
+        float area2 = length(cross(p.p1 - p.p0, p.p2 - p.p0));
+        s.uvDensity = vec2(uvDensity(uv0, uv1, uv2, area2));
+        uint extra = floatBitsToUint(a.v1u2v2.w);
+        if (extra != 0xffffffffu) {
+          uint k = extra * 4u;
+          uvec4 e4 = loadShadingWord(gShading, k + 4u);
+          uint flags = e4.z;
+          if ((flags & kTriExtraTangents) != 0u) {
+            vec4 t0 = uintBitsToFloat(loadShadingWord(gShading, k));
+            vec4 t1 = uintBitsToFloat(loadShadingWord(gShading, k + 1u));
+            vec4 t2 = uintBitsToFloat(loadShadingWord(gShading, k + 2u));
+            s.tangent = vec4(w * t0.xyz + hit.u * t1.xyz + hit.v * t2.xyz, t0.w < 0.0 ? -1.0 : 1.0);
+          }
+          if ((flags & kTriExtraUv1) != 0u) {
+            vec4 e3 = uintBitsToFloat(loadShadingWord(gShading, k + 3u));
+            vec2 b2 = uintBitsToFloat(e4.xy);
+            s.uv1 = w * e3.xy + hit.u * e3.zw + hit.v * b2;
+            s.uvDensity.y = uvDensity(e3.xy, e3.zw, b2, area2);
+          }
+          if ((flags & kTriExtraColors) != 0u) {
+            uvec4 c01 = loadShadingWord(gShading, k + 5u), c2 = loadShadingWord(gShading, k + 6u);
+            vec4 a0 = vec4(unpackHalf2x16(c01.x), unpackHalf2x16(c01.y));
+            vec4 a1 = vec4(unpackHalf2x16(c01.z), unpackHalf2x16(c01.w));
+            vec4 a2 = vec4(unpackHalf2x16(c2.x), unpackHalf2x16(c2.y));
+            s.color = max(w * a0 + hit.u * a1 + hit.v * a2, vec4(0.0));
+          }
+        }
+      }
     }
   }
+  s.nv = ns;
   s.front = dot(ng, d) < 0.0;
   s.ng = s.front ? ng : -ng;
-  // The shading normal on the geometric normal's side; where interpolation tips it away from
-  // the viewer, fall back to the geometric normal.
-  if (dot(ns, s.ng) < 0.0) ns = -ns;
-  s.ns = dot(ns, -d) > 0.0 ? ns : s.ng;
+  s.ns = orientShading(ns, s.ng, d);
   return s;
 }
 
-// The diffuse reflectance at a hit: kd times the texture where the material has one.
-vec3 surfaceKd(GpuMaterial m, SurfaceHit s) {
-  vec3 kd = m.kd;
-  if (hasFeature(kFeatureTextures) && m.textureIndex >= 0)
-    kd *= sampleTexture(gTextures, gTexels, m.textureIndex, s.uv);
-  return kd;
+// ---- The material at a hit ----------------------------------------------------------------
+
+// The material of a hit with everything a texture or the ray decides: the class and its
+// coefficients (kd textured), and the glTF terms around them.
+struct HitMaterial {
+  GpuMaterial m;
+  vec3 emission;    // radiance the surface emits (glTF emissive), added unlit and unshadowed
+  float occlusion;  // multiplies the ambient term (glTF occlusion texture)
+  float opacity;    // BLEND alpha: the surface's terms weigh alpha, a straight-through child 1 - alpha
+  vec3 tint;        // multiplies the refracted child (glTF: the base colour tints transmission)
+};
+
+// The uv of texture slot `slot` (a GpuPbrMaterial slot word) of the PBR record at texel `rec`,
+// with its coordinate set and transform, and the log2 footprint in uv units of the ray cone
+// of width `width` there.
+vec2 slotUv(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine, out float lodUv) {
+  bool second = (slot & kPbrSlotUv1) != 0u;
+  vec2 uv = second ? s.uv1 : s.uv;
+  lodUv = log2(max(width, 1e-30) / max(cosine, 0.05)) + (second ? s.uvDensity.y : s.uvDensity.x);
+  if ((slot & kPbrSlotTransform) != 0u) {
+    vec4 a = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 8u + 2u * k));
+    vec4 b = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 9u + 2u * k));
+    uv = vec2(dot(a.xy, uv) + a.z, dot(b.xy, uv) + b.z);
+    lodUv += 0.5 * log2(max(abs(a.x * b.y - a.y * b.x), 1e-30));
+  }
+  return uv;
 }
 
-// Whether the class has an ambient term (docs/MODEL.md, "Material classes").
+vec4 sampleSlot(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine) {
+  float lodUv;
+  vec2 uv = slotUv(rec, k, slot, s, width, cosine, lodUv);
+  int index = int(slot & 0xffffffu);
+  GpuTexture t = loadTexture(gTextures, index);
+  float lod = lodUv + 0.5 * log2(float(max(t.width * t.height, 1u)));
+  return sampleTextureLod(gTextures, gTexels, index, uv, lod);
+}
+
+uint slotWord(uvec4 slots0, uvec4 slots1, uint k) {
+  return k < 4u ? slots0[k] : slots1[k - 4u];
+}
+
+// The glTF material of a hit (docs/MODEL.md, "glTF"): the record's factors times the texels,
+// the normal map bending s.ns, then the class and coefficients of lib/pbr.glsl. `width` is
+// the ray cone's width at the hit, for the texture levels.
+HitMaterial pbrHitMaterial(GpuMaterial stored, inout SurfaceHit s, vec3 d, float width) {
+  uint rec = stored.pbr;
+  vec4 baseColor = uintBitsToFloat(loadMaterialWord(gMaterials, rec));
+  vec4 emissive = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 1u));
+  vec4 mrti = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 2u));
+  uvec4 att = loadMaterialWord(gMaterials, rec + 3u);
+  vec4 spec = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 4u));
+  vec4 specColor = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 5u));
+  uvec4 slots0 = loadMaterialWord(gMaterials, rec + 6u), slots1 = loadMaterialWord(gMaterials, rec + 7u);
+  float cosine = abs(dot(s.ng, d));
+  vec4 base = baseColor * s.color;
+  if (slots0.x != kPbrSlotNone) base *= sampleSlot(rec, kPbrSlotBase, slots0.x, s, width, cosine);
+  float metallic = mrti.x, roughness = mrti.y, transmission = mrti.z;
+  if (slots0.y != kPbrSlotNone) {
+    vec4 mr = sampleSlot(rec, kPbrSlotMetalRough, slots0.y, s, width, cosine);
+    roughness *= mr.g;
+    metallic *= mr.b;
+  }
+  if (slots1.y != kPbrSlotNone) transmission *= sampleSlot(rec, kPbrSlotTransmission, slots1.y, s, width, cosine).r;
+  if (slots0.z != kPbrSlotNone && s.tangent.w != 0.0) {
+    // Tangent-space normal map: n' = normalize(t x + b y + n z), b = w cross(n, t), with x, y
+    // scaled by normalTexture.scale; the frame as stored, then oriented like any shading normal.
+    vec3 tn = sampleSlot(rec, kPbrSlotNormal, slots0.z, s, width, cosine).xyz * 2.0 - 1.0;
+    tn.xy *= spec.z;
+    vec3 n = normalize(s.nv);
+    vec3 t = s.tangent.xyz - dot(s.tangent.xyz, n) * n;
+    float tl = length(t);
+    if (tl > 1e-8 && !isnan(tl)) {
+      t /= tl;
+      vec3 b = s.tangent.w * cross(n, t);
+      vec3 bent = tn.x * t + tn.y * b + tn.z * n;
+      float bl = length(bent);
+      if (bl > 1e-8 && !isnan(bl) && !isinf(bl)) s.ns = orientShading(bent / bl, s.ng, d);
+    }
+  }
+  HitMaterial h;
+  h.occlusion = 1.0;
+  if (slots0.w != kPbrSlotNone)
+    h.occlusion = 1.0 + spec.y * (sampleSlot(rec, kPbrSlotOcclusion, slots0.w, s, width, cosine).r - 1.0);
+  h.emission = emissive.rgb;
+  if (slots1.x != kPbrSlotNone && h.emission != vec3(0.0))
+    h.emission *= sampleSlot(rec, kPbrSlotEmissive, slots1.x, s, width, cosine).rgb;
+  uint alphaMode = att.w & 3u;
+  h.opacity = hasFeature(kFeatureBlend) && alphaMode == 2u ? clamp(base.a, 0.0, 1.0) : 1.0;
+  PbrSample p;
+  p.base = base.rgb;
+  p.metallic = metallic;
+  p.roughness = roughness;
+  p.transmission = transmission;
+  p.ior = mrti.w;
+  p.specular = spec.x;
+  p.specularColor = specColor.rgb;
+  p.clearcoat = spec.w;
+  p.clearcoatRoughness = specColor.w;
+  p.attenuation = uintBitsToFloat(att.xyz);
+  p.flags = att.w;
+  h.m = pbrMaterial(p, stored.flags);
+  h.tint = h.m.cls == kMaterialDielectric ? h.m.ks : vec3(1.0);
+  if (h.m.cls == kMaterialDielectric) h.opacity = 1.0;  // transmission supersedes blending
+  return h;
+}
+
+// The material at a hit. `task` is the ray that found it (its cone sets the texture levels).
+HitMaterial hitMaterial(inout SurfaceHit s, vec3 d, float cone) {
+  GpuMaterial m = loadMaterial(gMaterials, s.material);
+  if (hasFeature(kFeaturePbr) && (m.flags & kMaterialFlagPbr) != 0u)
+    return pbrHitMaterial(m, s, d, cone + frame.coneSpread * s.t);
+  HitMaterial h;
+  if (hasFeature(kFeatureTextures) && m.textureIndex >= 0)
+    m.kd *= sampleTexture(gTextures, gTexels, m.textureIndex, s.uv);
+  h.m = m;
+  h.emission = vec3(0.0);
+  h.occlusion = 1.0;
+  h.opacity = 1.0;
+  h.tint = vec3(1.0);
+  return h;
+}
+
+// The transmittance of an alpha-tested or blended triangle (kPrimFlagAlpha) where a ray
+// crosses it at barycentrics (u, v): 1 where a MASK cut-out removes it (alpha < cutoff) or a
+// BLEND surface is fully transparent, 1 - alpha on a BLEND surface for shadow rays (closest:
+// any alpha > 0 is hit, its shading weighs alpha), 0 where it is opaque. Level 0 of the
+// textures: the traversal knows no ray cone.
+float surfaceTransmittance(uint primIndex, GpuPrim p, vec2 bary, bool shadow) {
+  GpuMaterial m = loadMaterial(gMaterials, p.kindMaterial & 0xffffffu);
+  if ((m.flags & kMaterialFlagPbr) == 0u) return 0.0;
+  uint rec = m.pbr;
+  float alpha = uintBitsToFloat(loadMaterialWord(gMaterials, rec).w);
+  uvec4 att = loadMaterialWord(gMaterials, rec + 3u);
+  float cutoff = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 1u).w);
+  uint slot = loadMaterialWord(gMaterials, rec + 6u).x;
+  HitInfo hit;
+  hit.t = 1.0;
+  hit.prim = primIndex;
+  hit.u = bary.x;
+  hit.v = bary.y;
+  SurfaceHit s = surfaceAt(vec3(0.0), vec3(0.0, 0.0, 1.0), hit);
+  alpha *= s.color.a;  // COLOR_0's alpha
+  if (slot != kPbrSlotNone) {
+    float unused;
+    vec2 uv = slotUv(rec, kPbrSlotBase, slot, s, 0.0, 1.0, unused);
+    alpha *= sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, 0.0).a;
+  }
+  uint mode = att.w & 3u;
+  if (mode == 1u) return alpha >= cutoff ? 0.0 : 1.0;
+  if (mode == 2u) return alpha <= 0.0 ? 1.0 : (shadow ? 1.0 - clamp(alpha, 0.0, 1.0) : 0.0);
+  return 0.0;
+}
+
+// Whether the class has an ambient term (docs/MODEL.md, "Material classes"; a glTF metal or
+// dielectric has its rough remainder).
 bool hasAmbientTerm(uint cls) {
   return (hasFeature(kFeatureDiffuse) && cls == kMaterialDiffuse) ||
-         (hasFeature(kFeaturePolished) && cls == kMaterialPolished);
+         (hasFeature(kFeaturePolished) && cls == kMaterialPolished) ||
+         (hasFeature(kFeaturePbr) && (cls == kMaterialMetal || cls == kMaterialDielectric));
 }
 
 // The ambient illumination of the analytic modes (docs/MODEL.md, "Ambient").
@@ -134,11 +349,23 @@ struct Query {
 
 // The direction to light `light` from a hit, when every term of that light can be non-zero:
 // n.l > 0 (docs/MODEL.md: every term needs it). Returns false when the light adds nothing.
+// A spot light's cone: t = clamp((cos - cosOuter) / (cosInner - cosOuter), 0, 1), scale t^2
+// (docs/MODEL.md, "Lights"; the falloff KHR_lights_punctual suggests); 1 for a point light.
+float spotScale(GpuLight light, vec3 l) {
+  if (!hasFeature(kFeatureSpotLights) || light.cosOuter < -1.5) return 1.0;
+  float c = dot(light.direction, -l);
+  float t = clamp((c - light.cosOuter) / max(light.cosInner - light.cosOuter, 1e-4), 0.0, 1.0);
+  return t * t;
+}
+
+// The light's colour towards l (the spot cone applied).
+vec3 lightColor(GpuLight light, vec3 l) { return light.color * spotScale(light, l); }
+
 bool lightDirection(SurfaceHit s, GpuLight light, out vec3 l, out float dist) {
   vec3 L = light.position - s.position;
   dist = length(L);
   l = dist > 0.0 ? L / dist : vec3(0.0, 0.0, 1.0);
-  return dist > 0.0 && dot(s.ns, l) > 0.0;
+  return dist > 0.0 && dot(s.ns, l) > 0.0 && spotScale(light, l) > 0.0;
 }
 
 // Whether a light's terms are shadow-tested: always in the paper's equation 1; rtrt does not
@@ -219,7 +446,32 @@ struct RayTask {
   vec3 weight;
   uint kind;        // kStat* of the ray
   uvec4 media;      // a primitive of each (leaf order): its object and material stand for it
+  float cone;       // the ray cone's width at the origin (texture levels, docs/MODEL.md)
+  float tStart;     // the true surface point the ray leaves lies at t = -tStart: the offset
+                    // origin is tStart ahead of it (Beer's law measures from the surface)
 };
+
+// A RayTask in four vec4 (continuation records): depth, kind and media count share a word.
+void packTask(RayTask t, out vec4 a, out vec4 b, out vec4 c, out uvec4 d) {
+  a = vec4(t.origin, uintBitsToFloat(t.depth | (t.kind << 8u) | (t.mediaCount << 16u)));
+  b = vec4(t.dir, t.cone);
+  c = vec4(t.weight, t.tStart);
+  d = t.media;
+}
+RayTask unpackTask(vec4 a, vec4 b, vec4 c, uvec4 d) {
+  RayTask t;
+  uint packed = floatBitsToUint(a.w);
+  t.origin = a.xyz;
+  t.depth = packed & 0xffu;
+  t.kind = (packed >> 8u) & 0xffu;
+  t.mediaCount = packed >> 16u;
+  t.dir = b.xyz;
+  t.cone = b.w;
+  t.weight = c.xyz;
+  t.tStart = c.w;
+  t.media = d;
+  return t;
+}
 
 RayTask cameraTask(vec3 dir) {
   RayTask t;
@@ -231,6 +483,8 @@ RayTask cameraTask(vec3 dir) {
   t.weight = vec3(1.0);
   t.kind = kStatPrimary;
   t.media = frame.cameraMedia;
+  t.cone = 0.0;
+  t.tStart = 0.0;
   return t;
 }
 
@@ -253,6 +507,12 @@ Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
   f.ni = 1.0;
   f.nt = 1.0;
   if (!(hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric)) return f;
+  if (hasFeature(kFeaturePbr) && (m.flags & kMaterialFlagThin) != 0u) {
+    // A thin shell: always entered from the ray's medium, never left into another.
+    for (uint i = 0u; i < t.mediaCount; ++i) f.ni = loadMaterial(gMaterials, mediumMaterial(t.media[i])).ior;
+    f.nt = m.ior;
+    return f;
+  }
   // One pass over the list: whether the hit's object is in it, the innermost medium, and the
   // innermost medium of another object (the one around it when leaving).
   uint object = loadObject(gObjects, s.prim);
@@ -275,31 +535,36 @@ Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
 bool invisibleInterface(Interface f) { return f.ni == f.nt; }
 
 // The ray's weight at the end of its segment: Beer's law over the segment in the medium the
-// ray is actually inside (docs/MODEL.md, "Media").
+// ray is actually inside (docs/MODEL.md, "Media"), from the true surface point it left.
 vec3 segmentWeight(RayTask t, bool found, float tHit) {
   vec3 w = t.weight;
   if (hasFeature(kFeatureDielectric) && t.mediaCount > 0u)
     w *= beerAttenuation(loadMaterial(gMaterials, mediumMaterial(t.media[t.mediaCount - 1u])).absorption,
-                         found ? tHit : infinity());
+                         found ? max(tHit + t.tStart, 0.0) : infinity());
   return w;
 }
 
+// Whether a child of this weight is spawned: at or above minWeight and not zero.
+bool spawnWeight(vec3 w) { return maxComponent(w) >= frame.minWeight && maxComponent(w) > 0.0; }
+
 // The reflected and refracted children of a hit (docs/MODEL.md, "Ray tree"; `face` =
-// interfaceAt(task, s, m) for a dielectric), each with a
-// flag saying whether it is spawned: weight at or above minWeight, not zero, and below the
-// maximum depth (checked by the caller).
-void childRays(RayTask task, SurfaceHit s, GpuMaterial m, Interface face, vec3 weight, out RayTask refl,
+// interfaceAt(task, s, m) for a dielectric), each with a flag saying whether it is spawned
+// (spawnWeight; the maximum depth is checked by the caller). On a partly transparent (BLEND)
+// surface the reflection weighs its opacity and `refr` is the straight-through child.
+void childRays(RayTask task, SurfaceHit s, HitMaterial hm, Interface face, vec3 weight, out RayTask refl,
                out bool haveRefl, out RayTask refr, out bool haveRefr) {
+  GpuMaterial m = hm.m;
   RayTask child = task;
   child.depth = task.depth + 1u;
+  child.cone = task.cone + frame.coneSpread * s.t;
   refl = child;
   refr = child;
   haveRefl = false;
   haveRefr = false;
   if ((hasFeature(kFeatureMetal) && m.cls == kMaterialMetal) ||
       (hasFeature(kFeaturePolished) && m.cls == kMaterialPolished)) {
-    refl.weight = weight * reflectionWeight(m.cls, m, s.ns, -task.dir);
-    haveRefl = maxComponent(refl.weight) >= frame.minWeight && maxComponent(refl.weight) > 0.0;
+    refl.weight = weight * hm.opacity * reflectionWeight(m.cls, m, s.ns, -task.dir);
+    haveRefl = spawnWeight(refl.weight);
   } else if (hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric) {
     bool entering = face.entering;
     Fresnel f = fresnelDielectric(task.dir, s.ns, face.ni, face.nt);
@@ -309,15 +574,23 @@ void childRays(RayTask task, SurfaceHit s, GpuMaterial m, Interface face, vec3 w
       f.tir = false;
       f.t = task.dir;
     }
-    refl.weight = weight * f.ks;
-    haveRefl = maxComponent(refl.weight) >= frame.minWeight && maxComponent(refl.weight) > 0.0;
-    refr.weight = weight * f.kt;
-    haveRefr = !f.tir && f.kt > 0.0 && maxComponent(refr.weight) >= frame.minWeight && maxComponent(refr.weight) > 0.0;
+    bool thin = hasFeature(kFeaturePbr) && (m.flags & kMaterialFlagThin) != 0u;
+    if (thin) {
+      f.tir = false;  // a thin shell's two faces undo each other's bend
+      f.t = task.dir;
+    }
+    refl.weight = weight * f.ks * m.mirror;
+    haveRefl = spawnWeight(refl.weight);
+    refr.weight = weight * f.kt * m.mirror * hm.tint;
+    haveRefr = !f.tir && f.kt > 0.0 && spawnWeight(refr.weight);
     refr.dir = f.t;
     if (dot(refr.dir, s.ng) >= 0.0) refr.dir = task.dir;  // shading normal tipped it back: go straight
     refr.origin = offsetRayOrigin(s.position, s.ng, refr.dir, frame.sceneScale);
+    refr.tStart = dot(refr.origin - s.position, refr.dir);
     refr.kind = kStatRefraction;
-    if (entering) {
+    if (thin) {
+      // No medium entered or left.
+    } else if (entering) {
       if (refr.mediaCount < kMaxMedia) refr.media[refr.mediaCount++] = s.prim;
     } else {
       // Remove this object (normally the innermost) from the ray's list.
@@ -328,9 +601,18 @@ void childRays(RayTask task, SurfaceHit s, GpuMaterial m, Interface face, vec3 w
       refr.mediaCount = j;
     }
   }
+  if (hasFeature(kFeatureBlend) && hm.opacity < 1.0 && !(hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric)) {
+    // The part of the ray the surface lets through goes on as if it were not there.
+    refr.weight = weight * (1.0 - hm.opacity);
+    haveRefr = spawnWeight(refr.weight);
+    refr.origin = offsetRayOrigin(s.position, s.ng, task.dir, frame.sceneScale);
+    refr.tStart = dot(refr.origin - s.position, task.dir);
+    refr.kind = kStatRefraction;
+  }
   refl.dir = mirrorReflect(task.dir, s.ns);
   if (dot(refl.dir, s.ng) <= 0.0) refl.dir = mirrorReflect(task.dir, s.ng);
   refl.origin = offsetRayOrigin(s.position, s.ng, refl.dir, frame.sceneScale);
+  refl.tStart = dot(refl.origin - s.position, refl.dir);
   refl.kind = kStatReflection;
 }
 

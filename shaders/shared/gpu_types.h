@@ -33,10 +33,10 @@ GPU_CONST uint kBindingPixelList = 4;  // storage uint[] pixels of frameless upd
 GPU_CONST uint kBindingScene = 5;
 GPU_CONST uint kSceneNodes = 0;      // GpuBvhNode, 4 texels each
 GPU_CONST uint kScenePrims = 1;      // GpuPrim, 3 texels each
-GPU_CONST uint kSceneShading = 2;    // GpuTriShading, 4 texels each
-GPU_CONST uint kSceneMaterials = 3;  // GpuMaterial, 4 texels each
-GPU_CONST uint kSceneLights = 4;     // GpuLight, 2 texels each
-GPU_CONST uint kSceneTextures = 5;   // GpuTexture, 1 texel each
+GPU_CONST uint kSceneShading = 2;    // GpuTriShading, 4 texels each (and GpuTriExtra, 8)
+GPU_CONST uint kSceneMaterials = 3;  // GpuMaterial, 5 texels each, then GpuPbrMaterial records
+GPU_CONST uint kSceneLights = 4;     // GpuLight, 3 texels each
+GPU_CONST uint kSceneTextures = 5;   // GpuTexture, 1 texel each (one per mip level)
 GPU_CONST uint kSceneTexels = 6;     // packed RGBA8, 1 R32UI texel each
 GPU_CONST uint kSceneObjects = 7;    // the object of each primitive (leaf order), 1 R32UI texel
 GPU_CONST uint kSceneArrayCount = 8;
@@ -74,6 +74,12 @@ GPU_CONST uint kMaxMedia = 4;
 // ---- Primitive kinds (GpuPrim::kindMaterial >> 24) and material classes.
 GPU_CONST uint kPrimTriangle = 0u;
 GPU_CONST uint kPrimSphere = 1u;
+// Triangle flags in the kind byte (kindMaterial >> 24 is then neither kind: a test for
+// kPrimSphere still reads a triangle). Single-sided: not seen from behind (glTF doubleSided
+// false); the back is the side cross(p1 - p0, p2 - p0) points away from. Alpha: the traversal
+// asks the material's alpha at the hit (glTF MASK and BLEND, lib/whitted_shade.glsl).
+GPU_CONST uint kPrimFlagSingleSided = 1u << 26;
+GPU_CONST uint kPrimFlagAlpha = 1u << 27;
 GPU_CONST uint kMaterialDiffuse = 0u;
 GPU_CONST uint kMaterialMetal = 1u;
 GPU_CONST uint kMaterialDielectric = 2u;
@@ -98,7 +104,12 @@ GPU_CONST uint kFeaturePolished = 1u << 5;
 GPU_CONST uint kFeatureTextures = 1u << 6;
 GPU_CONST uint kFeatureSmoothNormals = 1u << 7;  // vertex normals that bend the shading
 GPU_CONST uint kFeatureSphereLights = 1u << 8;   // a light with a radius: soft and area shadows
-GPU_CONST uint kFeatureAll = 0x1ffu;
+GPU_CONST uint kFeaturePbr = 1u << 9;            // glTF materials: class and coefficients per hit
+GPU_CONST uint kFeatureAlpha = 1u << 10;         // alpha-tested or blended triangles (kPrimFlagAlpha)
+GPU_CONST uint kFeatureSingleSided = 1u << 11;   // single-sided triangles (kPrimFlagSingleSided)
+GPU_CONST uint kFeatureSpotLights = 1u << 12;    // a spot light's cone falloff
+GPU_CONST uint kFeatureBlend = 1u << 13;         // partly transparent surfaces: a straight-through child
+GPU_CONST uint kFeatureAll = 0x3fffu;
 
 // Flattened BVH node, 64 bytes, two child boxes per node (Aila and Laine 2009). Contract:
 // node 0 is the root. Child c (a or b) is a leaf when its count > 0: primitives
@@ -135,21 +146,44 @@ struct GpuTriShading {
   vec4 n0u0;    // xyz normal at p0, w u at p0
   vec4 n1v0;    // xyz normal at p1, w v at p0
   vec4 n2u1;    // xyz normal at p2, w u at p1
-  vec4 v1u2v2;  // x v at p1, y u at p2, z v at p2, w unused
+  vec4 v1u2v2;  // x v at p1, y u at p2, z v at p2, w the bits of the GpuTriExtra record index
+                // (0xffffffff = none)
 };
+// More per-vertex attributes of a glTF triangle, two GpuTriShading records of the same array
+// (8 texels): tangents (xyz unit tangent, w handedness: bitangent = w cross(n, t)),
+// TEXCOORD_1, and COLOR_0 as four halves per vertex.
+struct GpuTriExtra {
+  vec4 t0;
+  vec4 t1;
+  vec4 t2;
+  vec4 uv1a;  // (u, v) at p0, (u, v) at p1
+  vec4 uv1b;  // (u, v) at p2, z the bits of kTriExtra* flags, w unused
+  uvec4 c01;  // packHalf2x16 (r, g), (b, a) of COLOR_0 at p0 and at p1
+  uvec4 c2;   // the same at p2 in x, y; z, w unused
+  vec4 unused;
+};
+GPU_CONST uint kTriExtraTangents = 1u;
+GPU_CONST uint kTriExtraUv1 = 2u;
+GPU_CONST uint kTriExtraColors = 4u;
 
-// A material (docs/MODEL.md, "Material classes"), 64 bytes.
+// A material (docs/MODEL.md, "Material classes"), 80 bytes. A glTF material
+// (kMaterialFlagPbr) is a GpuPbrMaterial record at texel `pbr` of the material array, from
+// which the class and the other fields are derived per hit (lib/pbr.glsl).
 struct GpuMaterial {
-  vec3 kd;
+  vec3 kd;  // diffuse reflectance (diffuse, polished; glTF: the rough remainder of the others)
   uint cls;
   vec3 ks;
   float phong;
   vec3 absorption;  // Beer's law kappa per unit distance
   float ior;
   float r0;
-  int textureIndex;  // index into the GpuTexture table, -1 = none
+  int textureIndex;  // base record in the GpuTexture table, -1 = none
   uint flags;        // kMaterialFlag*
   float pad;
+  float highlight;  // scale of every highlight: 1 (the paper); glTF: normalised, F0 (N + 2) / 8
+  float mirror;     // scale of the reflected and refracted weights: 1; glTF: fades with roughness
+  uint pbr;         // first texel of the GpuPbrMaterial record (kMaterialFlagPbr)
+  uint pad1;
 };
 GPU_CONST uint kMaterialFlagMetalSchlick = 1u;
 // The polished class's direct matte term also carries n.l (--polished-direct nl).
@@ -157,20 +191,69 @@ GPU_CONST uint kMaterialFlagPolishedNl = 2u;
 // The dielectric's highlight is not shadow-tested, as in rtrt (--glass-highlight unshadowed);
 // the paper's equation 1 puts the shadow term on every highlight (the default).
 GPU_CONST uint kMaterialFlagHighlightUnshadowed = 4u;
+// A glTF metallic-roughness material, resolved per hit (lib/pbr.glsl).
+GPU_CONST uint kMaterialFlagPbr = 8u;
+// A thin-walled dielectric (glTF transmission without a volume): the refracted ray goes on
+// undeviated and enters no medium.
+GPU_CONST uint kMaterialFlagThin = 16u;
 
-// A texture in the shared texel buffer: RGBA8 sRGB texels, row 0 at v = 0.
+// A glTF material as the file states it (docs/MODEL.md, "glTF"), 20 texels of the material
+// array. Texture slots: 0xffffffff none, else bits 0-23 the base GpuTexture record, bit 24 the
+// coordinate set (TEXCOORD_1), bit 25 a KHR_texture_transform in `transforms`.
+struct GpuPbrMaterial {
+  vec4 baseColor;  // linear RGBA
+  vec3 emissive;   // x emissive strength
+  float alphaCutoff;
+  float metallic;
+  float roughness;
+  float transmission;
+  float ior;
+  vec3 attenuation;  // Beer kappa (KHR_materials_volume)
+  uint flags;        // bits 0-1 alpha mode (0 opaque, 1 mask, 2 blend), kPbrFlag*
+  float specular;    // KHR_materials_specular: F0 scale
+  float occlusionStrength;
+  float normalScale;
+  float clearcoat;
+  vec3 specularColor;
+  float clearcoatRoughness;
+  uvec4 slots0;  // base colour, metallic-roughness, normal, occlusion
+  uvec4 slots1;  // emissive, transmission, unused, unused
+  // uv' = (a.x u + a.y v + a.z, b.x u + b.y v + b.z), slot k's transform in transforms[2k, 2k+1]
+  vec4 transforms[12];
+};
+GPU_CONST uint kPbrFlagThin = 4u;
+GPU_CONST uint kPbrSlotNone = 0xffffffffu;
+GPU_CONST uint kPbrSlotUv1 = 1u << 24;
+GPU_CONST uint kPbrSlotTransform = 1u << 25;
+GPU_CONST uint kPbrSlotBase = 0u;
+GPU_CONST uint kPbrSlotMetalRough = 1u;
+GPU_CONST uint kPbrSlotNormal = 2u;
+GPU_CONST uint kPbrSlotOcclusion = 3u;
+GPU_CONST uint kPbrSlotEmissive = 4u;
+GPU_CONST uint kPbrSlotTransmission = 5u;
+GPU_CONST uint kPbrMaterialTexels = 20u;
+
+// One mip level of a texture in the shared texel buffer: RGBA8 texels, row 0 at v = 0. A
+// texture is consecutive records, level 0 first, each with the same flags.
 struct GpuTexture {
   uint offset;  // first texel
   uint width;
   uint height;
-  uint repeat;  // 1 repeat, 0 clamp to edge
+  uint flags;   // bits 0-1 wrap s, 2-3 wrap t (0 repeat, 1 mirrored repeat, 2 clamp), kTextureFlag*,
+                // bits 8-12 the number of mip levels
 };
+GPU_CONST uint kTextureFlagNearest = 16u;
+GPU_CONST uint kTextureFlagSrgb = 32u;
 
+// A light; a spot light's colour is scaled by the cone falloff of docs/MODEL.md ("Lights"):
+// t = clamp((dot(direction, -l) - cosOuter) / (cosInner - cosOuter), 0, 1), scale t^2.
 struct GpuLight {
   vec3 position;
   float radius;
   vec3 color;
-  float pad;
+  float cosOuter;  // -2: no cone (a point light)
+  vec3 direction;  // unit direction the spot shines along
+  float cosInner;
 };
 
 // Per-frame constants (uniform buffer). Camera: a primary ray for pixel (x, y), with (0,0) the
@@ -216,7 +299,7 @@ struct GpuFrame {
   uint contCapacity;      // continuation records per bank
   uvec2 objects;          // address of the per-primitive object array
   uint cameraMediaCount;  // dielectric objects the camera is inside (at most kMaxMedia)
-  uint pad3;
+  float coneSpread;       // the angle of one pixel: ray cones for texture levels (docs/MODEL.md)
   uvec4 cameraMedia;  // a primitive of each, outermost first (docs/MODEL.md, "Media")
 };
 // Push constants of the render kernel: the tile and the samples this dispatch adds.
@@ -238,6 +321,7 @@ struct GpuRenderPush {
 
 GPU_CONST uint kFrameFlagWriteAov = 1u;
 GPU_CONST uint kFrameFlagPixelList = 2u;  // render the pixels of binding kBindingPixelList
+GPU_CONST uint kFrameFlagSkyBackground = 4u;  // a miss sees skyRadiance, not frame.background
 
 // ---- The viewer's present kernel (shaders/present.comp): the HDR accumulation buffer of the
 // render resolution, nearest-upscaled to the swapchain size, tone-mapped (average, exposure,
@@ -276,7 +360,7 @@ GPU_CONST uint kWaveControlArgs = 4u;    // VkDispatchIndirectCommand x, y, z
 // Counter of a pass (after the kStat* ray kinds): child rays dropped for a full queue.
 GPU_CONST uint kWaveStatDropped = 5u;
 
-// A queued ray, 64 bytes. pixel: tile-local linear pixel index (y * tileWidth + x).
+// A queued ray, 80 bytes. pixel: tile-local linear pixel index (y * tileWidth + x).
 // packed: depth | kind << 8 | mediaCount << 16. path: the ray's place in its tree (camera ray
 // 1, children 2 path (reflection) and 2 path + 1 (refraction)), keys its random numbers.
 struct GpuWaveRay {
@@ -287,6 +371,10 @@ struct GpuWaveRay {
   vec3 weight;
   uint path;
   uvec4 media;  // a primitive of each dielectric object the ray is inside, innermost last
+  float cone;   // ray cone width at the origin
+  float tStart; // where the true surface point lies along the ray (RayTask::tStart)
+  uint pad0;
+  uint pad1;
 };
 
 // A closest hit of queue entry i; prim 0xffffffff is a miss.

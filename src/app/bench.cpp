@@ -360,7 +360,7 @@ struct KindResult {
 int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& base, const std::string& path,
                FILE* json, FILE* table, bool& agreementFailed) {
   auto tLoad = std::chrono::steady_clock::now();
-  auto scene = loadScene(path);
+  auto scene = loadSceneFor(path, base);
   if (!scene) {
     std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str());
     return 1;
@@ -487,6 +487,18 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
     }
   }
   double frame_ms = median(frameMs);
+  // The full frame's effective throughput, and the time Embree's single rays would take for
+  // the same frame's rays, each kind at its measured rate (reflection and refraction rays as
+  // the secondary set, the traced ambient's sky rays as the diffuse set).
+  double frameMrays = frame_ms > 0 ? frameRays.total() / (frame_ms * 1e3) : 0.0;
+  double embreeFrameMs = 0.0;
+  if (haveEmbree && frameRuns > 0) {
+    const double counts[4] = {double(frameRays.primary), double(frameRays.shadow),
+                              double(frameRays.reflection + frameRays.refraction), double(frameRays.other)};
+    for (int k = 0; k < 4; ++k)
+      if (counts[k] > 0 && kinds[k].embreeMrays > 0)
+        embreeFrameMs += counts[k] / (kinds[k].embreeMrays * 1e3);
+  }
 
   const bvh::BvhStats& st = compiled->bvh.stats;
   size_t nodeBytes = compiled->bvh.nodes.size() * sizeof(gpu::GpuBvhNode);
@@ -532,6 +544,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   j["frame_ms"] = frame_ms;
   j["frame_runs"] = frameRuns;
   j["frame_rays"] = frameRays.total();
+  j["frame_mrays"] = frameMrays;
   if (haveEmbree) {
     j["embree_version"] = embreeVersion;
     j["embree_threads"] = embreeThreads;
@@ -544,6 +557,8 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
       j["agreement_" + kind] = k.agreement;
     }
     j["agreement"] = totalAgreement;
+    j["embree_frame_ms"] = embreeFrameMs;
+    j["ratio_frame"] = frame_ms > 0 ? embreeFrameMs / frame_ms : 0.0;
   }
   j["device"] = ctx.deviceName();
   if (json) {
@@ -571,6 +586,12 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   std::fprintf(table, "  primary vs CPU reference: %.4f%%; full Whitted frame: %.1f ms (median of %d)%s\n",
                100.0 * refAgreement, frame_ms, frameRuns,
                haveEmbree && totalAgreement < 0.999 ? "  AGREEMENT LOW" : "");
+  if (frameRuns > 0)
+    std::fprintf(table, "  full frame: %llu rays, %.2f M rays/s\n",
+                 static_cast<unsigned long long>(frameRays.total()), frameMrays);
+  if (haveEmbree && frameRuns > 0)
+    std::fprintf(table, "  the same rays by Embree-1 at its measured rates: %.1f ms (ratio %.3f)\n",
+                 embreeFrameMs, frame_ms > 0 ? embreeFrameMs / frame_ms : 0.0);
   std::fflush(table);
   return 0;
 }

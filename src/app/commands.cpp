@@ -131,7 +131,7 @@ int cmdInfo(const std::vector<std::string>& args) {
   CommonOptions o;
   if (int rc = parseCommon(args, o, true, {})) return rc;
   auto t0 = std::chrono::steady_clock::now();
-  auto scene = loadScene(o.scene);
+  auto scene = loadSceneFor(o.scene, o.settings);
   if (!scene) {
     std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str());
     return 1;
@@ -198,7 +198,7 @@ int cmdRender(const std::vector<std::string>& args) {
   }
 
   auto tLoad = std::chrono::steady_clock::now();
-  auto scene = loadScene(o.scene);
+  auto scene = loadSceneFor(o.scene, o.settings);
   if (!scene) {
     std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str());
     return 1;

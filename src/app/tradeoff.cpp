@@ -119,6 +119,8 @@ std::string referenceKey(const std::string& sceneBytes, const Camera& cam, const
   k.value(static_cast<uint32_t>(s.shadows)), k.value(s.lightSamples);
   k.value(static_cast<uint32_t>(s.ambient)), k.value(s.ambientSamples);
   k.value(s.metalSchlick), k.value(s.polishedNl), k.value(s.glassHighlightShadowed), k.value(s.seed);
+  // The scene knobs change the scene itself (the file's bytes alone do not say it).
+  if (std::string d = describe(s.scene); !d.empty()) k.str(d);
   // The kernel itself: a changed shader must not be compared with an image of the old one.
   if (const vk::SpirvModule* m = vk::findSpirv("render")) k.bytes(m->words, m->wordCount * 4);
   return k.hex();
@@ -338,7 +340,7 @@ int sweepScene(vk::Context& ctx, const Options& opt, const RenderSettings& userB
                const std::string& path) {
   auto bytes = readBytes(path);
   if (!bytes) return std::fprintf(stderr, "whitted: %s\n", bytes.error().message.c_str()), 1;
-  auto scene = loadScene(path);
+  auto scene = loadSceneFor(path, userBase);
   if (!scene) return std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str()), 1;
   RenderSettings base = userBase;
   glm::ivec2 size = resolveSize(*scene, base);
@@ -523,7 +525,7 @@ int sweepScene(vk::Context& ctx, const Options& opt, const RenderSettings& userB
 // ---- The BVH sweep of one scene.
 
 int bvhScene(vk::Context& ctx, const Options& opt, const RenderSettings& userBase, const std::string& path) {
-  auto scene = loadScene(path);
+  auto scene = loadSceneFor(path, userBase);
   if (!scene) return std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str()), 1;
   RenderSettings s = userBase;
   glm::ivec2 size = resolveSize(*scene, s);

@@ -1057,7 +1057,7 @@ int cmdView(const std::vector<std::string>& args) {
       return fail("view: the display offers no Vulkan presentation (no loader or surface extension)");
   }
 
-  auto scene = loadScene(common.scene);
+  auto scene = loadSceneFor(common.scene, common.settings);
   if (!scene) return fail(scene.error().message);
   auto compiled = compileScene(*scene, common.settings);
   if (!compiled) return fail(compiled.error().message);

@@ -97,20 +97,22 @@ vec3 shadeDirect(uint32_t cls, const gpu::GpuMaterial& m, vec3 kd, vec3 n, vec3 
   if (cls == gpu::kMaterialDiffuse) {
     c = s * kd * le * clampCosine(glm::dot(n, l));
   } else if (cls == gpu::kMaterialMetal) {
-    c = s * m.ks * le * phongHighlight(n, v, l, m.phong);
+    c = s * m.ks * le * (m.highlight * phongHighlight(n, v, l, m.phong));
   } else if (cls == gpu::kMaterialDielectric) {
-    c = s * le * phongHighlight(n, v, l, m.phong);
+    c = s * le * (m.highlight * phongHighlight(n, v, l, m.phong));
   } else if (cls == gpu::kMaterialPolished) {
     float matte = coupledMatte(glm::dot(n, v)) * coupledMatte(glm::dot(n, l));
     if (m.flags & gpu::kMaterialFlagPolishedNl) matte *= clampCosine(glm::dot(n, l));
-    c = s * le * (kd * matte + phongHighlight(n, v, l, m.phong));
+    c = s * le * (kd * matte + m.highlight * phongHighlight(n, v, l, m.phong));
   }
+  if (cls == gpu::kMaterialMetal || cls == gpu::kMaterialDielectric)
+    c += s * kd * le * clampCosine(glm::dot(n, l));
   return finiteOrZero(c);
 }
 
 vec3 shadeAmbient(uint32_t cls, vec3 kd, vec3 n, vec3 v, vec3 la) {
   vec3 c(0.0f);
-  if (cls == gpu::kMaterialDiffuse) {
+  if (cls == gpu::kMaterialDiffuse || cls == gpu::kMaterialMetal || cls == gpu::kMaterialDielectric) {
     c = kd * la;
   } else if (cls == gpu::kMaterialPolished) {
     c = kd * coupledMatte(glm::dot(n, v)) * la;
@@ -125,7 +127,7 @@ vec3 reflectionWeight(uint32_t cls, const gpu::GpuMaterial& m, vec3 n, vec3 v) {
   } else if (cls == gpu::kMaterialPolished) {
     w = vec3(schlick(m.r0, glm::dot(n, v)));
   }
-  return finiteOrZero(w);
+  return finiteOrZero(w * m.mirror);
 }
 
 float maxComponent(vec3 c) { return std::max(c.x, std::max(c.y, c.z)); }

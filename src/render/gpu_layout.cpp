@@ -12,11 +12,15 @@ static_assert(sizeof(GpuPrim) == 48);
 static_assert(offsetof(GpuPrim, p1) == 16 && offsetof(GpuPrim, p2) == 32);
 static_assert(offsetof(GpuPrim, original) == 44);
 static_assert(sizeof(GpuTriShading) == 64);
-static_assert(sizeof(GpuMaterial) == 64);
+static_assert(sizeof(GpuTriExtra) == 2 * sizeof(GpuTriShading));
+static_assert(sizeof(GpuMaterial) == 80 && offsetof(GpuMaterial, highlight) == 64);
+static_assert(sizeof(GpuPbrMaterial) == 16 * kPbrMaterialTexels);
+static_assert(offsetof(GpuPbrMaterial, slots0) == 96 && offsetof(GpuPbrMaterial, transforms) == 128);
 static_assert(offsetof(GpuMaterial, ks) == 16 && offsetof(GpuMaterial, absorption) == 32);
 static_assert(offsetof(GpuMaterial, r0) == 48 && offsetof(GpuMaterial, flags) == 56);
 static_assert(sizeof(GpuTexture) == 16);
-static_assert(sizeof(GpuLight) == 32 && offsetof(GpuLight, color) == 16);
+static_assert(sizeof(GpuLight) == 48 && offsetof(GpuLight, color) == 16 &&
+              offsetof(GpuLight, direction) == 32);
 static_assert(offsetof(GpuFrame, camU) == 16 && offsetof(GpuFrame, camW) == 48);
 static_assert(offsetof(GpuFrame, ambientUp) == 64 && offsetof(GpuFrame, background) == 112);
 static_assert(offsetof(GpuFrame, ambientSamples) == 128 && offsetof(GpuFrame, flags) == 156);

@@ -3,6 +3,7 @@
 #include "ref/geometry.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -16,18 +17,142 @@ double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-gpu::GpuMaterial toGpu(const Material& m) {
+// A classic material (or the stored half of a glTF one: the fields a medium needs, ior and
+// absorption, and kMaterialFlagPbr; lib/pbr.glsl derives the rest per hit). `textureBase`
+// maps Scene::textures to their first GpuTexture record.
+gpu::GpuMaterial toGpu(const Material& m, const std::vector<uint32_t>& textureBase) {
   gpu::GpuMaterial g{};
-  g.kd = m.kd;
+  g.kd = m.cls == MaterialClass::Metal || m.cls == MaterialClass::Dielectric ? glm::vec3(0.0f) : m.kd;
   g.cls = static_cast<uint32_t>(m.cls);
   g.ks = m.ks;
   g.phong = m.phong;
   g.absorption = m.absorption;
   g.ior = m.ior;
   g.r0 = m.r0;
-  g.textureIndex = m.texture;
+  g.textureIndex =
+      m.texture >= 0 && size_t(m.texture) < textureBase.size() ? int(textureBase[size_t(m.texture)]) : -1;
   g.flags = 0;
+  g.highlight = 1.0f;
+  g.mirror = 1.0f;
+  g.pbr = 0xffffffffu;
+  if (m.pbr) {
+    g.flags = gpu::kMaterialFlagPbr;
+    g.ior = m.gltf.ior;
+    g.absorption = m.gltf.thinWalled ? glm::vec3(0.0f) : m.gltf.attenuation;
+    g.textureIndex = -1;
+  }
   return g;
+}
+
+bool hasTexture(const TextureRef& r) { return r.texture >= 0; }
+
+// The texture slots of a glTF material in GpuPbrMaterial's order (kPbrSlot*).
+std::array<const TextureRef*, 6> textureSlots(const PbrMaterial& m) {
+  return {&m.baseColorTexture, &m.metallicRoughnessTexture, &m.normalTexture,
+          &m.occlusionTexture, &m.emissiveTexture,          &m.transmissionTexture};
+}
+
+// The slot word of a texture reference (gpu_types.h, GpuPbrMaterial).
+uint32_t slotWord(const TextureRef& r, const std::vector<uint32_t>& textureBase, glm::vec4* transform) {
+  if (r.texture < 0 || size_t(r.texture) >= textureBase.size()) return gpu::kPbrSlotNone;
+  uint32_t w = textureBase[size_t(r.texture)];
+  if (r.texCoord == 1) w |= gpu::kPbrSlotUv1;
+  if (r.transform != glm::mat3(1.0f)) {
+    w |= gpu::kPbrSlotTransform;
+    // glm is column-major: transform[c][r]; u' = row 0 . (u, v, 1), v' = row 1 . (u, v, 1).
+    transform[0] = glm::vec4(r.transform[0][0], r.transform[1][0], r.transform[2][0], 0.0f);
+    transform[1] = glm::vec4(r.transform[0][1], r.transform[1][1], r.transform[2][1], 0.0f);
+  }
+  return w;
+}
+
+gpu::GpuPbrMaterial pbrToGpu(const PbrMaterial& m, const std::vector<uint32_t>& textureBase) {
+  gpu::GpuPbrMaterial g{};
+  g.baseColor = m.baseColor;
+  g.emissive = m.emissive;
+  g.alphaCutoff = m.alphaCutoff;
+  g.metallic = m.metallic;
+  g.roughness = m.roughness;
+  g.transmission = m.transmission;
+  g.ior = m.ior;
+  g.attenuation = m.attenuation;
+  g.flags = static_cast<uint32_t>(m.alphaMode) | (m.thinWalled ? gpu::kPbrFlagThin : 0u);
+  g.specular = m.specular;
+  g.occlusionStrength = m.occlusionStrength;
+  g.normalScale = m.normalScale;
+  g.clearcoat = m.clearcoat;
+  g.specularColor = m.specularColor;
+  g.clearcoatRoughness = m.clearcoatRoughness;
+  auto slots = textureSlots(m);
+  uint32_t words[8];
+  std::fill(std::begin(words), std::end(words), gpu::kPbrSlotNone);
+  for (uint32_t k = 0; k < 6; ++k) words[k] = slotWord(*slots[k], textureBase, &g.transforms[2 * k]);
+  g.slots0 = glm::uvec4(words[0], words[1], words[2], words[3]);
+  g.slots1 = glm::uvec4(words[4], words[5], words[6], words[7]);
+  return g;
+}
+
+// The kFeature* classes a glTF material can take at some hit (lib/pbr.glsl's rules over the
+// range its textures allow: a texture can only lower its factor).
+uint32_t pbrClassFeatures(const PbrMaterial& m) {
+  float metalHi = m.metallic, metalLo = hasTexture(m.metallicRoughnessTexture) ? 0.0f : m.metallic;
+  float roughHi = m.roughness, roughLo = hasTexture(m.metallicRoughnessTexture) ? 0.0f : m.roughness;
+  float transHi = m.transmission, transLo = hasTexture(m.transmissionTexture) ? 0.0f : m.transmission;
+  uint32_t f = 0;
+  if (metalHi >= 0.5f) f |= gpu::kFeatureMetal;
+  if (metalLo < 0.5f) {
+    if (transHi >= 0.5f) f |= gpu::kFeatureDielectric;
+    if (transLo < 0.5f) {
+      if (roughLo < 0.6f || m.clearcoat > 0.0f) f |= gpu::kFeaturePolished;
+      if (roughHi >= 0.6f && !(m.clearcoat > 0.0f)) f |= gpu::kFeatureDiffuse;
+    }
+  }
+  return f;
+}
+
+// Whether a material makes media (a dielectric with an inside): classic dielectrics and glTF
+// materials that can transmit and are not thin-walled.
+bool makesMedium(const Material& m) {
+  if (m.pbr) return (pbrClassFeatures(m.gltf) & gpu::kFeatureDielectric) && !m.gltf.thinWalled;
+  return m.cls == MaterialClass::Dielectric;
+}
+
+// sRGB transfer (IEC 61966-2-1), for averaging colour texels in linear light.
+float srgbToLinear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
+float linearToSrgb(float c) {
+  return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+// The next mip level of an RGBA8 level: the mean of each 2x2 block (the last row or column of
+// an odd size folds into its neighbour's block), colour channels in linear light for sRGB.
+std::vector<uint8_t> halve(const std::vector<uint8_t>& src, int w, int h, bool srgb, int& nw, int& nh) {
+  nw = std::max(1, w / 2);
+  nh = std::max(1, h / 2);
+  static float decode[256];
+  static bool ready = false;
+  if (!ready) {
+    for (int i = 0; i < 256; ++i) decode[i] = srgbToLinear(float(i) / 255.0f);
+    ready = true;
+  }
+  std::vector<uint8_t> dst(size_t(nw) * nh * 4);
+  for (int y = 0; y < nh; ++y)
+    for (int x = 0; x < nw; ++x) {
+      int x0 = std::min(2 * x, w - 1), x1 = std::min(2 * x + 1, w - 1);
+      int y0 = std::min(2 * y, h - 1), y1 = std::min(2 * y + 1, h - 1);
+      for (int c = 0; c < 4; ++c) {
+        float sum = 0.0f;
+        for (int yy : {y0, y1})
+          for (int xx : {x0, x1}) {
+            uint8_t v = src[(size_t(yy) * w + xx) * 4 + c];
+            sum += srgb && c < 3 ? decode[v] : float(v) / 255.0f;
+          }
+        float mean = 0.25f * sum;
+        if (srgb && c < 3) mean = linearToSrgb(mean);
+        dst[(size_t(y) * nw + x) * 4 + c] =
+            static_cast<uint8_t>(std::clamp(mean * 255.0f + 0.5f, 0.0f, 255.0f));
+      }
+    }
+  return dst;
 }
 
 }  // namespace
@@ -62,11 +187,25 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
     if (mat < used.size()) used[mat] = true;
   }
   // Soft-shadow code only for lights with a radius (a point light's shadow is hard).
-  for (const Light& l : scene.lights)
+  for (const Light& l : scene.lights) {
     if (l.radius > 0.0f) f |= gpu::kFeatureSphereLights;
+    if (l.spot) f |= gpu::kFeatureSpotLights;
+  }
+  for (const gpu::GpuPrim& p : prims) {
+    if (p.kindMaterial & gpu::kPrimFlagAlpha) f |= gpu::kFeatureAlpha;
+    if (p.kindMaterial & gpu::kPrimFlagSingleSided) f |= gpu::kFeatureSingleSided;
+  }
   for (size_t i = 0; i < used.size(); ++i) {
     if (!used[i]) continue;
     const Material& m = scene.materials[i];
+    if (m.pbr) {
+      const PbrMaterial& g = m.gltf;
+      f |= gpu::kFeaturePbr | pbrClassFeatures(g);
+      for (const TextureRef* r : textureSlots(g))
+        if (hasTexture(*r)) f |= gpu::kFeatureTextures;
+      if (g.alphaMode == AlphaMode::Blend) f |= gpu::kFeatureBlend;
+      continue;
+    }
     constexpr uint32_t bits[] = {gpu::kFeatureDiffuse, gpu::kFeatureMetal, gpu::kFeatureDielectric,
                                  gpu::kFeaturePolished};
     f |= bits[static_cast<uint32_t>(m.cls)];
@@ -79,8 +218,8 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
 size_t CompiledScene::deviceBytes() const {
   return bvh.nodes.size() * sizeof(gpu::GpuBvhNode) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
          bvh.shading.size() * sizeof(gpu::GpuTriShading) + materials.size() * sizeof(gpu::GpuMaterial) +
-         lights.size() * sizeof(gpu::GpuLight) + textures.size() * sizeof(gpu::GpuTexture) +
-         texels.size() * 4;
+         pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial) + lights.size() * sizeof(gpu::GpuLight) +
+         textures.size() * sizeof(gpu::GpuTexture) + texels.size() * 4;
 }
 
 namespace {
@@ -140,29 +279,60 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
   }
   const Scene& scene = *scenePtr;
 
+  // Textures: each a run of GpuTexture records, one per mip level.
+  std::vector<uint32_t> textureBase;
+  for (const Texture& t : scene.textures) {
+    textureBase.push_back(static_cast<uint32_t>(c.textures.size()));
+    uint32_t wrap = static_cast<uint32_t>(t.wrapS) | static_cast<uint32_t>(t.wrapT) << 2;
+    uint32_t flags =
+        wrap | (t.nearest ? gpu::kTextureFlagNearest : 0u) | (t.srgb ? gpu::kTextureFlagSrgb : 0u);
+    std::vector<uint8_t> level = t.rgba;
+    int w = t.width, h = t.height;
+    std::vector<gpu::GpuTexture> levels;
+    for (;;) {
+      size_t n = size_t(w) * h;
+      size_t base = c.texels.size();
+      levels.push_back(
+          {static_cast<uint32_t>(base), static_cast<uint32_t>(w), static_cast<uint32_t>(h), flags});
+      c.texels.resize(base + n);
+      std::memcpy(&c.texels[base], level.data(), n * 4);
+      if (!t.mipmaps || (w == 1 && h == 1) || levels.size() == 31) break;
+      int nw, nh;
+      level = halve(level, w, h, t.srgb, nw, nh);
+      w = nw;
+      h = nh;
+    }
+    for (gpu::GpuTexture& g : levels) g.flags |= static_cast<uint32_t>(levels.size()) << 8;
+    c.textures.insert(c.textures.end(), levels.begin(), levels.end());
+  }
+  uint32_t pbrTexel = static_cast<uint32_t>(std::max<size_t>(scene.materials.size(), 1) * 5);
   for (const Material& m : scene.materials) {
-    gpu::GpuMaterial g = toGpu(m);
+    gpu::GpuMaterial g = toGpu(m, textureBase);
     if (settings.metalSchlick) g.flags |= gpu::kMaterialFlagMetalSchlick;
     if (settings.polishedNl) g.flags |= gpu::kMaterialFlagPolishedNl;
     if (!settings.glassHighlightShadowed) g.flags |= gpu::kMaterialFlagHighlightUnshadowed;
+    if (m.pbr) {
+      g.pbr = pbrTexel + static_cast<uint32_t>(c.pbrMaterials.size()) * gpu::kPbrMaterialTexels;
+      c.pbrMaterials.push_back(pbrToGpu(m.gltf, textureBase));
+    }
     c.materials.push_back(g);
   }
-  if (c.materials.empty()) c.materials.push_back(toGpu(Material{}));
-  for (const Light& l : scene.lights) c.lights.push_back({l.position, l.radius, l.color, 0.0f});
-  for (const Texture& t : scene.textures) {
-    gpu::GpuTexture g{static_cast<uint32_t>(c.texels.size()), static_cast<uint32_t>(t.width),
-                      static_cast<uint32_t>(t.height), t.repeat ? 1u : 0u};
-    c.textures.push_back(g);
-    size_t n = size_t(t.width) * t.height;
-    size_t base = c.texels.size();
-    c.texels.resize(base + n);
-    std::memcpy(&c.texels[base], t.rgba.data(), n * 4);
+  if (c.materials.empty()) c.materials.push_back(toGpu(Material{}, textureBase));
+  for (const Light& l : scene.lights) {
+    gpu::GpuLight g{l.position, l.radius, l.color, -2.0f, glm::vec3(0.0f, 0.0f, -1.0f), 1.0f};
+    if (l.spot) {
+      float len = glm::length(l.direction);
+      g.direction = len > 0.0f ? l.direction / len : glm::vec3(0.0f, 0.0f, -1.0f);
+      g.cosOuter = std::cos(l.outerCone);
+      g.cosInner = std::cos(l.innerCone);
+    }
+    c.lights.push_back(g);
   }
   // Dielectric objects and their primitives.
   for (size_t i = 0; i < c.bvh.prims.size(); ++i) {
     const gpu::GpuPrim& p = c.bvh.prims[i];
     uint32_t mat = p.kindMaterial & 0xffffffu;
-    if (mat >= scene.materials.size() || scene.materials[mat].cls != MaterialClass::Dielectric) continue;
+    if (mat >= scene.materials.size() || !makesMedium(scene.materials[mat])) continue;
     uint32_t object = c.bvh.objects[i];
     auto it = std::find_if(c.media.begin(), c.media.end(),
                            [&](const CompiledScene::Medium& m) { return m.object == object; });
@@ -183,6 +353,7 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
   }
   c.ambient = scene.ambient;
   c.background = scene.background;
+  c.backgroundSky = scene.backgroundSky;
   c.buildMs = msSince(t0);
   return c;
 }
@@ -227,6 +398,13 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
     return Error{"the scene needs " + std::to_string(need >> 20) + " MiB of device memory, " +
                  ctx.deviceName() + " has " + std::to_string(heap >> 20) + " MiB"};
   GpuScene g;
+  // The material array: the GpuMaterial records, then the GpuPbrMaterial records.
+  std::vector<uint8_t> materialBytes(c.materials.size() * sizeof(gpu::GpuMaterial) +
+                                     c.pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial));
+  std::memcpy(materialBytes.data(), c.materials.data(), c.materials.size() * sizeof(gpu::GpuMaterial));
+  if (!c.pbrMaterials.empty())
+    std::memcpy(materialBytes.data() + c.materials.size() * sizeof(gpu::GpuMaterial), c.pbrMaterials.data(),
+                c.pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial));
   struct Item {
     vk::Buffer* dst;
     const void* data;
@@ -238,7 +416,7 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
       {&g.nodes, c.bvh.nodes.data(), c.bvh.nodes.size() * sizeof(gpu::GpuBvhNode), kRecord},
       {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord},
       {&g.shading, c.bvh.shading.data(), c.bvh.shading.size() * sizeof(gpu::GpuTriShading), kRecord},
-      {&g.materials, c.materials.data(), c.materials.size() * sizeof(gpu::GpuMaterial), kRecord},
+      {&g.materials, materialBytes.data(), materialBytes.size(), kRecord},
       {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
       {&g.textures, c.textures.data(), c.textures.size() * sizeof(gpu::GpuTexture), kRecord},
       {&g.texels, c.texels.data(), c.texels.size() * 4, kWord},

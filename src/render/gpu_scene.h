@@ -26,12 +26,15 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
 struct CompiledScene {
   bvh::Bvh bvh;
   std::vector<gpu::GpuMaterial> materials;
+  // glTF materials, after `materials` in the material array (GpuMaterial::pbr is the texel).
+  std::vector<gpu::GpuPbrMaterial> pbrMaterials;
   std::vector<gpu::GpuLight> lights;
   std::vector<gpu::GpuTexture> textures;
   std::vector<uint32_t> texels;
   uint32_t features = 0;
   Ambient ambient;
   glm::vec3 background{0.0f};
+  bool backgroundSky = false;                  // misses see the ambient's gradient (Scene::backgroundSky)
   glm::vec3 boundsMin{0.0f}, boundsMax{0.0f};  // world space
   // World-space position of the device's coordinate origin: geometry and lights on the device
   // are relative to it (non-zero only for scenes far from the origin for their size).

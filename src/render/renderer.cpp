@@ -90,6 +90,9 @@ gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int
   f.ambientSky = compiled_.ambient.sky;
   f.ambientGround = compiled_.ambient.ground;
   f.background = compiled_.background;
+  if (compiled_.backgroundSky) f.flags |= gpu::kFrameFlagSkyBackground;
+  // The angle one pixel subtends at the centre of the image: the ray cones' spread.
+  f.coneSpread = 2.0f * tanHalf / float(height);
   f.nodes = split(scene_.nodes.address);
   f.prims = split(scene_.prims.address);
   f.shading = split(scene_.shading.address);

@@ -1,5 +1,6 @@
 #include "render/settings.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -37,6 +38,12 @@ const std::vector<KnobInfo>& knobTable() {
       {"--at", "x,y,z", "camera target"},
       {"--up", "x,y,z", "camera up vector"},
       {"--fov", "DEG", "vertical field of view in degrees, (0,180)"},
+      {"--scene", "N|NAME", "glTF: the scene of index N or of this name (default: the file's default scene)"},
+      {"--camera", "N|NAME",
+       "glTF: the perspective camera of index N (depth-first) or of this node or camera name (default 0)"},
+      {"--background", "R,G,B|sky",
+       "colour of rays that miss, each >= 0, or sky: the ambient's sky gradient (default: the file's)"},
+      {"--light-radius", "R", "radius R >= 0 given to every light of radius 0 (default: the file's)"},
   };
   return table;
 }
@@ -83,6 +90,20 @@ Result<glm::vec3> parseVec3(const std::string& flag, const std::string& v) {
   }
   if (i != 3) return Error{flag + ": expected x,y,z, got '" + v + "'"};
   return out;
+}
+
+// --scene / --camera: digits are an index, anything else a name.
+Status assignChoice(int& index, std::string& name, const std::string& flag, const std::string& v) {
+  if (v.empty()) return Error{flag + ": expected an index or a name, got ''"};
+  if (v.find_first_not_of("0123456789") == std::string::npos) {
+    auto r = parseInt(flag, v, 0, 0x7fffffffL);
+    if (!r) return r.error();
+    index = static_cast<int>(*r);
+    name.clear();
+  } else {
+    name = v;
+  }
+  return okStatus();
 }
 
 template <class T>
@@ -168,8 +189,87 @@ Status applyKnob(RenderSettings& s, const std::string& flag, const std::string& 
     s.camera.fovY = *r;
     return okStatus();
   }
+  if (flag == "--scene") {
+    s.scene.gltfScene = -1;
+    return assignChoice(s.scene.gltfScene, s.scene.gltfSceneName, flag, v);
+  }
+  if (flag == "--camera") {
+    s.scene.gltfCamera = 0;
+    s.scene.cameraChosen = true;
+    return assignChoice(s.scene.gltfCamera, s.scene.gltfCameraName, flag, v);
+  }
+  if (flag == "--background") {
+    if (v == "sky") {
+      s.scene.backgroundSky = true;
+      s.scene.background.reset();
+      return okStatus();
+    }
+    auto r = parseVec3(flag, v);
+    if (!r || r->x < 0.0f || r->y < 0.0f || r->z < 0.0f)
+      return Error{flag + ": expected R,G,B (each >= 0) or sky, got '" + v + "'"};
+    s.scene.background = *r;
+    s.scene.backgroundSky = false;
+    return okStatus();
+  }
+  if (flag == "--light-radius") {
+    auto r = parseFloat(flag, v, 0.0f, 3.0e38f);
+    if (!r) return r.error();
+    s.scene.lightRadius = *r;
+    return okStatus();
+  }
   *known = false;
   return Error{"unknown option " + flag};
+}
+
+Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s) {
+  const SceneOverride& o = s.scene;
+  LoadOptions lo;
+  lo.gltfScene = o.gltfScene;
+  lo.gltfSceneName = o.gltfSceneName;
+  lo.gltfCamera = o.gltfCamera;
+  lo.gltfCameraName = o.gltfCameraName;
+  if (o.gltfScene >= 0 || !o.gltfSceneName.empty() || o.cameraChosen) {
+    size_t dot = path.find_last_of('.');
+    std::string ext = dot == std::string::npos ? "" : path.substr(dot);
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (ext != ".gltf" && ext != ".glb")
+      return Error{path + ": " + (o.cameraChosen ? "--camera" : "--scene") +
+                   " chooses within a glTF file (.gltf, .glb) only"};
+  }
+  auto r = loadScene(path, lo);
+  if (!r) return r.error();
+  Scene scene = std::move(r).value();
+  if (o.cameraChosen && !scene.hasCamera)  // the loader refuses other indices and names itself
+    return Error{path + ": --camera: the scene has no perspective camera"};
+  if (o.backgroundSky) {
+    scene.backgroundSky = true;
+  } else if (o.background) {
+    scene.background = *o.background;
+    scene.backgroundSky = false;
+  }
+  if (o.lightRadius)
+    for (Light& l : scene.lights)
+      if (l.radius == 0.0f) l.radius = *o.lightRadius;
+  Status st = validateScene(scene);
+  if (!st) return st.error();
+  return scene;
+}
+
+std::string describe(const SceneOverride& o) {
+  std::ostringstream d;
+  auto sep = [&]() -> std::ostringstream& {
+    if (d.tellp() > 0) d << ", ";
+    return d;
+  };
+  if (!o.gltfSceneName.empty()) sep() << "scene '" << o.gltfSceneName << "'";
+  else if (o.gltfScene >= 0) sep() << "scene " << o.gltfScene;
+  if (!o.gltfCameraName.empty()) sep() << "camera '" << o.gltfCameraName << "'";
+  else if (o.cameraChosen) sep() << "camera " << o.gltfCamera;
+  if (o.backgroundSky) sep() << "background sky";
+  else if (o.background)
+    sep() << "background " << o.background->x << "," << o.background->y << "," << o.background->z;
+  if (o.lightRadius) sep() << "light-radius " << *o.lightRadius;
+  return d.str();
 }
 
 RenderSettings referenceSettings(RenderSettings s) {

@@ -9,6 +9,7 @@
 
 #include <glm/glm.hpp>
 
+#include "scene/scene.h"
 #include "util/result.h"
 
 namespace whitted {
@@ -19,6 +20,19 @@ enum class AmbientMode : uint32_t { Constant = 0, Paper = 1, Exact = 2, Traced =
 struct CameraOverride {
   std::optional<glm::vec3> from, at, up;
   std::optional<float> fovY;
+};
+
+// Scene knobs: which glTF scene and camera to load, the background of rays that miss and a
+// radius for point lights; applied when the scene is loaded (loadSceneFor).
+struct SceneOverride {
+  int gltfScene = -1;                   // --scene N (-1: the file's default scene)
+  std::string gltfSceneName;            // --scene NAME
+  int gltfCamera = 0;                   // --camera N (perspective camera nodes, depth-first)
+  std::string gltfCameraName;           // --camera NAME (node or camera name)
+  bool cameraChosen = false;            // --camera given (a file without cameras is then an error)
+  std::optional<glm::vec3> background;  // --background R,G,B
+  bool backgroundSky = false;           // --background sky
+  std::optional<float> lightRadius;     // --light-radius R (lights of radius 0)
 };
 
 struct RenderSettings {
@@ -49,6 +63,7 @@ struct RenderSettings {
   int bvhLeafSize = 4;     // binned SAH: largest leaf
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel
   CameraOverride camera;
+  SceneOverride scene;
 };
 
 // One knob of the command line: "--name VALUE". Table-driven so that every front end parses and
@@ -63,6 +78,13 @@ const std::vector<KnobInfo>& knobTable();
 // Applies "--flag value" to settings. Returns an error naming the flag for an unknown flag, a
 // malformed value or a value out of range; `known` says whether the flag is a knob at all.
 Status applyKnob(RenderSettings& s, const std::string& flag, const std::string& value, bool* known);
+
+// Loads `path` (loadScene) with the scene knobs of `s`: --scene and --camera choose (glTF files
+// only, else an error), --background and --light-radius then change the loaded scene (any
+// format). Errors name the file, as loadScene's.
+Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s);
+// The scene knobs that differ from the defaults, e.g. "scene 1, background sky"; "" for none.
+std::string describe(const SceneOverride& o);
 
 // The accurate end of every knob: the reference renders of the speed/accuracy sweep.
 RenderSettings referenceSettings(RenderSettings base);

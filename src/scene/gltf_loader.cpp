@@ -1,35 +1,64 @@
 // glTF 2.0 loader (.gltf with external or data-URI buffers, .glb) on top of tinygltf.
 //
 // ---- glTF conventions of whitted (copied into the README) ----------------------------------
-// Geometry: the default scene (or LoadOptions::gltfScene; a file without scenes uses every
-// parentless node) is flattened into world space through the node hierarchy (matrix or TRS;
-// under a negative determinant the winding is flipped and normals are transformed by the
-// inverse transpose). EXT_mesh_gpu_instancing is expanded. Every triangle primitive (mode 4,
-// strips 5 and fans 6 converted; indexed or not) becomes one Mesh; points and lines are
-// skipped. Sparse and normalized-integer accessors (KHR_mesh_quantization) are decoded.
-// Missing or zero normals are replaced by area-weighted vertex normals. Skins, morph targets
-// and animations are ignored (the rest pose is loaded).
+// Geometry: the default scene (or LoadOptions::gltfScene, or the scene named
+// LoadOptions::gltfSceneName; a file without scenes uses every parentless node) is flattened
+// into world space through the node hierarchy (matrix or TRS; under a negative determinant the
+// winding is flipped and normals are transformed by the inverse transpose).
+// EXT_mesh_gpu_instancing is expanded. Every triangle primitive (mode 4, strips 5 and fans 6
+// converted; indexed or not) becomes one Mesh; points and lines are skipped. Sparse and
+// normalized-integer accessors (KHR_mesh_quantization) are decoded. Missing or zero normals
+// are replaced by area-weighted vertex normals. Skins, morph targets and animations are
+// ignored (the rest pose is loaded).
+// Vertex attributes: TEXCOORD_0 -> Mesh::uvs, TEXCOORD_1 -> Mesh::uvs1 (other sets are not
+//   read); COLOR_0 (float or normalized unsigned byte/short; VEC3 gets alpha 1) -> Mesh::colors,
+//   linear, clamped to [0,1]; TANGENT -> Mesh::tangents: xyz by the node's world matrix
+//   (not the inverse transpose: tangents lie in the surface), renormalised, w made +-1 by its
+//   sign and flipped under a negative determinant (as the winding). A primitive without
+//   TANGENT whose material has a normal texture gets MikkTSpace-convention tangents
+//   (generateTangents, mesh_util.cpp) from the coordinate set that texture reads, computed in
+//   world space: tangent along +u, bitangent = w cross(n, t) along -v (the image's up).
 //
-// Materials, in this order of precedence (r = roughnessFactor, C = baseColorFactor.rgb):
-//   KHR_materials_transmission transmissionFactor > 0  -> dielectric
-//        ior = KHR_materials_ior ior (default 1.5)
-//        absorption kappa = -ln(attenuationColor) / attenuationDistance per channel
-//        (KHR_materials_volume; 0 when the distance is absent or infinite)
-//   metallicFactor >= 0.5                              -> metal, ks = C
-//   KHR_materials_clearcoat clearcoatFactor > 0        -> polished, kd = C,
-//        r0 = material extras "r0" (default 0.04)
-//   otherwise                                          -> diffuse, kd = C
-//   Diffuse and polished materials keep the base colour texture (TEXCOORD_0 only; wrap mode
-//   clamp when the sampler clamps in s or t, else repeat) multiplying kd.
+// Materials: every glTF material becomes Material::pbr = true with Material::gltf holding the
+// file's values (docs/MODEL.md, "glTF", derives the shading from them per hit):
+//   pbrMetallicRoughness baseColorFactor (RGBA), metallicFactor, roughnessFactor (clamped to
+//   [0,1]); emissiveFactor x KHR_materials_emissive_strength emissiveStrength; alphaMode,
+//   alphaCutoff; doubleSided; normalTexture.scale; occlusionTexture.strength;
+//   KHR_materials_transmission transmissionFactor; KHR_materials_ior ior (default 1.5);
+//   KHR_materials_volume: thinWalled = false only with thicknessFactor > 0, attenuation kappa =
+//   -ln(clamp(attenuationColor, 1e-6, 1)) / attenuationDistance per channel (0 when the distance
+//   is absent or infinite); KHR_materials_specular specularFactor, specularColorFactor;
+//   KHR_materials_clearcoat clearcoatFactor, clearcoatRoughnessFactor. The textures of
+//   specular and clearcoat, and any other extension, are ignored.
+//   Texture slots (base colour, metallic-roughness, normal, occlusion, emissive, transmission)
+//   become TextureRefs: texCoord 0 or 1 (another set is an error naming the material), and
+//   KHR_texture_transform (offset, rotation, scale as the matrix T * R * S of the extension;
+//   its texCoord overrides the slot's). One Texture per (image, sampler state, encoding) used:
+//   base colour and emissive sRGB, the others linear; wrapS / wrapT per axis from the sampler
+//   (REPEAT, MIRRORED_REPEAT, CLAMP_TO_EDGE; default REPEAT), nearest = magFilter NEAREST,
+//   mipmaps unless minFilter is NEAREST or LINEAR (also with no sampler).
+//   A primitive without a material gets a grey "default" one: kd 0.8, pbr with base colour
+//   0.8, metallic 0, roughness 1.
+// The one class of docs/MODEL.md (Material::cls and its coefficients, for the tools that want
+// one class per material), in this order of precedence (r = roughnessFactor, C =
+// baseColorFactor.rgb, M = metallicFactor, times the mean of the metallic-roughness texture's
+// blue channel when there is one):
+//   transmissionFactor > 0    -> dielectric, ior and absorption = the ior and kappa above
+//   M >= 0.5                  -> metal, ks = C
+//   clearcoatFactor > 0       -> polished, kd = C, r0 = material extras "r0" (default 0.04)
+//   otherwise                 -> diffuse, kd = C
+//   Diffuse and polished materials keep the base colour texture in Material::texture when it
+//   reads TEXCOORD_0 (its transform is not applied there).
 //   Phong exponent (all classes): N = clamp(2 / max(r^4, 1e-4) - 2, 1, 10000), the
 //   Blinn-Phong exponent matching a Beckmann lobe of alpha = r^2 (N = 2/alpha^2 - 2).
-//   A primitive without a material gets a diffuse grey (kd 0.8) "default" material.
-//   Emission, alpha modes, normal/occlusion/metallic-roughness textures are ignored.
 // Lights (KHR_lights_punctual; whitted's lights do not fall off with distance):
-//   point and spot (spot treated as point): position from the node, colour = color x
-//        intensity / d^2, the irradiance (candela / distance^2) the light gives at the centre
-//        of the scene's bounding box, d = max(distance to that centre, half the bounding
-//        radius) -- so a file in any unit gets a sensible brightness.
+//   point and spot: position from the node, colour = color x intensity / d^2, the irradiance
+//        (candela / distance^2) the light gives at the centre of the scene's bounding box,
+//        d = max(distance to that centre, half the bounding radius) -- so a file in any unit
+//        gets a sensible brightness.
+//   spot, in addition: Light::spot, direction = the node's world -Z (normalised), innerCone /
+//        outerCone = innerConeAngle (default 0) / outerConeAngle (default pi/4), clamped to
+//        0 <= inner < outer <= pi/2.
 //   directional: a point light 100 bounding radii from the centre, opposite the light's
 //        direction (the node's -Z), colour = color x intensity (lux is already irradiance).
 //   Light radius from the light's extras {"radius": r} (default 0, a point light).
@@ -38,18 +67,26 @@
 //   from c towards the camera (+Z without a camera).
 // Ambient: scene (or root) extras {"ambient": {"up": [..], "sky": [..], "ground": [..]}};
 //   otherwise whitted's defaults (sky 0.2, ground 0.1, up +Y).
+// Background: Scene::backgroundSky = true (glTF states none): misses see the ambient's sky.
 // Camera: the LoadOptions::gltfCamera-th node with a perspective camera, in depth-first
-//   order of the scene: eye at the node's world origin, looking down its -Z, up its +Y,
-//   fovY = yfov in degrees; aspectRatio, znear, zfar are ignored. No camera: hasCamera =
-//   false (the renderer frames the bounds). Orthographic cameras are skipped.
-// Required extensions: only those above (plus KHR_mesh_quantization) are accepted; any other
-//   entry of extensionsRequired (Draco, meshopt, basisu, ...) refuses the file.
+//   order of the scene, or the first whose node or camera is named LoadOptions::gltfCameraName
+//   (an unknown name or index is an error listing the scene's perspective cameras): eye at the
+//   node's world origin, looking down its -Z, up its +Y, fovY = yfov in degrees; aspectRatio,
+//   znear, zfar are ignored. No camera: hasCamera = false (the renderer frames the bounds).
+//   Orthographic cameras are skipped. An unknown scene name is an error listing the scenes.
+// Required extensions: only those above (KHR_lights_punctual, KHR_materials_transmission,
+//   _ior, _volume, _specular, _emissive_strength, _clearcoat, KHR_texture_transform) plus
+//   KHR_mesh_quantization and EXT_mesh_gpu_instancing are accepted; any other entry of
+//   extensionsRequired (Draco, meshopt, basisu, ...) refuses the file, naming it.
 // ---------------------------------------------------------------------------------------------
 #include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <string>
+#include <tuple>
+#include <vector>
 
 #include <tiny_gltf.h>
 #include <glm/gtc/matrix_transform.hpp>
@@ -63,9 +100,11 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-const char* const kSupportedRequired[] = {
-    "KHR_lights_punctual",     "KHR_materials_transmission", "KHR_materials_ior",      "KHR_materials_volume",
-    "KHR_materials_clearcoat", "KHR_mesh_quantization",      "EXT_mesh_gpu_instancing"};
+const char* const kSupportedRequired[] = {"KHR_lights_punctual",     "KHR_materials_transmission",
+                                          "KHR_materials_ior",       "KHR_materials_volume",
+                                          "KHR_materials_specular",  "KHR_materials_emissive_strength",
+                                          "KHR_materials_clearcoat", "KHR_texture_transform",
+                                          "KHR_mesh_quantization",   "EXT_mesh_gpu_instancing"};
 
 // ---- tinygltf glue --------------------------------------------------------------------------
 
@@ -308,6 +347,7 @@ std::vector<uint32_t> readIndices(const tinygltf::Model& m, int index) {
 
 struct CameraNode {
   int camera;
+  int node;
   glm::mat4 world;
 };
 
@@ -316,50 +356,162 @@ struct LightNode {
   glm::mat4 world;
 };
 
+// What a texture slot of a material refers to before the loader turns it into a TextureRef.
+struct SlotInfo {
+  int index = -1;  // glTF texture, -1 = none
+  int texCoord = 0;
+  const tinygltf::Value* transform = nullptr;  // the KHR_texture_transform object, if any
+};
+
+template <class Info>
+SlotInfo slotOf(const Info& info) {
+  return {info.index, info.texCoord, extension(info.extensions, "KHR_texture_transform")};
+}
+
+// A textureInfo inside an extension object (e.g. KHR_materials_transmission), not parsed by
+// tinygltf: {"index": i, "texCoord": n, "extensions": {"KHR_texture_transform": {..}}}.
+SlotInfo slotOf(const tinygltf::Value* ext, const std::string& key, const std::string& what) {
+  SlotInfo s;
+  const tinygltf::Value* info = ext ? member(*ext, key) : nullptr;
+  if (!info) return s;
+  if (!info->IsObject()) fail(what + ": " + key + " must be an object");
+  const tinygltf::Value* index = member(*info, "index");
+  if (!index || !index->IsNumber()) fail(what + ": " + key + " has no texture index");
+  s.index = index->GetNumberAsInt();
+  s.texCoord = static_cast<int>(numberOr(info, "texCoord", 0.0));
+  if (const tinygltf::Value* exts = member(*info, "extensions"))
+    s.transform = member(*exts, "KHR_texture_transform");
+  return s;
+}
+
+glm::vec2 vec2Or(const tinygltf::Value* obj, const std::string& key, glm::vec2 fallback,
+                 const std::string& what) {
+  const tinygltf::Value* v = obj ? member(*obj, key) : nullptr;
+  if (!v) return fallback;
+  if (!v->IsArray() || v->ArrayLen() != 2 || !v->Get(0).IsNumber() || !v->Get(1).IsNumber())
+    fail(what + ": " + key + " must be an array of 2 numbers");
+  return {static_cast<float>(v->Get(0).GetNumberAsDouble()),
+          static_cast<float>(v->Get(1).GetNumberAsDouble())};
+}
+
+Wrap wrapOf(int mode, const std::string& what) {
+  switch (mode) {
+    case TINYGLTF_TEXTURE_WRAP_REPEAT: return Wrap::Repeat;
+    case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT: return Wrap::MirroredRepeat;
+    case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: return Wrap::ClampToEdge;
+    default: fail(what + ": invalid wrap mode " + std::to_string(mode));
+  }
+}
+
+float clamp01(double v, double fallback) {
+  if (!std::isfinite(v)) v = fallback;
+  return static_cast<float>(std::clamp(v, 0.0, 1.0));
+}
+
+std::string quoted(const std::string& name) { return name.empty() ? std::string() : " '" + name + "'"; }
+
+// "a, b, c" for at most 8 items, then ", ... (N in all)".
+std::string listOf(const std::vector<std::string>& items) {
+  std::string s;
+  for (size_t i = 0; i < items.size() && i < 8; ++i) s += (i ? ", " : "") + items[i];
+  if (items.size() > 8) s += ", ... (" + std::to_string(items.size()) + " in all)";
+  return s.empty() ? std::string("none") : s;
+}
+
 struct GltfLoader {
   const tinygltf::Model& model;
   const LoadOptions& options;
   Scene scene;
   int defaultMaterial = -1;
-  std::map<std::pair<int, bool>, int> textureOf;  // (image, repeat) -> Scene::textures index
+  // (image, wrapS, wrapT, nearest, mipmaps, srgb) -> Scene::textures index
+  std::map<std::tuple<int, Wrap, Wrap, bool, bool, bool>, int> textureOf;
+  std::map<int, int> decodedImage;  // image -> the first Scene::textures index holding its pixels
   std::vector<CameraNode> cameras;
   std::vector<LightNode> lights;
 
   GltfLoader(const tinygltf::Model& m, const LoadOptions& o) : model(m), options(o) {}
 
-  int texture(const tinygltf::TextureInfo& info, const std::string& what) {
-    if (info.index < 0) return -1;
-    if (info.texCoord != 0) return -1;  // only TEXCOORD_0 is loaded
-    if (static_cast<size_t>(info.index) >= model.textures.size())
-      fail(what + ": texture " + std::to_string(info.index) + " does not exist");
-    const tinygltf::Texture& t = model.textures[static_cast<size_t>(info.index)];
+  // The Scene texture of glTF texture `index` as a slot of `srgb` encoding reads it: one per
+  // (image, sampler state, encoding); -1 when the texture has no image whitted can read.
+  int texture(int index, bool srgb, const std::string& what) {
+    if (index < 0 || static_cast<size_t>(index) >= model.textures.size())
+      fail(what + ": texture " + std::to_string(index) + " does not exist");
+    const tinygltf::Texture& t = model.textures[static_cast<size_t>(index)];
     if (t.source < 0) return -1;
     if (static_cast<size_t>(t.source) >= model.images.size())
       fail(what + ": image " + std::to_string(t.source) + " does not exist");
-    bool repeat = true;
+    Wrap wrapS = Wrap::Repeat, wrapT = Wrap::Repeat;
+    bool nearest = false, mipmaps = true;
     if (t.sampler >= 0) {
       if (static_cast<size_t>(t.sampler) >= model.samplers.size())
         fail(what + ": sampler " + std::to_string(t.sampler) + " does not exist");
       const tinygltf::Sampler& s = model.samplers[static_cast<size_t>(t.sampler)];
-      repeat =
-          s.wrapS != TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE && s.wrapT != TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+      std::string sw = "sampler " + std::to_string(t.sampler);
+      wrapS = wrapOf(s.wrapS, sw + " wrapS");
+      wrapT = wrapOf(s.wrapT, sw + " wrapT");
+      nearest = s.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
+      mipmaps =
+          s.minFilter != TINYGLTF_TEXTURE_FILTER_NEAREST && s.minFilter != TINYGLTF_TEXTURE_FILTER_LINEAR;
     }
-    auto key = std::make_pair(t.source, repeat);
+    auto key = std::make_tuple(t.source, wrapS, wrapT, nearest, mipmaps, srgb);
     auto it = textureOf.find(key);
     if (it != textureOf.end()) return it->second;
-    const tinygltf::Image& img = model.images[static_cast<size_t>(t.source)];
-    std::string name = img.uri.empty() ? "image " + std::to_string(t.source) : "image '" + img.uri + "'";
-    if (img.image.empty()) {
-      if (!img.uri.empty()) fail("missing image file '" + img.uri + "'");
-      fail(name + " has no data");
+    Texture tex;
+    if (auto d = decodedImage.find(t.source); d != decodedImage.end()) {
+      const Texture& from = scene.textures[static_cast<size_t>(d->second)];
+      tex.name = from.name;
+      tex.width = from.width;
+      tex.height = from.height;
+      tex.rgba = from.rgba;
+    } else {
+      const tinygltf::Image& img = model.images[static_cast<size_t>(t.source)];
+      std::string name = img.uri.empty() ? "image " + std::to_string(t.source) : "image '" + img.uri + "'";
+      if (img.image.empty()) {
+        if (!img.uri.empty()) fail("missing image file '" + img.uri + "'");
+        fail(name + " has no data");
+      }
+      tex = decodeTexture(img.image.data(), img.image.size(), name);
+      tex.name = img.name.empty() ? img.uri : img.name;
     }
-    Texture tex = decodeTexture(img.image.data(), img.image.size(), name);
-    tex.name = img.name.empty() ? img.uri : img.name;
-    tex.repeat = repeat;
+    tex.wrapS = wrapS;
+    tex.wrapT = wrapT;
+    tex.nearest = nearest;
+    tex.mipmaps = mipmaps;
+    tex.srgb = srgb;
     scene.textures.push_back(std::move(tex));
-    int index = static_cast<int>(scene.textures.size()) - 1;
-    textureOf[key] = index;
-    return index;
+    int result = static_cast<int>(scene.textures.size()) - 1;
+    textureOf[key] = result;
+    decodedImage.emplace(t.source, result);
+    return result;
+  }
+
+  // A material's texture slot: the texture, its coordinate set and KHR_texture_transform
+  // (offset, rotation, scale as T * R * S; its texCoord overrides the slot's).
+  TextureRef textureRef(const SlotInfo& slot, bool srgb, const std::string& what, const char* name) {
+    TextureRef ref;
+    if (slot.index < 0) return ref;
+    std::string w = what + " " + name;
+    ref.texCoord = slot.texCoord;
+    if (const tinygltf::Value* x = slot.transform) {
+      if (!x->IsObject()) fail(w + ": KHR_texture_transform must be an object");
+      glm::vec2 offset = vec2Or(x, "offset", glm::vec2(0.0f), w + " KHR_texture_transform");
+      glm::vec2 scale = vec2Or(x, "scale", glm::vec2(1.0f), w + " KHR_texture_transform");
+      float rotation = static_cast<float>(numberOr(x, "rotation", 0.0));
+      if (const tinygltf::Value* tc = member(*x, "texCoord"); tc && tc->IsNumber())
+        ref.texCoord = tc->GetNumberAsInt();
+      float c = std::cos(rotation), s = std::sin(rotation);
+      glm::mat3 T(1, 0, 0, 0, 1, 0, offset.x, offset.y, 1);  // column-major, as in GLSL
+      glm::mat3 R(c, s, 0, -s, c, 0, 0, 0, 1);
+      glm::mat3 S(scale.x, 0, 0, 0, scale.y, 0, 0, 0, 1);
+      ref.transform = T * R * S;
+      for (int i = 0; i < 3; ++i)
+        if (!isFinite(ref.transform[i])) fail(w + ": KHR_texture_transform is not finite");
+    }
+    if (ref.texCoord != 0 && ref.texCoord != 1)
+      fail(w + " uses TEXCOORD_" + std::to_string(ref.texCoord) +
+           " (whitted reads TEXCOORD_0 and TEXCOORD_1)");
+    ref.texture = texture(slot.index, srgb, w);
+    return ref;
   }
 
   static float phongFromRoughness(double r) {
@@ -367,38 +519,98 @@ struct GltfLoader {
     return static_cast<float>(std::clamp(2.0 / std::max(r4, 1e-4) - 2.0, 1.0, 10000.0));
   }
 
-  Material material(const tinygltf::Material& gm, size_t index) {
-    const std::string what = "material " + std::to_string(index);
+  // The mean of one channel of a texture, in [0, 1].
+  double meanChannel(int texture, int channel) const {
+    const Texture& t = scene.textures[static_cast<size_t>(texture)];
+    double sum = 0.0;
+    for (size_t i = static_cast<size_t>(channel); i < t.rgba.size(); i += 4) sum += t.rgba[i];
+    size_t n = t.rgba.size() / 4;
+    return n ? sum / (255.0 * double(n)) : 0.0;
+  }
+
+  PbrMaterial pbrOf(const tinygltf::Material& gm, const std::string& what) {
     const auto& pbr = gm.pbrMetallicRoughness;
-    glm::vec3 base(1.0f);
-    if (pbr.baseColorFactor.size() >= 3)
-      base = glm::vec3(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]),
-                       float(pbr.baseColorFactor[2]));
-    base = glm::clamp(base, glm::vec3(0.0f), glm::vec3(1.0f));
+    PbrMaterial g;
+    for (size_t i = 0; i < 4 && i < pbr.baseColorFactor.size(); ++i)
+      g.baseColor[static_cast<int>(i)] = clamp01(pbr.baseColorFactor[i], 1.0);
+    g.metallic = clamp01(pbr.metallicFactor, 1.0);
+    g.roughness = clamp01(pbr.roughnessFactor, 1.0);
+    double strength =
+        numberOr(extension(gm.extensions, "KHR_materials_emissive_strength"), "emissiveStrength", 1.0);
+    if (!std::isfinite(strength) || strength < 0.0) fail(what + ": invalid emissiveStrength");
+    for (size_t i = 0; i < 3 && i < gm.emissiveFactor.size(); ++i)
+      g.emissive[static_cast<int>(i)] = clamp01(gm.emissiveFactor[i], 0.0) * static_cast<float>(strength);
+    if (gm.alphaMode == "OPAQUE" || gm.alphaMode.empty()) g.alphaMode = AlphaMode::Opaque;
+    else if (gm.alphaMode == "MASK") g.alphaMode = AlphaMode::Mask;
+    else if (gm.alphaMode == "BLEND") g.alphaMode = AlphaMode::Blend;
+    else fail(what + ": unknown alphaMode '" + gm.alphaMode + "'");
+    g.alphaCutoff = std::isfinite(gm.alphaCutoff) && gm.alphaCutoff >= 0.0 ? float(gm.alphaCutoff) : 0.5f;
+    g.doubleSided = gm.doubleSided;
+    g.normalScale = std::isfinite(gm.normalTexture.scale) ? float(gm.normalTexture.scale) : 1.0f;
+    g.occlusionStrength = clamp01(gm.occlusionTexture.strength, 1.0);
+
+    const tinygltf::Value* transmission = extension(gm.extensions, "KHR_materials_transmission");
+    g.transmission = clamp01(numberOr(transmission, "transmissionFactor", 0.0), 0.0);
+    double ior = numberOr(extension(gm.extensions, "KHR_materials_ior"), "ior", 1.5);
+    g.ior = std::isfinite(ior) && ior > 0.0 ? static_cast<float>(ior) : 1.5f;
+    const tinygltf::Value* volume = extension(gm.extensions, "KHR_materials_volume");
+    double thickness = numberOr(volume, "thicknessFactor", 0.0);
+    g.thinWalled = !(volume && std::isfinite(thickness) && thickness > 0.0);
+    g.attenuation = absorption(volume, what);
+    const tinygltf::Value* specular = extension(gm.extensions, "KHR_materials_specular");
+    g.specular = clamp01(numberOr(specular, "specularFactor", 1.0), 1.0);
+    if (const tinygltf::Value* c = specular ? member(*specular, "specularColorFactor") : nullptr) {
+      g.specularColor = vec3Of(*c, what + " specularColorFactor");
+      if (!isFinite(g.specularColor)) fail(what + ": specularColorFactor is not finite");
+      g.specularColor = glm::max(g.specularColor, glm::vec3(0.0f));
+    }
+    const tinygltf::Value* clearcoat = extension(gm.extensions, "KHR_materials_clearcoat");
+    g.clearcoat = clamp01(numberOr(clearcoat, "clearcoatFactor", 0.0), 0.0);
+    g.clearcoatRoughness = clamp01(numberOr(clearcoat, "clearcoatRoughnessFactor", 0.0), 0.0);
+
+    g.baseColorTexture = textureRef(slotOf(pbr.baseColorTexture), true, what, "baseColorTexture");
+    g.metallicRoughnessTexture =
+        textureRef(slotOf(pbr.metallicRoughnessTexture), false, what, "metallicRoughnessTexture");
+    g.normalTexture = textureRef(slotOf(gm.normalTexture), false, what, "normalTexture");
+    g.occlusionTexture = textureRef(slotOf(gm.occlusionTexture), false, what, "occlusionTexture");
+    g.emissiveTexture = textureRef(slotOf(gm.emissiveTexture), true, what, "emissiveTexture");
+    g.transmissionTexture =
+        textureRef(slotOf(transmission, "transmissionTexture", what), false, what, "transmissionTexture");
+    return g;
+  }
+
+  Material material(const tinygltf::Material& gm, size_t index) {
+    const std::string what = "material " + std::to_string(index) + quoted(gm.name);
     Material m;
     m.name = gm.name;
-    m.phong = phongFromRoughness(pbr.roughnessFactor);
-    const tinygltf::Value* transmission = extension(gm.extensions, "KHR_materials_transmission");
-    const tinygltf::Value* clearcoat = extension(gm.extensions, "KHR_materials_clearcoat");
-    if (numberOr(transmission, "transmissionFactor", 0.0) > 0.0) {
+    m.pbr = true;
+    m.gltf = pbrOf(gm, what);
+    const PbrMaterial& g = m.gltf;
+    // The one class of tools that want one (docs/MODEL.md's four), first match wins.
+    glm::vec3 base = glm::vec3(g.baseColor);
+    float metallic = g.metallic;
+    if (g.metallicRoughnessTexture.texture >= 0)
+      metallic *= static_cast<float>(meanChannel(g.metallicRoughnessTexture.texture, 2));
+    m.phong = phongFromRoughness(g.roughness);
+    int baseTexture = g.baseColorTexture.texCoord == 0 ? g.baseColorTexture.texture : -1;
+    if (g.transmission > 0.0f) {
       m.cls = MaterialClass::Dielectric;
-      double ior = numberOr(extension(gm.extensions, "KHR_materials_ior"), "ior", 1.5);
-      m.ior = std::isfinite(ior) && ior > 0.0 ? static_cast<float>(ior) : 1.5f;
-      m.absorption = absorption(extension(gm.extensions, "KHR_materials_volume"), what);
+      m.ior = g.ior;
+      m.absorption = g.attenuation;
       m.kd = glm::vec3(0.0f);
-    } else if (pbr.metallicFactor >= 0.5) {
+    } else if (metallic >= 0.5f) {
       m.cls = MaterialClass::Metal;
       m.ks = base;
       m.kd = glm::vec3(0.0f);
-    } else if (numberOr(clearcoat, "clearcoatFactor", 0.0) > 0.0) {
+    } else if (g.clearcoat > 0.0f) {
       m.cls = MaterialClass::Polished;
       m.kd = base;
       m.r0 = static_cast<float>(std::clamp(numberOr(&gm.extras, "r0", 0.04), 0.0, 1.0));
-      m.texture = texture(pbr.baseColorTexture, what);
+      m.texture = baseTexture;
     } else {
       m.cls = MaterialClass::Diffuse;
       m.kd = base;
-      m.texture = texture(pbr.baseColorTexture, what);
+      m.texture = baseTexture;
     }
     return m;
   }
@@ -422,6 +634,10 @@ struct GltfLoader {
         Material m;
         m.name = "default";
         m.kd = glm::vec3(0.8f);
+        m.pbr = true;  // the same grey diffuse as a glTF material
+        m.gltf.baseColor = glm::vec4(0.8f, 0.8f, 0.8f, 1.0f);
+        m.gltf.metallic = 0.0f;
+        m.phong = phongFromRoughness(m.gltf.roughness);
         scene.materials.push_back(m);
         defaultMaterial = static_cast<int>(scene.materials.size()) - 1;
       }
@@ -465,11 +681,23 @@ struct GltfLoader {
       mesh.normals.resize(n);
       std::memcpy(mesh.normals.data(), f.data(), n * sizeof(glm::vec3));
     }
-    if (auto it = p.attributes.find("TEXCOORD_0"); it != p.attributes.end()) {
-      f = readFloats(model, it->second, TINYGLTF_TYPE_VEC2, what + " TEXCOORD_0");
-      if (f.size() / 2 != n) fail(what + ": TEXCOORD_0 and POSITION counts differ");
-      mesh.uvs.resize(n);
-      std::memcpy(mesh.uvs.data(), f.data(), n * sizeof(glm::vec2));
+    for (int set = 0; set < 2; ++set) {
+      std::string name = "TEXCOORD_" + std::to_string(set);
+      auto it = p.attributes.find(name);
+      if (it == p.attributes.end()) continue;
+      f = readFloats(model, it->second, TINYGLTF_TYPE_VEC2, what + " " + name);
+      if (f.size() / 2 != n) fail(what + ": " + name + " and POSITION counts differ");
+      std::vector<glm::vec2>& uvs = set == 0 ? mesh.uvs : mesh.uvs1;
+      uvs.resize(n);
+      std::memcpy(uvs.data(), f.data(), n * sizeof(glm::vec2));
+    }
+    if (auto it = p.attributes.find("COLOR_0"); it != p.attributes.end())
+      mesh.colors = colors(it->second, n, what);
+    if (auto it = p.attributes.find("TANGENT"); it != p.attributes.end()) {
+      f = readFloats(model, it->second, TINYGLTF_TYPE_VEC4, what + " TANGENT");
+      if (f.size() / 4 != n) fail(what + ": TANGENT and POSITION counts differ");
+      mesh.tangents.resize(n);
+      std::memcpy(mesh.tangents.data(), f.data(), n * sizeof(glm::vec4));
     }
     std::vector<uint32_t> idx;
     if (p.indices >= 0) {
@@ -484,10 +712,37 @@ struct GltfLoader {
              " vertices)");
     mesh.indices = assemble(idx, mode);
     mesh.material = materialIndex(p.material);
-    transformMesh(mesh, world);
+    transformMesh(mesh, world);  // tangents: xyz by the world matrix, w flipped by a mirror
     fixNormals(mesh, true);
+    // A normal texture needs tangents: without TANGENT, MikkTSpace-convention ones from the
+    // coordinate set the normal texture reads (world space: the gradients transform alike).
+    const TextureRef& normalTex = scene.materials[mesh.material].gltf.normalTexture;
+    if (mesh.tangents.empty() && normalTex.texture >= 0)
+      mesh.tangents = generateTangents(mesh, normalTex.texCoord == 1 ? mesh.uvs1 : mesh.uvs);
     if (scene.meshes.size() >= kMaxElements) fail("too many meshes");
     scene.meshes.push_back(std::move(mesh));
+  }
+
+  // COLOR_0: float or normalized unsigned byte/short, VEC3 (alpha 1) or VEC4; linear RGBA.
+  std::vector<glm::vec4> colors(int accessor, size_t n, const std::string& what) {
+    const std::string w = what + " COLOR_0";
+    const tinygltf::Accessor& a = accessorAt(model, accessor, w);
+    int t = a.componentType;
+    if (t != TINYGLTF_COMPONENT_TYPE_FLOAT &&
+        !(a.normalized &&
+          (t == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || t == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)))
+      fail(w + ": must be float or normalized unsigned byte/short");
+    if (a.type != TINYGLTF_TYPE_VEC3 && a.type != TINYGLTF_TYPE_VEC4) fail(w + ": must be VEC3 or VEC4");
+    int comps = a.type == TINYGLTF_TYPE_VEC3 ? 3 : 4;
+    std::vector<float> f = readFloats(model, accessor, a.type, w);
+    if (f.size() / size_t(comps) != n) fail(what + ": COLOR_0 and POSITION counts differ");
+    std::vector<glm::vec4> out(n, glm::vec4(1.0f));
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < comps; ++c) {
+        float v = f[i * size_t(comps) + size_t(c)];
+        out[i][c] = std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : v;  // non-finite: validateScene
+      }
+    return out;
   }
 
   // EXT_mesh_gpu_instancing: one transform per instance, or none.
@@ -554,7 +809,7 @@ struct GltfLoader {
       if (static_cast<size_t>(node.camera) >= model.cameras.size())
         fail(what + ": camera " + std::to_string(node.camera) + " does not exist");
       if (model.cameras[static_cast<size_t>(node.camera)].type == "perspective")
-        cameras.push_back({node.camera, world});
+        cameras.push_back({node.camera, index, world});
     }
     if (const tinygltf::Value* l = extension(node.extensions, "KHR_lights_punctual")) {
       const tinygltf::Value* li = member(*l, "light");
@@ -578,6 +833,16 @@ struct GltfLoader {
   std::vector<int> roots(const tinygltf::Scene*& chosen) {
     chosen = nullptr;
     int s = options.gltfScene >= 0 ? options.gltfScene : model.defaultScene;
+    if (!options.gltfSceneName.empty()) {
+      s = -1;
+      std::vector<std::string> names;
+      for (size_t i = 0; i < model.scenes.size(); ++i) {
+        if (s < 0 && model.scenes[i].name == options.gltfSceneName) s = static_cast<int>(i);
+        names.push_back(std::to_string(i) + quoted(model.scenes[i].name));
+      }
+      if (s < 0)
+        fail("no scene is named '" + options.gltfSceneName + "' (the file's scenes: " + listOf(names) + ")");
+    }
     if (s < 0 && !model.scenes.empty()) s = 0;
     if (s >= 0) {
       if (static_cast<size_t>(s) >= model.scenes.size())
@@ -649,14 +914,28 @@ struct GltfLoader {
       Light l;
       l.radius = static_cast<float>(numberOr(&gl.extras, "radius", 0.0));
       glm::vec3 pos = glm::vec3(ln.world * glm::vec4(0, 0, 0, 1));
+      glm::vec3 dir = glm::vec3(ln.world * glm::vec4(0, 0, -1, 0));  // the node's -Z
+      float dl = glm::length(dir);
+      dir = dl > 0.0f && std::isfinite(dl) ? dir / dl : glm::vec3(0, 0, -1);
       if (gl.type == "directional") {
-        glm::vec3 dir = glm::normalize(glm::vec3(ln.world * glm::vec4(0, 0, -1, 0)));
         l.position = centre - dir * (100.0f * radius);
         l.color = color * intensity;
       } else {
         float d = std::max(glm::length(pos - centre), 0.5f * radius);
         l.position = pos;
         l.color = color * intensity / (d * d);
+      }
+      if (gl.type == "spot") {
+        // Half-angles, clamped to 0 <= inner < outer <= pi/2.
+        double outer = std::isfinite(gl.spot.outerConeAngle) ? gl.spot.outerConeAngle : kPi / 4.0;
+        double inner = std::isfinite(gl.spot.innerConeAngle) ? gl.spot.innerConeAngle : 0.0;
+        outer = std::clamp(outer, 1e-4, kPi / 2.0);
+        inner = std::clamp(inner, 0.0, outer);
+        if (!(inner < outer)) inner = 0.999 * outer;
+        l.spot = true;
+        l.direction = dir;
+        l.innerCone = static_cast<float>(inner);
+        l.outerCone = static_cast<float>(outer);
       }
       scene.lights.push_back(l);
     }
@@ -673,17 +952,43 @@ struct GltfLoader {
     scene.lights.push_back(l);
   }
 
-  void chooseCamera(float radius) {
+  std::string describeCamera(size_t i) const {
+    const CameraNode& cn = cameras[i];
+    std::string s = std::to_string(i) + ": node " + std::to_string(cn.node) +
+                    quoted(model.nodes[static_cast<size_t>(cn.node)].name);
+    const std::string& camName = model.cameras[static_cast<size_t>(cn.camera)].name;
+    return camName.empty() ? s : s + " camera" + quoted(camName);
+  }
+
+  // LoadOptions::gltfCameraName (a node's or a camera's name) or gltfCamera (an index); -1: none.
+  int cameraChoice() const {
+    std::vector<std::string> all;
+    for (size_t i = 0; i < cameras.size(); ++i) all.push_back(describeCamera(i));
+    const std::string& name = options.gltfCameraName;
+    if (!name.empty()) {
+      for (size_t i = 0; i < cameras.size(); ++i)
+        if (model.nodes[static_cast<size_t>(cameras[i].node)].name == name ||
+            model.cameras[static_cast<size_t>(cameras[i].camera)].name == name)
+          return static_cast<int>(i);
+      fail("no perspective camera is named '" + name + "' (the scene's perspective cameras: " + listOf(all) +
+           ")");
+    }
     if (cameras.empty()) {
       if (options.gltfCamera > 0)
         fail("camera " + std::to_string(options.gltfCamera) +
              " requested but the file has no perspective camera");
-      return;
+      return -1;
     }
     if (options.gltfCamera < 0 || static_cast<size_t>(options.gltfCamera) >= cameras.size())
-      fail("camera " + std::to_string(options.gltfCamera) + " does not exist (the scene has " +
-           std::to_string(cameras.size()) + " perspective camera nodes)");
-    const CameraNode& cn = cameras[static_cast<size_t>(options.gltfCamera)];
+      fail("camera " + std::to_string(options.gltfCamera) +
+           " does not exist (the scene's perspective cameras: " + listOf(all) + ")");
+    return options.gltfCamera;
+  }
+
+  void chooseCamera(float radius) {
+    int chosen = cameraChoice();
+    if (chosen < 0) return;
+    const CameraNode& cn = cameras[static_cast<size_t>(chosen)];
     const tinygltf::Camera& gc = model.cameras[static_cast<size_t>(cn.camera)];
     Camera& c = scene.camera;
     c.from = glm::vec3(cn.world * glm::vec4(0, 0, 0, 1));
@@ -707,6 +1012,7 @@ struct GltfLoader {
 
   void run() {
     checkRequiredExtensions(model);
+    scene.backgroundSky = true;  // glTF states no background: misses see the ambient sky
     for (size_t i = 0; i < model.materials.size(); ++i)
       scene.materials.push_back(material(model.materials[i], i));
     const tinygltf::Scene* chosen = nullptr;

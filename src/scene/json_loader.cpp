@@ -377,6 +377,10 @@ struct JsonLoader {
     if (!override) {
       for (Material& sm : sub.materials) {
         if (sm.texture >= 0) sm.texture += texOffset;
+        PbrMaterial& g = sm.gltf;
+        for (TextureRef* ref : {&g.baseColorTexture, &g.metallicRoughnessTexture, &g.normalTexture,
+                                &g.occlusionTexture, &g.emissiveTexture, &g.transmissionTexture})
+          if (ref->texture >= 0) ref->texture += texOffset;
         scene.materials.push_back(std::move(sm));
       }
       for (Texture& t : sub.textures) scene.textures.push_back(std::move(t));

@@ -1,4 +1,5 @@
-// Mesh helpers shared by the loaders (normals, transforms) and the image decoder.
+// Mesh helpers shared by the loaders (normals, tangents, transforms) and the image decoder.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <utility>
@@ -49,6 +50,57 @@ void fixNormals(Mesh& mesh, bool create) {
   }
 }
 
+glm::vec3 anyPerpendicular(const glm::vec3& n) {
+  glm::vec3 a = std::fabs(n.x) <= std::fabs(n.y) && std::fabs(n.x) <= std::fabs(n.z) ? glm::vec3(1, 0, 0)
+                : std::fabs(n.y) <= std::fabs(n.z)                                   ? glm::vec3(0, 1, 0)
+                                                                                     : glm::vec3(0, 0, 1);
+  glm::vec3 t = glm::cross(n, a);
+  return normalizeInPlace(t) ? t : glm::vec3(1, 0, 0);
+}
+
+std::vector<glm::vec4> generateTangents(const Mesh& mesh, const std::vector<glm::vec2>& uvs) {
+  const size_t n = mesh.positions.size();
+  std::vector<glm::vec3> normals = mesh.normals;
+  if (normals.size() != n) normals = areaWeightedNormals(mesh);
+  for (glm::vec3& v : normals)
+    if (!normalizeInPlace(v)) v = glm::vec3(0, 0, 1);
+  std::vector<glm::vec3> du(n, glm::vec3(0.0f)), up(n, glm::vec3(0.0f));
+  if (uvs.size() == n) {
+    for (const glm::uvec3& t : mesh.indices) {
+      const uint32_t v[3] = {t.x, t.y, t.z};
+      glm::vec3 e1 = mesh.positions[v[1]] - mesh.positions[v[0]];
+      glm::vec3 e2 = mesh.positions[v[2]] - mesh.positions[v[0]];
+      glm::vec2 d1 = uvs[v[1]] - uvs[v[0]], d2 = uvs[v[2]] - uvs[v[0]];
+      float det = d1.x * d2.y - d2.x * d1.y;
+      if (!(std::fabs(det) > 1e-20f) || !std::isfinite(det)) continue;  // degenerate uvs
+      // Position gradients: dP/du, and the image's "up" -dP/dv (v grows downwards in glTF).
+      glm::vec3 dPdu = (e1 * d2.y - e2 * d1.y) / det;
+      glm::vec3 dPdv = (e2 * d1.x - e1 * d2.x) / det;
+      glm::vec3 imageUp = -dPdv;
+      if (!normalizeInPlace(dPdu) || !normalizeInPlace(imageUp)) continue;
+      for (int k = 0; k < 3; ++k) {  // weighted by the triangle's angle at the corner
+        glm::vec3 a = mesh.positions[v[(k + 1) % 3]] - mesh.positions[v[k]];
+        glm::vec3 b = mesh.positions[v[(k + 2) % 3]] - mesh.positions[v[k]];
+        if (!normalizeInPlace(a) || !normalizeInPlace(b)) continue;
+        float angle = std::acos(std::clamp(glm::dot(a, b), -1.0f, 1.0f));
+        du[v[k]] += angle * dPdu;
+        up[v[k]] += angle * imageUp;
+      }
+    }
+  }
+  std::vector<glm::vec4> out(n);
+  for (size_t i = 0; i < n; ++i) {
+    const glm::vec3& nn = normals[i];
+    glm::vec3 t = du[i] - nn * glm::dot(nn, du[i]);  // Gram-Schmidt against the normal
+    if (!normalizeInPlace(t)) {
+      out[i] = glm::vec4(anyPerpendicular(nn), 1.0f);
+      continue;
+    }
+    out[i] = glm::vec4(t, glm::dot(glm::cross(nn, t), up[i]) < 0.0f ? -1.0f : 1.0f);
+  }
+  return out;
+}
+
 void transformMesh(Mesh& mesh, const glm::mat4& m) {
   for (glm::vec3& p : mesh.positions) p = glm::vec3(m * glm::vec4(p, 1.0f));
   glm::mat3 linear(m);
@@ -65,6 +117,17 @@ void transformMesh(Mesh& mesh, const glm::mat4& m) {
   if (det < 0.0f)
     for (glm::uvec3& t : mesh.indices) std::swap(t.y, t.z);
   fixNormals(mesh, false);
+  // Tangents lie in the surface: xyz by M itself, renormalised; a mirroring transform flips
+  // the handedness w, as it flips the winding. A tangent that does not survive (zero,
+  // non-finite) becomes some unit vector perpendicular to the normal.
+  for (size_t i = 0; i < mesh.tangents.size(); ++i) {
+    glm::vec4& t = mesh.tangents[i];
+    glm::vec3 xyz = linear * glm::vec3(t);
+    float w = (t.w < 0.0f) != (det < 0.0f) ? -1.0f : 1.0f;
+    if (!normalizeInPlace(xyz))
+      xyz = anyPerpendicular(i < mesh.normals.size() ? mesh.normals[i] : glm::vec3(0, 0, 1));
+    t = glm::vec4(xyz, w);
+  }
 }
 
 Texture decodeTexture(const unsigned char* bytes, size_t size, const std::string& what) {

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <new>
 #include <sstream>
+#include <utility>
 
 #include "scene/scene.h"
 #include "scene/scene_internal.h"
@@ -90,12 +91,46 @@ void checkMaterial(const Material& m, size_t i, size_t textureCount) {
   if (!std::isfinite(m.r0) || m.r0 < 0.0f || m.r0 > 1.0f) fail(what + ": r0 outside [0,1]");
   if (m.texture < -1 || (m.texture >= 0 && static_cast<size_t>(m.texture) >= textureCount))
     fail(what + ": texture index " + std::to_string(m.texture) + " out of range");
+  if (!m.pbr) return;
+  const PbrMaterial& g = m.gltf;
+  auto unit = [&](float v, const char* name) {
+    if (!std::isfinite(v) || v < 0.0f || v > 1.0f) fail(what + ": " + name + " outside [0,1]");
+  };
+  for (int c = 0; c < 4; ++c) unit(g.baseColor[c], "base colour");
+  unit(g.metallic, "metallic");
+  unit(g.roughness, "roughness");
+  unit(g.transmission, "transmission");
+  unit(g.specular, "specular");
+  unit(g.clearcoat, "clearcoat");
+  unit(g.clearcoatRoughness, "clearcoat roughness");
+  unit(g.occlusionStrength, "occlusion strength");
+  checkColor(g.attenuation, what + " attenuation");
+  checkColor(g.specularColor, what + " specular colour");
+  checkColor(g.emissive, what + " emission");
+  if (!std::isfinite(g.ior) || g.ior <= 0.0f) fail(what + ": invalid ior");
+  if (static_cast<uint32_t>(g.alphaMode) > 2) fail(what + ": invalid alpha mode");
+  if (!std::isfinite(g.alphaCutoff) || g.alphaCutoff < 0.0f) fail(what + ": invalid alpha cutoff");
+  if (!std::isfinite(g.normalScale)) fail(what + ": non-finite normal scale");
+  const std::pair<const TextureRef*, const char*> refs[] = {
+      {&g.baseColorTexture, "base colour"}, {&g.metallicRoughnessTexture, "metallic-roughness"},
+      {&g.normalTexture, "normal"},         {&g.occlusionTexture, "occlusion"},
+      {&g.emissiveTexture, "emissive"},     {&g.transmissionTexture, "transmission"}};
+  for (const auto& [ref, name] : refs) {
+    if (ref->texture < -1 || (ref->texture >= 0 && static_cast<size_t>(ref->texture) >= textureCount))
+      fail(what + ": " + name + " texture index " + std::to_string(ref->texture) + " out of range");
+    if (ref->texCoord != 0 && ref->texCoord != 1)
+      fail(what + ": " + name + " texture reads coordinate set " + std::to_string(ref->texCoord));
+    for (int c = 0; c < 3; ++c)
+      if (!isFinite(ref->transform[c])) fail(what + ": " + name + " texture transform is not finite");
+  }
 }
 
 void checkTexture(const Texture& t, size_t i) {
   if (t.width <= 0 || t.height <= 0 ||
       t.rgba.size() != static_cast<size_t>(t.width) * static_cast<size_t>(t.height) * 4)
     fail("texture " + std::to_string(i) + " has inconsistent size");
+  for (Wrap w : {t.wrapS, t.wrapT})
+    if (static_cast<uint32_t>(w) > 2) fail("texture " + std::to_string(i) + " has an invalid wrap mode");
 }
 
 void checkMesh(const Mesh& m, size_t i, size_t materialCount) {
@@ -110,8 +145,21 @@ void checkMesh(const Mesh& m, size_t i, size_t materialCount) {
     if (!isFinite(p)) fail(what + ": non-finite vertex position");
   for (const glm::vec3& n : m.normals)
     if (!isFinite(n)) fail(what + ": non-finite normal");
-  for (const glm::vec2& t : m.uvs)
-    if (!std::isfinite(t.x) || !std::isfinite(t.y)) fail(what + ": non-finite texture coordinate");
+  if (!m.uvs1.empty() && m.uvs1.size() != m.positions.size())
+    fail(what + ": second texture coordinate count differs from position count");
+  if (!m.tangents.empty() && m.tangents.size() != m.positions.size())
+    fail(what + ": tangent count differs from position count");
+  if (!m.colors.empty() && m.colors.size() != m.positions.size())
+    fail(what + ": colour count differs from position count");
+  for (const auto* uvs : {&m.uvs, &m.uvs1})
+    for (const glm::vec2& t : *uvs)
+      if (!std::isfinite(t.x) || !std::isfinite(t.y)) fail(what + ": non-finite texture coordinate");
+  for (const glm::vec4& t : m.tangents) {
+    if (!isFinite(glm::vec3(t))) fail(what + ": non-finite tangent");
+    if (t.w != 1.0f && t.w != -1.0f) fail(what + ": tangent handedness w is not +1 or -1");
+  }
+  for (const glm::vec4& c : m.colors)
+    if (!isFinite(glm::vec3(c)) || !std::isfinite(c.w)) fail(what + ": non-finite vertex colour");
   size_t n = m.positions.size();
   for (const glm::uvec3& t : m.indices)
     if (t.x >= n || t.y >= n || t.z >= n)
@@ -148,6 +196,14 @@ void validateOrThrow(const Scene& s) {
     if (!isFinite(l.position)) fail(what + ": non-finite position");
     checkColor(l.color, what + " colour");
     if (!std::isfinite(l.radius) || l.radius < 0.0f) fail(what + ": radius must be >= 0");
+    if (l.spot) {
+      float dl = glm::length(l.direction);
+      if (!isFinite(l.direction) || !(std::fabs(dl - 1.0f) < 1e-3f))
+        fail(what + ": spot direction is not a unit vector");
+      if (!std::isfinite(l.innerCone) || !std::isfinite(l.outerCone) || l.innerCone < 0.0f ||
+          !(l.innerCone < l.outerCone) || l.outerCone > 1.5707964f)
+        fail(what + ": spot cone angles must satisfy 0 <= inner < outer <= pi/2");
+    }
   }
   checkColor(s.ambient.sky, "ambient sky");
   checkColor(s.ambient.ground, "ambient ground");

@@ -16,6 +16,47 @@ namespace whitted {
 // The four material classes of docs/MODEL.md ("Material classes").
 enum class MaterialClass : uint32_t { Diffuse = 0, Metal = 1, Dielectric = 2, Polished = 3 };
 
+// A texture reference of a glTF material: which texture, which coordinate set, and the
+// KHR_texture_transform applied to the coordinates before the lookup.
+struct TextureRef {
+  int texture = -1;  // index into Scene::textures, -1 = none
+  int texCoord = 0;  // 0: Mesh::uvs (TEXCOORD_0), 1: Mesh::uvs1 (TEXCOORD_1)
+  // uv' = (transform * vec3(uv, 1)).xy; identity unless KHR_texture_transform says otherwise
+  // (offset, rotation, scale composed as T * R * S, the extension's order).
+  glm::mat3 transform{1.0f};
+};
+
+enum class AlphaMode : uint32_t { Opaque = 0, Mask = 1, Blend = 2 };
+
+// glTF 2.0 metallic-roughness material and the extensions whitted reads, kept as the file
+// states it: the class of docs/MODEL.md and its coefficients are derived per hit from these
+// values and the texels (docs/MODEL.md, "glTF"). Factors multiply their textures.
+struct PbrMaterial {
+  glm::vec4 baseColor{1.0f};  // linear RGBA (baseColorFactor)
+  float metallic = 1.0f;
+  float roughness = 1.0f;
+  float transmission = 0.0f;      // KHR_materials_transmission
+  float ior = 1.5f;               // KHR_materials_ior
+  bool thinWalled = true;         // no KHR_materials_volume (or thicknessFactor 0): a thin shell
+  glm::vec3 attenuation{0.0f};    // Beer kappa per unit distance from KHR_materials_volume
+  float specular = 1.0f;          // KHR_materials_specular specularFactor (scales F0)
+  glm::vec3 specularColor{1.0f};  // KHR_materials_specular specularColorFactor
+  float clearcoat = 0.0f;         // KHR_materials_clearcoat
+  float clearcoatRoughness = 0.0f;
+  glm::vec3 emissive{0.0f};  // emissiveFactor x KHR_materials_emissive_strength
+  AlphaMode alphaMode = AlphaMode::Opaque;
+  float alphaCutoff = 0.5f;
+  bool doubleSided = false;
+  float normalScale = 1.0f;
+  float occlusionStrength = 1.0f;
+  TextureRef baseColorTexture;          // sRGB RGBA
+  TextureRef metallicRoughnessTexture;  // linear: G roughness, B metallic
+  TextureRef normalTexture;             // linear tangent-space normal
+  TextureRef occlusionTexture;          // linear: R occlusion
+  TextureRef emissiveTexture;           // sRGB RGB
+  TextureRef transmissionTexture;       // linear: R transmission
+};
+
 struct Material {
   std::string name;
   MaterialClass cls = MaterialClass::Diffuse;
@@ -26,26 +67,46 @@ struct Material {
   glm::vec3 absorption{0.0f};  // Beer's law extinction kappa per unit distance (dielectric)
   float r0 = 0.05f;            // normal-incidence reflectance of the polish (polished)
   int texture = -1;            // index into Scene::textures multiplying kd, or -1
+  // glTF materials: the class and the coefficients above are derived per hit from `gltf`
+  // (docs/MODEL.md, "glTF"); the fields above then hold the values without textures, for the
+  // tools that need one class per material.
+  bool pbr = false;
+  PbrMaterial gltf;
 };
 
-// An 8-bit RGBA texture, sRGB-encoded colour as stored in the file; row 0 is the top row
-// (texture coordinate v = 0, the glTF convention).
+// Texture coordinate wrap modes (glTF sampler wrapS / wrapT).
+enum class Wrap : uint32_t { Repeat = 0, MirroredRepeat = 1, ClampToEdge = 2 };
+
+// An 8-bit RGBA texture as stored in the file; row 0 is the top row (texture coordinate
+// v = 0, the glTF convention). Colour textures (base colour, emission) are sRGB-encoded,
+// data textures (metallic-roughness, normal, occlusion, transmission) linear: a loader makes
+// one Texture per (image, sampler, encoding) it uses.
 struct Texture {
   std::string name;
   int width = 0;
   int height = 0;
   std::vector<uint8_t> rgba;  // width * height * 4 bytes
-  bool repeat = true;         // wrap mode: repeat (true) or clamp to edge (false)
+  Wrap wrapS = Wrap::Repeat;  // along u (x)
+  Wrap wrapT = Wrap::Repeat;  // along v (y)
+  bool nearest = false;       // magnification filter NEAREST (else bilinear)
+  bool mipmaps = true;        // minification through a mip chain chosen by the ray footprint
+  bool srgb = true;           // RGB channels sRGB-encoded (alpha is always linear)
 };
 
-// A triangle mesh in world space with one material. normals and uvs are either empty or have
-// one entry per position. Triangles are counter-clockwise seen from the front, but whitted
-// treats every triangle as two-sided.
+// A triangle mesh in world space with one material. normals, uvs, uvs1, tangents and colors
+// are either empty or have one entry per position. tangents: xyz the unit tangent along +u,
+// w = +1 or -1 the handedness, bitangent = w cross(normal, tangent) (the MikkTSpace and glTF
+// convention). colors: linear RGBA (COLOR_0), multiplying the base colour. Triangles are
+// counter-clockwise seen from the front; every triangle is two-sided except those of a glTF
+// material that is not doubleSided (and not transmissive), which are not seen from behind.
 struct Mesh {
   std::string name;
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;
   std::vector<glm::vec2> uvs;
+  std::vector<glm::vec2> uvs1;
+  std::vector<glm::vec4> tangents;
+  std::vector<glm::vec4> colors;
   std::vector<glm::uvec3> indices;
   uint32_t material = 0;
 };
@@ -56,11 +117,18 @@ struct Sphere {
   uint32_t material = 0;
 };
 
-// A spherical light (docs/MODEL.md, "Soft shadows"); radius 0 is a true point light.
+// A spherical light (docs/MODEL.md, "Soft shadows"); radius 0 is a true point light. A spot
+// light (KHR_lights_punctual) scales its colour by the cone falloff of docs/MODEL.md
+// ("Lights"): 1 inside innerCone, 0 outside outerCone (half-angles in radians around
+// `direction`, the unit direction the light shines along).
 struct Light {
   glm::vec3 position{0.0f};
   glm::vec3 color{1.0f};
   float radius = 0.0f;
+  bool spot = false;
+  glm::vec3 direction{0.0f, 0.0f, -1.0f};
+  float innerCone = 0.0f;
+  float outerCone = 0.785398163f;
 };
 
 // The two-hemisphere ambient of docs/MODEL.md ("Ambient"): sky = A around `up`, ground = B.
@@ -87,6 +155,9 @@ struct Scene {
   std::vector<Light> lights;
   Ambient ambient;
   glm::vec3 background{0.0f};
+  // Rays that miss see the ambient's sky-to-ground gradient (ambientPaper of the direction,
+  // docs/MODEL.md, "Ambient") instead of `background`: the default of glTF files, which state no background.
+  bool backgroundSky = false;
   Camera camera;
   bool hasCamera = false;  // false: the renderer frames the scene's bounds
   int width = 0;           // preferred image size from the file, 0 = unspecified
@@ -102,6 +173,8 @@ struct Scene {
 struct LoadOptions {
   int gltfScene = -1;          // glTF: which scene, -1 = the file's default scene (or 0)
   int gltfCamera = 0;          // glTF: which camera, when the file has any
+  std::string gltfSceneName;   // glTF: the scene of this name (overrides gltfScene when set)
+  std::string gltfCameraName;  // glTF: the camera (node or camera name; overrides gltfCamera)
   bool gltfAllMeshes = false;  // glTF: every mesh once, untransformed, ignoring the nodes (tools, tests)
 };
 

@@ -59,9 +59,21 @@ std::vector<glm::vec3> areaWeightedNormals(const Mesh& mesh);
 // Normalizes normals; a zero or non-finite normal is replaced by the area-weighted one.
 // Creates area-weighted normals when the mesh has none and `create` is set.
 void fixNormals(Mesh& mesh, bool create);
-// Applies an affine transform: positions by M, normals by the inverse transpose; flips the
-// winding when det(M) < 0 so that front faces stay counter-clockwise.
+// Applies an affine transform: positions by M, normals by the inverse transpose, tangents'
+// xyz by M (renormalised); flips the winding and the tangents' handedness w when det(M) < 0
+// so that front faces stay counter-clockwise. Tangent w becomes exactly +1 or -1.
 void transformMesh(Mesh& mesh, const glm::mat4& m);
+// Per-vertex tangents in the MikkTSpace convention of glTF, from the texture coordinates `uvs`
+// (one per position; the set the normal texture reads): per triangle, the position gradients
+// along +u and along -v (the image's "up": glTF's v grows downwards, and a normal texture's
+// green channel points up), each normalised and accumulated per vertex weighted by the
+// triangle's angle at that vertex; then Gram-Schmidt against the vertex normal and
+// w = sign(dot(cross(n, t), up)), so that bitangent = w cross(n, t). A vertex with no usable
+// gradient (degenerate or missing uvs) gets some unit vector perpendicular to n and w = +1.
+// Uses mesh.normals (one per position; area-weighted normals otherwise).
+std::vector<glm::vec4> generateTangents(const Mesh& mesh, const std::vector<glm::vec2>& uvs);
+// Some unit vector perpendicular to the unit vector n.
+glm::vec3 anyPerpendicular(const glm::vec3& n);
 bool isFinite(const glm::vec3& v);
 
 }  // namespace whitted::scene_detail

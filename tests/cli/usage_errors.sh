@@ -23,6 +23,18 @@ expect 2 "\-\-ambient" render "$scene" -o /tmp/x.png --ambient sunny
 expect 2 "\-\-fov" render "$scene" -o /tmp/x.png --fov 180
 expect 2 "\-\-from" render "$scene" -o /tmp/x.png --from 1,2
 expect 2 "\-\-width" render "$scene" -o /tmp/x.png --width
+expect 2 "\-\-scene" render "$scene" -o /tmp/x.png --scene ""
+expect 2 "\-\-scene" render "$scene" -o /tmp/x.png --scene 99999999999
+expect 2 "\-\-camera" render "$scene" -o /tmp/x.png --camera ""
+expect 2 "\-\-camera" view "$scene" --camera
+expect 2 "\-\-background" render "$scene" -o /tmp/x.png --background 1,2
+expect 2 "\-\-background" render "$scene" -o /tmp/x.png --background -1,0,0
+expect 2 "\-\-background" render "$scene" -o /tmp/x.png --background blue
+expect 2 "\-\-background" view "$scene" --background nan,0,0
+expect 2 "\-\-light-radius" render "$scene" -o /tmp/x.png --light-radius -0.5
+expect 2 "\-\-light-radius" render "$scene" -o /tmp/x.png --light-radius inf
+expect 2 "\-\-light-radius" render "$scene" -o /tmp/x.png --light-radius abc
+expect 2 "\-\-light-radius" view "$scene" --light-radius
 expect 2 "no scene" render -o /tmp/x.png
 expect 2 "expected a .png" render "$scene" -o /tmp/x.jpg
 expect 2 "unknown command" frobnicate

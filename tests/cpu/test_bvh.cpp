@@ -1,10 +1,12 @@
 // BVH builder invariants, CPU traversal against brute force, degenerate inputs, and build speed.
 #include <gtest/gtest.h>
+#include <cstring>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -382,7 +384,10 @@ TEST(Bvh, PrimsFromSceneEncoding) {
   ASSERT_EQ(prims[1].id, 0u);
   ASSERT_EQ(shading.size(), 1u);
   EXPECT_EQ(shading[0].n2u1, glm::vec4(0, 1, 0, 0.3f));
-  EXPECT_EQ(shading[0].v1u2v2, glm::vec4(0.4f, 0.5f, 0.6f, 0.0f));
+  EXPECT_EQ(glm::vec3(shading[0].v1u2v2), glm::vec3(0.4f, 0.5f, 0.6f));
+  uint32_t extra;  // no TEXCOORD_1, tangents or colours: no GpuTriExtra record
+  std::memcpy(&extra, &shading[0].v1u2v2.w, 4);
+  EXPECT_EQ(extra, 0xffffffffu);
   EXPECT_EQ(prims[2].kindMaterial, (gpu::kPrimSphere << 24) | 2u);
   EXPECT_EQ(prims[2].p0, vec3(5, 6, 7));
   EXPECT_EQ(prims[2].p1.x, 0.5f);

@@ -10,6 +10,7 @@
 
 #include "sample_scenes.h"
 #include "scene/scene.h"
+#include "temp_scene.h"
 
 namespace {
 
@@ -85,21 +86,9 @@ std::string gltfWith(const std::vector<float>& pos, const std::vector<uint16_t>&
 
 const std::vector<float> kTri = {0, 0, 0, 1, 0, 0, 0, 1, 0};
 
-struct TempFile {
-  std::string path;
-  TempFile(const std::string& name, const std::string& content) {
-    fs::path dir = fs::temp_directory_path() / "whitted_scene_gltf_test";
-    fs::create_directories(dir);
-    path = (dir / name).string();
-    std::ofstream(path, std::ios::binary) << content;
-  }
-  ~TempFile() { fs::remove(path); }
-};
-
 whitted::Result<whitted::Scene> loadText(const std::string& name, const std::string& text,
                                          const whitted::LoadOptions& o = {}) {
-  TempFile f(name, text);
-  return whitted::loadScene(f.path, o);
+  return whitted::test::loadSceneText("whitted_scene_gltf_test", name, text, o);
 }
 
 void expectError(const std::string& name, const std::string& text, const std::string& needle) {

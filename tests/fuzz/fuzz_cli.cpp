@@ -23,7 +23,11 @@ bool inRange(const whitted::RenderSettings& s) {
          s.lightSamples >= 1 && s.lightSamples <= 4096 && s.ambientSamples >= 1 && s.ambientSamples <= 4096 &&
          s.tileSize >= 8 && s.tileSize <= 4096 && s.bvhBins >= 2 && s.bvhBins <= 256 && s.bvhLeafSize >= 1 &&
          s.bvhLeafSize <= 64 && (!c.fovY || (*c.fovY > 0.0f && *c.fovY < 180.0f)) &&
-         (!c.from || finite(*c.from)) && (!c.at || finite(*c.at)) && (!c.up || finite(*c.up));
+         (!c.from || finite(*c.from)) && (!c.at || finite(*c.at)) && (!c.up || finite(*c.up)) &&
+         (!s.scene.lightRadius || (std::isfinite(*s.scene.lightRadius) && *s.scene.lightRadius >= 0.0f)) &&
+         (!s.scene.background || (finite(*s.scene.background) && s.scene.background->x >= 0.0f &&
+                                  s.scene.background->y >= 0.0f && s.scene.background->z >= 0.0f)) &&
+         s.scene.gltfScene >= -1 && s.scene.gltfCamera >= 0;
 }
 
 std::vector<std::string> splitLines(const uint8_t* data, size_t size) {

@@ -3,6 +3,7 @@
 // form, a mirror sphere against a constant background, a glass slab at normal incidence, and
 // a sphere's single-sample soft shadow on a plane (docs/MODEL.md).
 #include <cmath>
+#include <cstdio>
 
 #include "render_util.h"
 
@@ -160,11 +161,11 @@ TEST_F(RenderAnalytic, GlassSlabAtNormalIncidenceFollowsFresnelAndBeer) {
     double a = std::exp(-double(glass.absorption[c]) * D);
     double expect =
         s.background[c] * (R + T * T * R * a * a / (1 - R * R * a * a) + T * T * a / (1 - R * R * a * a));
-    // Measured on lavapipe: 1.5e-6, 6.6e-6 and 2.2e-5 relative in the three channels (the
-    // 4.4e-4 of earlier versions came from the old offset floor). What is left is Beer's law
-    // measured from the offset ray origins: each segment inside is short by about two offsets
-    // (2^-20 of the scene size each), which at kappa = 2 is 2.2e-5. 5e-5 relative pins the
-    // thickness down to 2.5e-5 in the kappa = 2 channel and Fresnel's R to 0.1 %.
+    // Measured on lavapipe: 8.9e-8, 1.4e-7 and 8.5e-8 relative in the three channels, float
+    // precision. Before Beer's law was measured from the true surface points (RayTask::tStart)
+    // the segments inside were short by about two ray-origin offsets, 1.5e-6, 6.6e-6 and
+    // 2.2e-5 relative (and 4.4e-4 with the old offset floor): 1e-6 relative tells them apart
+    // and pins Fresnel's R to 2.5e-5 relative.
     EXPECT_NEAR(px[c], expect, 5e-5 * expect) << "channel " << c;
   }
 }

@@ -31,7 +31,7 @@ struct ShadeOut {
   vec4 ambient;
   vec4 reflect;
 };
-static_assert(sizeof(ShadeIn) == 160 && sizeof(ShadeOut) == 48);
+static_assert(sizeof(ShadeIn) == 176 && sizeof(ShadeOut) == 48);
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -65,6 +65,10 @@ gpu::GpuMaterial material(uint32_t cls, std::mt19937& g) {
   m.r0 = g() % 2 ? 0.05f : u01(g);
   m.textureIndex = -1;
   m.flags = g() % 2 ? gpu::kMaterialFlagMetalSchlick : 0u;
+  // Classic materials have unit highlight and mirror scales; glTF ones (lib/pbr.glsl) others.
+  bool pbr = g() % 3 == 0;
+  m.highlight = pbr ? 10.0f * u01(g) : 1.0f;
+  m.mirror = pbr ? u01(g) : 1.0f;
   return m;
 }
 
@@ -198,7 +202,9 @@ TEST(ShaderShadeLocalReference, ClassTermsAgreeWithModel) {
   m.ks = vec3(0.8f, 0.6f, 0.4f);
   m.phong = 2.0f;
   m.r0 = 0.05f;
-  vec3 n(0.0f, 0.0f, 1.0f), kd(0.5f), le(2.0f), la(0.3f);
+  m.highlight = 1.0f;
+  m.mirror = 1.0f;
+  vec3 n(0.0f, 0.0f, 1.0f), kd(0.5f), le(2.0f), la(0.3f), none(0.0f);
   vec3 v = glm::normalize(vec3(1.0f, 0.0f, 1.0f));
   vec3 l = glm::normalize(vec3(-1.0f, 0.0f, 1.0f));
   // h = n, so (h.n)^N = 1; n.l = n.v = 1/sqrt 2.
@@ -207,17 +213,26 @@ TEST(ShaderShadeLocalReference, ClassTermsAgreeWithModel) {
   EXPECT_EQ(ref::phongHighlight(n, v, -l, 50.0f), 0.0f);  // light behind: no highlight
   vec3 diffuse = ref::shadeDirect(gpu::kMaterialDiffuse, m, kd, n, v, l, le, 0.5f);
   EXPECT_NEAR(diffuse.x, 0.5f * 0.5f * 2.0f * c, 1e-6f);
-  vec3 metal = ref::shadeDirect(gpu::kMaterialMetal, m, kd, n, v, l, le, 1.0f);
+  // Metals and dielectrics have no diffuse term (kd = 0 but for a glTF rough remainder).
+  vec3 metal = ref::shadeDirect(gpu::kMaterialMetal, m, none, n, v, l, le, 1.0f);
   EXPECT_NEAR(metal.y, 0.6f * 2.0f, 1e-5f);
-  vec3 glass = ref::shadeDirect(gpu::kMaterialDielectric, m, kd, n, v, l, le, 1.0f);
+  vec3 glass = ref::shadeDirect(gpu::kMaterialDielectric, m, none, n, v, l, le, 1.0f);
   EXPECT_NEAR(glass.z, 2.0f, 1e-5f);
+  // The glTF scales: highlight H, the rough remainder kd le (n.l), the mirror fade.
+  gpu::GpuMaterial rough = m;
+  rough.highlight = 0.25f;
+  rough.mirror = 0.5f;
+  EXPECT_NEAR(ref::shadeDirect(gpu::kMaterialMetal, rough, kd, n, v, l, le, 1.0f).y,
+              0.6f * 2.0f * 0.25f + 0.5f * 2.0f * c, 1e-5f);
+  EXPECT_NEAR(ref::reflectionWeight(gpu::kMaterialMetal, rough, n, v).x, 0.4f, 1e-6f);
+  EXPECT_EQ(ref::shadeAmbient(gpu::kMaterialMetal, kd, n, v, la), kd * la);
   float f = 1.0f - std::pow(1.0f - c, 5.0f);
   vec3 polished = ref::shadeDirect(gpu::kMaterialPolished, m, kd, n, v, l, le, 1.0f);
   EXPECT_NEAR(polished.x, 2.0f * (0.5f * f * f + 1.0f), 1e-5f);
   EXPECT_NEAR(ref::shadeAmbient(gpu::kMaterialPolished, kd, n, v, la).x, 0.5f * f * 0.3f, 1e-6f);
   EXPECT_EQ(ref::shadeAmbient(gpu::kMaterialDiffuse, kd, n, v, la), kd * la);
-  EXPECT_EQ(ref::shadeAmbient(gpu::kMaterialMetal, kd, n, v, la), vec3(0.0f));
-  EXPECT_EQ(ref::shadeAmbient(gpu::kMaterialDielectric, kd, n, v, la), vec3(0.0f));
+  EXPECT_EQ(ref::shadeAmbient(gpu::kMaterialMetal, none, n, v, la), vec3(0.0f));
+  EXPECT_EQ(ref::shadeAmbient(gpu::kMaterialDielectric, none, n, v, la), vec3(0.0f));
   // Reflection weights: the paper's constant metal, rtrt's Schlick metal, polished Schlick.
   EXPECT_EQ(ref::reflectionWeight(gpu::kMaterialMetal, m, n, v), m.ks);
   m.flags = gpu::kMaterialFlagMetalSchlick;

@@ -29,7 +29,7 @@ void put(vec4 v) { put(v.xyz); put(v.w); }
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= harness.count) return;
-  o = i * 136u;
+  o = i * 144u;
   LayoutIn v = inputs[i];
   put(v.node.aMin); put(v.node.aIndex); put(v.node.aMax); put(v.node.aCount);
   put(v.node.bMin); put(v.node.bIndex); put(v.node.bMax); put(v.node.bCount);
@@ -38,8 +38,10 @@ void main() {
   put(v.material.kd); put(v.material.cls); put(v.material.ks); put(v.material.phong);
   put(v.material.absorption); put(v.material.ior); put(v.material.r0);
   put(v.material.textureIndex); put(v.material.flags); put(v.material.pad);
-  put(v.light.position); put(v.light.radius); put(v.light.color); put(v.light.pad);
-  put(v.texture.offset); put(v.texture.width); put(v.texture.height); put(v.texture.repeat);
+  put(v.material.highlight); put(v.material.mirror); put(v.material.pbr); put(v.material.pad1);
+  put(v.light.position); put(v.light.radius); put(v.light.color); put(v.light.cosOuter);
+  put(v.light.direction); put(v.light.cosInner);
+  put(v.texture.offset); put(v.texture.width); put(v.texture.height); put(v.texture.flags);
   put(v.shading.n0u0); put(v.shading.n1v0); put(v.shading.n2u1); put(v.shading.v1u2v2);
   // The 64 words of GpuFrame (read through a buffer reference, as std430 equals std140 here).
   GpuFrame f = FrameRef(harness.extra[0]).frame;
@@ -50,5 +52,5 @@ void main() {
   put(f.tileWidth); put(f.tileHeight); put(f.sceneScale); put(f.flags);
   put(f.nodes); put(f.prims); put(f.shading); put(f.materials); put(f.lights); put(f.textures);
   put(f.texels); put(f.loopBudget); put(f.contCapacity); put(f.objects);
-  put(f.cameraMediaCount); put(f.pad3); put(f.cameraMedia);
+  put(f.cameraMediaCount); put(f.coneSpread); put(f.cameraMedia);
 }
