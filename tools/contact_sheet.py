@@ -21,10 +21,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-# Render flags some models need to show what their README describes.
-EXTRA = {
-    "Sponza": ["--from", "-9,1.6,-0.4", "--at", "1,2.4,0.4", "--fov", "70"],
-}
+# Render flags some models need to show what their README describes (none so far: each file's
+# own camera or the framing of its bounds does).
+EXTRA = {}
 
 
 def model_file(folder):
