@@ -23,6 +23,12 @@ find_program(SPIRV_VAL spirv-val REQUIRED)
 find_package(embree 3 QUIET)
 # stb (header-only): Debian's libstb-dev puts it in /usr/include/stb; elsewhere on the include path.
 find_path(STB_INCLUDE_DIR stb_image.h HINTS /usr/include/stb PATH_SUFFIXES stb REQUIRED)
+# CLI11 (header-only), the command line's parser: Debian's libcli11-dev.
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp)
+if(NOT CLI11_INCLUDE_DIR)
+  message(FATAL_ERROR "CLI11 not found (CLI/CLI.hpp): install libcli11-dev (tools/install-deps.sh), "
+                      "or pass -DCLI11_INCLUDE_DIR=DIR, the directory that holds CLI/CLI.hpp")
+endif()
 
 # One interface target carries the warning set (errors on our code) and sanitizer flags.
 add_library(whitted_flags INTERFACE)
@@ -109,6 +115,7 @@ target_link_libraries(whitted_render PRIVATE OpenEXR::OpenEXR)  # writeExr (rend
 
 file(GLOB WHITTED_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(whitted ${WHITTED_APP_SOURCES})
+target_include_directories(whitted SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
 target_link_libraries(whitted PRIVATE whitted_render glfw)
 
 # ---- Tests: CPU tests and device tests (shader harness, render tests), all through ctest.

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
   glslang-tools glslang-dev spirv-tools
-  libglm-dev libglfw3-dev libtinygltf-dev nlohmann-json3-dev libstb-dev
+  libglm-dev libglfw3-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev
   libopenexr-dev openexr
   googletest libgtest-dev
   xvfb xauth libxtst6

@@ -24,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "bench/bench_types.h"
 #include "bvh/bvh.h"
@@ -31,6 +32,7 @@
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "util/cancel.h"
+#include "util/parse.h"
 #include "vk/buffer.h"
 #include "vk/pipeline.h"
 #include "vk/vk_check.h"
@@ -74,47 +76,43 @@ struct BenchOptions {
   bool embree = true;
   bool packets = true;
   int threads = 0;              // Embree threads, 0 = hardware concurrency
-  std::string kernel = "prod";  // prod | exp
+  std::string kernel = "prod";  // --trace-kernel prod | exp
   ExpKnobs exp;
   uint32_t wgX = 8, wgY = 8;
   std::string order = "linear";  // linear | tile (Morton order inside 8x8 tiles)
   bool specialize = true;        // kFeatures of the scene (false: kFeatureAll)
 };
 
-int usage(const std::string& message) {
-  std::fprintf(stderr, "whitted: bench: %s (see whitted --help)\n", message.c_str());
-  return 2;
-}
-
-bool parseInt(const std::string& s, int lo, int hi, int& out) {
-  char* end = nullptr;
-  long v = std::strtol(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || v < lo || v > hi) return false;
-  out = static_cast<int>(v);
-  return true;
-}
-
 // Parses "key=value,..." into the experimental kernel's knobs.
-bool parseExp(const std::string& s, ExpKnobs& k) {
+Status parseExp(const std::string& s, ExpKnobs& k) {
+  const Error bad{"--exp: expected ordered=0|1,early-exit=0|1,stack=N,ssbo=0|1, got '" + s + "'"};
   size_t pos = 0;
   while (pos < s.size()) {
     size_t comma = s.find(',', pos);
     std::string item = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
     pos = comma == std::string::npos ? s.size() : comma + 1;
     size_t eq = item.find('=');
-    if (eq == std::string::npos) return false;
+    if (eq == std::string::npos) return bad;
     std::string key = item.substr(0, eq);
-    int v = 0;
-    if (!parseInt(item.substr(eq + 1), 0, 1024, v)) return false;
-    if (key == "ordered") k.ordered = v != 0;
-    else if (key == "early-exit") k.earlyExit = v != 0;
-    else if (key == "stack") {
-      if (v < 2) return false;
-      k.stack = static_cast<uint32_t>(v);
-    } else if (key == "ssbo") k.ssbo = v != 0;
-    else return false;
+    auto v = parseInteger("--exp", item.substr(eq + 1), key == "stack" ? 2 : 0, 1024);
+    if (!v) return bad;
+    if (key == "ordered") k.ordered = *v != 0;
+    else if (key == "early-exit") k.earlyExit = *v != 0;
+    else if (key == "stack") k.stack = static_cast<uint32_t>(*v);
+    else if (key == "ssbo") k.ssbo = *v != 0;
+    else return bad;
   }
-  return true;
+  return okStatus();
+}
+
+// --workgroup WxH.
+Status parseWorkgroup(const std::string& s, uint32_t& x, uint32_t& y) {
+  size_t cross = s.find('x');
+  auto w = parseInteger("--workgroup", s.substr(0, cross), 1, 1024);
+  auto h = parseInteger("--workgroup", cross == std::string::npos ? "" : s.substr(cross + 1), 1, 1024);
+  if (!w || !h || *w * *h > 1024) return Error{"--workgroup: expected WxH with W*H <= 1024, got '" + s + "'"};
+  x = static_cast<uint32_t>(*w), y = static_cast<uint32_t>(*h);
+  return okStatus();
 }
 
 // ---- Ray generation ----------------------------------------------------------------------
@@ -596,78 +594,14 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   return 0;
 }
 
-}  // namespace
-
-int cmdBench(const std::vector<std::string>& args) {
+struct BenchArgs {
   BenchOptions opt;
-  std::vector<std::string> rest;  // knobs and common options, for parseCommon
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const std::string* next = i + 1 < args.size() ? &args[i + 1] : nullptr;
-    auto need = [&](const char* what) {
-      if (!next) usage(a + " needs " + what);
-      return next != nullptr;
-    };
-    if (a == "--runs" || a == "--warmup" || a == "--frame-runs" || a == "--frame-warmup" ||
-        a == "--threads") {
-      if (!need("a number")) return 2;
-      int v = 0;
-      int lo = a == "--runs" ? 1 : 0;
-      if (!parseInt(*next, lo, 1000, v)) return usage("bad value for " + a + ": '" + *next + "'");
-      (a == "--runs"           ? opt.runs
-       : a == "--warmup"       ? opt.warmup
-       : a == "--frame-runs"   ? opt.frameRuns
-       : a == "--frame-warmup" ? opt.frameWarmup
-                               : opt.threads) = v;
-      ++i;
-    } else if (a == "--json") {
-      if (!need("a file name or -")) return 2;
-      opt.json = *next;
-      ++i;
-    } else if (a == "--kernel") {
-      if (!need("prod or exp")) return 2;
-      if (*next != "prod" && *next != "exp") return usage("--kernel: expected prod or exp");
-      opt.kernel = *next;
-      ++i;
-    } else if (a == "--exp") {
-      if (!need("key=value,...")) return 2;
-      if (!parseExp(*next, opt.exp))
-        return usage("--exp: expected ordered=0|1,early-exit=0|1,stack=N,ssbo=0|1");
-      opt.kernel = "exp";
-      ++i;
-    } else if (a == "--workgroup") {
-      if (!need("WxH")) return 2;
-      unsigned x = 0, y = 0;
-      char tail = 0;
-      if (std::sscanf(next->c_str(), "%ux%u%c", &x, &y, &tail) != 2 || x == 0 || y == 0 || x * y > 1024)
-        return usage("--workgroup: expected WxH with W*H <= 1024");
-      opt.wgX = x, opt.wgY = y;
-      ++i;
-    } else if (a == "--order") {
-      if (!need("linear or tile")) return 2;
-      if (*next != "linear" && *next != "tile") return usage("--order: expected linear or tile");
-      opt.order = *next;
-      ++i;
-    } else if (a == "--no-embree") {
-      opt.embree = false;
-    } else if (a == "--no-packets") {
-      opt.packets = false;
-    } else if (a == "--no-specialize") {
-      opt.specialize = false;
-    } else if (a == "--validation" || a == "--sync-validation") {
-      rest.push_back(a);
-    } else if (a.size() > 1 && a[0] == '-') {
-      rest.push_back(a);
-      if (next) rest.push_back(*next), ++i;
-    } else {
-      opt.scenes.push_back(a);
-    }
-  }
-  if (opt.scenes.empty()) return usage("no scene file given");
   CommonOptions o;
-  if (int rc = parseCommon(rest, o, false, {})) return rc;
-  if (!o.scene.empty()) return usage("unexpected argument '" + o.scene + "'");
+};
 
+int bench(const BenchArgs& args) {
+  const BenchOptions& opt = args.opt;
+  const CommonOptions& o = args.o;
   FILE* json = nullptr;
   bool closeJson = false;
   if (opt.json == "-") {
@@ -715,6 +649,59 @@ int cmdBench(const std::vector<std::string>& args) {
     if (rc == 0) rc = 1;
   }
   return rc;
+}
+
+}  // namespace
+
+void addBenchCommand(CLI::App& app, Run& run) {
+  auto a = std::make_shared<BenchArgs>();
+  CLI::App* cmd = addCommand(app, "bench", "traversal Mrays/s against Embree, BVH statistics, frame time",
+                             run, [a] { return bench(*a); });
+  addSceneArgs(*cmd, a->opt.scenes);
+  BenchOptions& opt = a->opt;
+  const char* group = "Benchmark";
+  addInt(*cmd, "--runs", opt.runs, 1, 1000, "timed runs per measurement (the median is reported)")
+      ->group(group);
+  addInt(*cmd, "--warmup", opt.warmup, 0, 1000, "untimed runs before them")->group(group);
+  addInt(*cmd, "--frame-runs", opt.frameRuns, 0, 1000, "timed full Whitted frames (0: none)", "as --runs")
+      ->group(group);
+  addInt(*cmd, "--frame-warmup", opt.frameWarmup, 0, 1000, "untimed full frames before them", "as --warmup")
+      ->group(group);
+  addInt(*cmd, "--threads", opt.threads, 0, 1000, "Embree threads", "0: all cores")->group(group);
+  addFile(*cmd, "--json", opt.json, "FILE|-",
+          "also write one JSON line per scene (-: stdout, the table to stderr)")
+      ->group(group);
+  addChoice(*cmd, "--trace-kernel", opt.kernel, "prod|exp",
+            "the traversal kernel: bench_trace.comp (prod) or the experimental bench_trace_exp.comp")
+      ->group(group);
+  addParsed(
+      *cmd, "--exp", "ordered=0|1,early-exit=0|1,stack=N,ssbo=0|1",
+      [&opt](const std::string& v) {
+        opt.kernel = "exp";
+        return parseExp(v, opt.exp);
+      },
+      "the experimental kernel's specialization (implies --trace-kernel exp)")
+      ->group(group);
+  addParsed(
+      *cmd, "--workgroup", "WxH",
+      [&opt](const std::string& v) { return parseWorkgroup(v, opt.wgX, opt.wgY); },
+      "workgroup size of the traversal kernel, W*H <= 1024 (default 8x8)")
+      ->group(group);
+  addChoice(*cmd, "--order", opt.order, "linear|tile",
+            "ray order: row-major or Morton order inside 8x8 tiles")
+      ->group(group);
+  cmd->add_flag_callback(
+         "--no-embree", [&opt] { opt.embree = false; }, "skip Embree")
+      ->group(group);
+  cmd->add_flag_callback(
+         "--no-packets", [&opt] { opt.packets = false; }, "skip Embree's 8-wide packets")
+      ->group(group);
+  cmd->add_flag_callback(
+         "--no-specialize", [&opt] { opt.specialize = false; },
+         "traversal kernels compiled for every feature, not the scene's")
+      ->group(group);
+  addContextOptions(*cmd, a->o.context);
+  addKnobs(*cmd, a->o.settings, kKnobAll);
 }
 
 }  // namespace whitted::app

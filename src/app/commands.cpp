@@ -5,9 +5,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <memory>
 
 #include <nlohmann/json.hpp>
 
+#include "app/cli.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "util/cancel.h"
@@ -22,11 +24,6 @@ double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-int usageError(const std::string& message) {
-  std::fprintf(stderr, "whitted: %s (see whitted --help)\n", message.c_str());
-  return 2;
-}
-
 // Fails when the validation layer reported anything: tests run with --validation.
 int validationVerdict(const vk::Context& ctx, int rc) {
   if (ctx.validationEnabled && ctx.validationMessages.load() > 0) {
@@ -37,56 +34,14 @@ int validationVerdict(const vk::Context& ctx, int rc) {
   return rc;
 }
 
-}  // namespace
-
-int parseCommon(const std::vector<std::string>& args, CommonOptions& out, bool needScene,
-                const ExtraFlag& extra) {
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const std::string* next = i + 1 < args.size() ? &args[i + 1] : nullptr;
-    if (a.size() > 1 && a[0] == '-') {
-      if (a == "--validation") {
-        out.context.validation = true;
-        continue;
-      }
-      if (a == "--sync-validation") {
-        out.context.validation = out.context.synchronizationValidation = true;
-        continue;
-      }
-      if (a == "--device") {
-        if (!next) return usageError("--device needs a value");
-        out.context.device = *next;
-        ++i;
-        continue;
-      }
-      if (extra) {
-        int used = extra(a, next);
-        if (used < 0) return 2;  // the callback printed the error
-        if (used > 0) {
-          i += static_cast<size_t>(used - 1);
-          continue;
-        }
-      }
-      bool known = false;
-      if (!next) {
-        Status st = applyKnob(out.settings, a, "", &known);
-        return usageError(known ? a + " needs a value" : "unknown option " + a);
-      }
-      Status st = applyKnob(out.settings, a, *next, &known);
-      if (!st) return usageError(st.error().message);
-      ++i;
-      continue;
-    }
-    if (!out.scene.empty()) return usageError("unexpected argument '" + a + "'");
-    out.scene = a;
-  }
-  if (needScene && out.scene.empty()) return usageError("no scene file given");
-  return 0;
-}
-
-int cmdSelfcheck(const std::vector<std::string>& args) {
+struct RenderArgs {
   CommonOptions o;
-  if (int rc = parseCommon(args, o, false, {})) return rc;
+  std::string png, hdr, depth, normal, exr;
+  bool stats = false;
+  bool progress = isatty(STDERR_FILENO) != 0;
+};
+
+int selfcheck(const CommonOptions& o) {
   auto ctx = vk::createContext(o.context);
   if (!ctx) {
     std::fprintf(stderr, "whitted: %s\n", ctx.error().message.c_str());
@@ -127,9 +82,7 @@ int cmdSelfcheck(const std::vector<std::string>& args) {
   return validationVerdict(c, 0);
 }
 
-int cmdInfo(const std::vector<std::string>& args) {
-  CommonOptions o;
-  if (int rc = parseCommon(args, o, true, {})) return rc;
+int info(const CommonOptions& o) {
   auto t0 = std::chrono::steady_clock::now();
   auto scene = loadSceneFor(o.scene, o.settings);
   if (!scene) {
@@ -163,31 +116,11 @@ int cmdInfo(const std::vector<std::string>& args) {
   return 0;
 }
 
-int cmdRender(const std::vector<std::string>& args) {
-  CommonOptions o;
-  std::string png, hdr, depth, normal, exr;
-  bool stats = false, progress = isatty(STDERR_FILENO) != 0;
-  int rc = parseCommon(args, o, true, [&](const std::string& flag, const std::string* value) -> int {
-    std::string* target = flag == "-o" || flag == "--output" ? &png
-                          : flag == "--hdr"                  ? &hdr
-                          : flag == "--depth"                ? &depth
-                          : flag == "--normal"               ? &normal
-                          : flag == "--exr"                  ? &exr
-                                                             : nullptr;
-    if (target) {
-      if (!value) {
-        usageError(flag + " needs a file name");
-        return -1;
-      }
-      *target = *value;
-      return 2;
-    }
-    if (flag == "--stats") return stats = true, 1;
-    if (flag == "--progress") return progress = true, 1;
-    if (flag == "--no-progress") return progress = false, 1;
-    return 0;
-  });
-  if (rc) return rc;
+int render(const RenderArgs& args) {
+  const CommonOptions& o = args.o;
+  const std::string &png = args.png, &hdr = args.hdr, &depth = args.depth, &normal = args.normal,
+                    &exr = args.exr;
+  const bool stats = args.stats, progress = args.progress;
   if (png.empty() && hdr.empty() && depth.empty() && normal.empty() && exr.empty() && !stats)
     return usageError("render: give at least one of -o, --hdr, --depth, --normal, --exr or --stats");
   for (const std::string* f : {&png, &hdr, &depth, &normal, &exr}) {
@@ -305,6 +238,55 @@ int cmdRender(const std::vector<std::string>& args) {
     std::printf("%s\n", j.dump().c_str());
   }
   return validationVerdict(**ctx, 0);
+}
+
+}  // namespace
+
+int usageError(const std::string& message) {
+  std::fprintf(stderr, "whitted: %s (see whitted --help)\n", message.c_str());
+  return 2;
+}
+
+void addRenderCommand(CLI::App& app, Run& run) {
+  auto a = std::make_shared<RenderArgs>();
+  CLI::App* cmd = addCommand(app, "render", "render offscreen to files", run, [a] { return render(*a); });
+  addSceneArg(*cmd, a->o.scene);
+  const char* out = "Output (give at least one, or --stats)";
+  addFile(*cmd, "-o,--output", a->png, "FILE.png", "8-bit sRGB PNG (clamped)")->group(out);
+  addFile(*cmd, "--hdr", a->hdr, "FILE.pfm", "linear RGB 32-bit float PFM")->group(out);
+  addFile(*cmd, "--depth", a->depth, "FILE.pfm",
+          "one-channel PFM: distance from the eye to the first hit along the primary ray through the "
+          "pixel centre, +inf on a miss")
+      ->group(out);
+  addFile(*cmd, "--normal", a->normal, "FILE.pfm",
+          "three-channel PFM: world-space shading normal at the first hit (0 on a miss)")
+      ->group(out);
+  addFile(*cmd, "--exr", a->exr, "FILE.exr",
+          "one OpenEXR file with the beauty image (R, G, B), depth.Z and normal.X/Y/Z")
+      ->group(out);
+  cmd->add_flag("--stats", a->stats, "print one JSON line of timings and ray counts")->group(out);
+  cmd->add_flag("--progress", a->progress, "a percentage on stderr (default when stderr is a terminal)")
+      ->group(out);
+  cmd->add_flag_callback(
+         "--no-progress", [p = &a->progress] { *p = false; }, "no percentage")
+      ->group(out);
+  addContextOptions(*cmd, a->o.context);
+  addKnobs(*cmd, a->o.settings, kKnobAll);
+}
+
+void addInfoCommand(CLI::App& app, Run& run) {
+  auto o = std::make_shared<CommonOptions>();
+  CLI::App* cmd =
+      addCommand(app, "info", "scene and BVH statistics as one JSON line", run, [o] { return info(*o); });
+  addSceneArg(*cmd, o->scene);
+  addKnobs(*cmd, o->settings, kKnobScene | kKnobBvh);
+}
+
+void addSelfcheckCommand(CLI::App& app, Run& run) {
+  auto o = std::make_shared<CommonOptions>();
+  CLI::App* cmd = addCommand(app, "selfcheck", "create the device, run one kernel, print the device name",
+                             run, [o] { return selfcheck(*o); });
+  addContextOptions(*cmd, o->context);
 }
 
 }  // namespace whitted::app

@@ -25,12 +25,15 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "util/cancel.h"
+#include "util/parse.h"
 #include "vk/spirv.h"
 
 namespace whitted::app {
@@ -38,11 +41,6 @@ namespace whitted::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-int usage(const std::string& message) {
-  std::fprintf(stderr, "whitted: tradeoff: %s (see whitted --help)\n", message.c_str());
-  return 2;
-}
 
 double median(std::vector<double> v) {
   if (v.empty()) return -1.0;
@@ -317,7 +315,7 @@ struct Options {
   int runs = 3, warmup = 1, buildRuns = 3;
   int refSpp = -1, refLight = -1, refAmbient = -1, refDepth = -1;
   float refMinWeight = -1.0f;
-  uint32_t refSeed = 1000;
+  int refSeed = 1000;
   bool refCheck = true, bvh = false, images = false;
   std::string only;
   std::vector<int> bins = {4, 8, 16, 32, 64}, leaves = {1, 2, 4, 8, 16};
@@ -368,7 +366,7 @@ int sweepScene(vk::Context& ctx, const Options& opt, const RenderSettings& userB
   if (opt.refAmbient > 0) ref.ambientSamples = opt.refAmbient;
   if (opt.refDepth >= 0) ref.maxDepth = opt.refDepth;
   if (opt.refMinWeight >= 0.0f) ref.minWeight = opt.refMinWeight;
-  ref.seed = opt.refSeed;
+  ref.seed = static_cast<uint32_t>(opt.refSeed);
   ref.specialize = true;
 
   const std::string cacheDir = opt.cache.empty() ? defaultCacheDir() : opt.cache;
@@ -629,98 +627,35 @@ int bvhScene(vk::Context& ctx, const Options& opt, const RenderSettings& userBas
   return 0;
 }
 
-Result<std::vector<int>> parseList(const std::string& flag, const std::string& v, int lo, int hi) {
+// --bins / --leaves: a comma-separated list of integers in [lo, hi].
+Status parseList(const std::string& flag, const std::string& v, int lo, int hi, std::vector<int>& dst) {
   std::vector<int> out;
   std::stringstream ss(v);
   std::string part;
   while (std::getline(ss, part, ',')) {
-    char* end = nullptr;
-    long x = std::strtol(part.c_str(), &end, 10);
-    if (part.empty() || *end != '\0' || x < lo || x > hi)
-      return Error{flag + ": expected a comma-separated list of integers in [" + std::to_string(lo) + ", " +
-                   std::to_string(hi) + "], got '" + v + "'"};
-    out.push_back(static_cast<int>(x));
+    auto x = parseInteger(flag, part, lo, hi);
+    if (!x) return Error{x.error().message + " (in the list '" + v + "')"};
+    out.push_back(static_cast<int>(*x));
   }
   if (out.empty()) return Error{flag + ": empty list"};
-  return out;
+  dst = out;
+  return okStatus();
 }
 
-}  // namespace
+std::string listText(const std::vector<int>& v) {
+  std::string s;
+  for (int x : v) s += (s.empty() ? "" : ",") + std::to_string(x);
+  return s;
+}
 
-int cmdTradeoff(const std::vector<std::string>& args) {
+struct TradeoffArgs {
   Options opt;
   CommonOptions o;
-  o.settings.tileSize = 4096;  // one submission per render: the timestamps bracket the work only
+};
 
-  // Scenes are positional; every other argument is a flag, with a value unless it is a switch.
-  static const char* const kSwitches[] = {"--validation", "--sync-validation", "--bvh", "--no-ref-check",
-                                          "--images"};
-  std::vector<std::string> rest;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.size() > 1 && a[0] == '-') {
-      rest.push_back(a);
-      bool isSwitch =
-          std::any_of(std::begin(kSwitches), std::end(kSwitches), [&](const char* f) { return a == f; });
-      if (!isSwitch && i + 1 < args.size()) rest.push_back(args[++i]);
-      continue;
-    }
-    opt.scenes.push_back(a);
-  }
-  std::string err;
-  auto intFlag = [&](const std::string& flag, const std::string* v, int lo, int hi, int& dst) -> int {
-    if (!v) return err = flag + " needs a value", -1;
-    char* end = nullptr;
-    long x = std::strtol(v->c_str(), &end, 10);
-    if (v->empty() || *end != '\0' || x < lo || x > hi)
-      return err = flag + ": expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
-             -1;
-    dst = static_cast<int>(x);
-    return 2;
-  };
-  int rc = parseCommon(rest, o, false, [&](const std::string& flag, const std::string* v) -> int {
-    if (flag == "--bvh") return opt.bvh = true, 1;
-    if (flag == "--no-ref-check") return opt.refCheck = false, 1;
-    if (flag == "--images") return opt.images = true, 1;
-    if (flag == "--runs") return intFlag(flag, v, 1, 1000, opt.runs);
-    if (flag == "--warmup") return intFlag(flag, v, 0, 100, opt.warmup);
-    if (flag == "--build-runs") return intFlag(flag, v, 1, 100, opt.buildRuns);
-    if (flag == "--ref-spp") return intFlag(flag, v, 1, 4096, opt.refSpp);
-    if (flag == "--ref-light-samples") return intFlag(flag, v, 1, 4096, opt.refLight);
-    if (flag == "--ref-ambient-samples") return intFlag(flag, v, 1, 4096, opt.refAmbient);
-    if (flag == "--ref-max-depth") return intFlag(flag, v, 0, 16, opt.refDepth);
-    if (flag == "--ref-min-weight") {
-      if (!v) return err = flag + " needs a value", -1;
-      char* end = nullptr;
-      float w = std::strtof(v->c_str(), &end);
-      if (v->empty() || *end != '\0' || !(w >= 0.0f && w <= 1.0f))
-        return err = flag + ": expected a number in [0, 1]", -1;
-      opt.refMinWeight = w;
-      return 2;
-    }
-    if (flag == "--ref-seed") {
-      int seed = 0;
-      int r = intFlag(flag, v, 0, 1 << 30, seed);
-      opt.refSeed = static_cast<uint32_t>(seed);
-      return r;
-    }
-    if (flag == "--out" || flag == "--cache" || flag == "--only" || flag == "--bins" || flag == "--leaves") {
-      if (!v) return err = flag + " needs a value", -1;
-      if (flag == "--out") opt.out = *v;
-      else if (flag == "--cache") opt.cache = *v;
-      else if (flag == "--only") opt.only = *v;
-      else {
-        auto l = parseList(flag, *v, 1, flag == "--bins" ? 256 : 64);
-        if (!l) return err = l.error().message, -1;
-        (flag == "--bins" ? opt.bins : opt.leaves) = *l;
-      }
-      return 2;
-    }
-    return 0;
-  });
-  if (rc == 2 && !err.empty()) return usage(err);
-  if (rc) return rc;
-  if (opt.scenes.empty()) return usage("no scene file given");
+int tradeoff(TradeoffArgs& args) {
+  const Options& opt = args.opt;
+  CommonOptions& o = args.o;
   if (o.settings.width == 0 && o.settings.height == 0) o.settings.width = 160, o.settings.height = 120;
 
   auto ctx = vk::createContext(o.context);
@@ -739,6 +674,69 @@ int cmdTradeoff(const std::vector<std::string>& args) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+void addTradeoffCommand(CLI::App& app, Run& run) {
+  auto a = std::make_shared<TradeoffArgs>();
+  a->o.settings.tileSize = 4096;  // one submission per render: the timestamps bracket the work only
+  CLI::App* cmd = addCommand(app, "tradeoff", "speed against accuracy of every knob, against a reference",
+                             run, [a] { return tradeoff(*a); });
+  addSceneArgs(*cmd, a->opt.scenes);
+  Options& opt = a->opt;
+  const RenderSettings ref = referenceSettings(RenderSettings{});
+  const char* group = "Sweep";
+  addFile(*cmd, "--out", opt.out, "DIR", "output directory (default tradeoff-out)")->group(group);
+  addFile(*cmd, "--cache", opt.cache, "DIR",
+          "reference cache (default $WHITTED_CACHE/tradeoff, else ~/.cache/whitted/tradeoff)")
+      ->group(group);
+  addFile(*cmd, "--only", opt.only, "NAME",
+          "only the sweep points whose name contains NAME, or of group NAME")
+      ->group(group);
+  addInt(*cmd, "--runs", opt.runs, 1, 1000, "timed renders per point (the median is reported)")->group(group);
+  addInt(*cmd, "--warmup", opt.warmup, 0, 100, "untimed renders before them")->group(group);
+  addInt(*cmd, "--ref-spp", opt.refSpp, 1, 4096, "the reference's samples per pixel", std::to_string(ref.spp))
+      ->group(group);
+  addInt(*cmd, "--ref-light-samples", opt.refLight, 1, 4096, "the reference's shadow rays per light",
+         std::to_string(ref.lightSamples))
+      ->group(group);
+  addInt(*cmd, "--ref-ambient-samples", opt.refAmbient, 1, 4096, "the reference's sky rays per hit",
+         std::to_string(ref.ambientSamples))
+      ->group(group);
+  addInt(*cmd, "--ref-max-depth", opt.refDepth, 0, 16, "the reference's ray-tree depth",
+         std::to_string(ref.maxDepth))
+      ->group(group);
+  addNumber(*cmd, "--ref-min-weight", opt.refMinWeight, 0.0, 1.0, "the reference's weight cutoff",
+            numberText(ref.minWeight))
+      ->group(group);
+  addInt(*cmd, "--ref-seed", opt.refSeed, 0, 1 << 30, "seed of the reference")->group(group);
+  cmd->add_flag_callback(
+         "--no-ref-check", [&opt] { opt.refCheck = false; },
+         "skip the second reference that measures the reference's own noise")
+      ->group(group);
+  cmd->add_flag("--images", opt.images, "also write each point's image")->group(group);
+  const char* bvh = "BVH sweep";
+  cmd->add_flag("--bvh", opt.bvh, "sweep the BVH builder's bins and leaf sizes instead of the knobs")
+      ->group(bvh);
+  // The lists take the values of the knobs they sweep.
+  for (auto [flag, knobFlag, list] :
+       {std::tuple{"--bins", "--bvh-bins", &opt.bins}, std::tuple{"--leaves", "--bvh-leaf", &opt.leaves}}) {
+    const KnobInfo& k = *std::find_if(knobTable().begin(), knobTable().end(),
+                                      [&](const KnobInfo& i) { return std::string(i.flag) == knobFlag; });
+    addParsed(
+        *cmd, flag, "N,...",
+        [flag, &k, list](const std::string& v) {
+          return parseList(flag, v, static_cast<int>(k.range.lo), static_cast<int>(k.range.hi), *list);
+        },
+        std::string("values of ") + knobFlag + " to sweep, each " + knobRangeText(k) + " (default " +
+            listText(*list) + ")")
+        ->group(bvh);
+  }
+  addInt(*cmd, "--build-runs", opt.buildRuns, 1, 100, "timed builds per point")->group(bvh);
+  addContextOptions(*cmd, a->o.context);
+  addKnobs(*cmd, a->o.settings, kKnobAll);
+  cmd->footer("Here --tile defaults to 4096 (one submission per render) and the size to 160x120.");
 }
 
 }  // namespace whitted::app

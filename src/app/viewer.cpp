@@ -23,10 +23,12 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/gtx/rotate_vector.hpp>
 
+#include "app/cli.h"
 #include "app/commands.h"
 #include "app/frameless.h"
 #include "render/gpu_scene.h"
@@ -40,36 +42,6 @@
 
 namespace whitted::app {
 
-void printViewerKeys(FILE* out) {
-  std::fprintf(out,
-               "\n"
-               "view options:\n"
-               "  --vsync on|off        FIFO (default on) or MAILBOX/IMMEDIATE when available\n"
-               "  --frames N            exit after N frames and print the average frame time; every\n"
-               "                        frame is then a complete render of the given settings (as\n"
-               "                        `render` makes it) unless --accumulate\n"
-               "  --screenshot FILE     save the last presented frame (read back from the swapchain)\n"
-               "  --accumulate          with --frames: accumulate jittered samples as interactively\n"
-               "  --scale S             render at S (0.25-1) of the window, nearest upscale\n"
-               "  --frameless           start in frameless mode\n"
-               "  --blend B             frameless: 0 accumulate (default), else exponential decay B\n"
-               "  --target-ms MS        frameless: frame time the pixels per frame adapt to (33)\n"
-               "  --frameless-study OUT.csv [--study-ms MS] [--study-ref-spp N]\n"
-               "                        offscreen: image error after a camera move, frameless vs\n"
-               "                        full frames, per frame for MS (2000) ms; needs no display\n"
-               "\n"
-               "viewer keys:\n"
-               "  left drag     orbit around the target      right drag   look around (fly)\n"
-               "  W A S D       fly forward/left/back/right  Q E          fly down / up\n"
-               "  Shift         move 4x faster               scroll       dolly toward the target\n"
-               "  F             frame the whole scene        R            back to the scene's camera\n"
-               "  1 2 3         shadows hard / soft / area\n"
-               "  4 5 6 7       ambient constant / paper / exact / traced\n"
-               "  [ ]           max depth down / up          - =          spp per frame down / up\n"
-               "  , .           resolution scale down / up   M            frameless mode on / off\n"
-               "  P             screenshot (whitted-DATE-TIME.png)          Esc          quit\n");
-}
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -81,11 +53,6 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
 int fail(const std::string& message) {
   std::fprintf(stderr, "whitted: %s\n", message.c_str());
   return 1;
-}
-
-int usage(const std::string& message) {
-  std::fprintf(stderr, "whitted: %s (see whitted --help)\n", message.c_str());
-  return 2;
 }
 
 // Tests run with --validation and fail on any message.
@@ -116,6 +83,28 @@ constexpr float kScales[] = {0.25f, 0.5f, 0.75f, 1.0f};
 constexpr uint32_t kChunk = 64;  // frameless: pixels per chunk of the Hilbert order
 constexpr uint32_t kMinListPixels = 1024;
 constexpr int kMaxSppPerFrame = 64;
+
+// The key bindings as --help and the README state them (handleInput implements them).
+std::vector<std::pair<std::string, std::string>> keyBindings() {
+  std::string scales;
+  for (float f : kScales) scales += (scales.empty() ? "" : ", ") + numberText(f);
+  return {
+      {"left drag", "orbit around the target"},
+      {"right drag", "look around (fly)"},
+      {"W A S D, Q E",
+       "fly forward / left / back / right, down / up (Shift: 4x); speed scales with the scene's size"},
+      {"scroll", "dolly toward the target"},
+      {"F / R", "frame the whole scene / back to the scene's camera"},
+      {"1 2 3", "shadows hard / soft / area"},
+      {"4 5 6 7", "ambient constant / paper / exact / traced"},
+      {"[ ]", "max depth down / up"},
+      {"- =", "samples per pixel per frame down / up (1-" + std::to_string(kMaxSppPerFrame) + ")"},
+      {", .", "resolution scale down / up (" + scales + ")"},
+      {"M", "frameless mode on / off"},
+      {"P", "screenshot (whitted-DATE-TIME.png)"},
+      {"Esc", "quit"},
+  };
+}
 
 // ---- Camera rig ---------------------------------------------------------------------------
 // Orbit and look both turn a direction about the scene's up axis (yaw) and change its
@@ -960,82 +949,21 @@ int runStudy(vk::Context& ctx, Renderer& renderer, const CameraRig& rig, RenderS
   return verdict(ctx, 0);
 }
 
-}  // namespace
-
-int cmdView(const std::vector<std::string>& args) {
+struct ViewArgs {
   CommonOptions common;
   ViewOptions o;
-  int rc = parseCommon(args, common, true, [&](const std::string& flag, const std::string* value) -> int {
-    auto need = [&]() {
-      if (!value) usage(flag + " needs a value");
-      return value != nullptr;
-    };
-    auto number = [&](double lo, double hi, double& out) {
-      if (!need()) return false;
-      char* end = nullptr;
-      double v = std::strtod(value->c_str(), &end);
-      if (value->empty() || *end != '\0' || !std::isfinite(v) || v < lo || v > hi) {
-        usage(flag + ": expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-              "], got '" + *value + "'");
-        return false;
-      }
-      out = v;
-      return true;
-    };
-    double v = 0;
-    if (flag == "--vsync") {
-      if (!need()) return -1;
-      if (*value != "on" && *value != "off")
-        return usage("--vsync: expected on or off, got '" + *value + "'"), -1;
-      o.vsync = *value == "on";
-      return 2;
-    }
-    if (flag == "--frames") {
-      if (!number(1, 1e9, v)) return -1;
-      if (v != std::floor(v)) return usage("--frames: expected a whole number, got '" + *value + "'"), -1;
-      o.frames = static_cast<int>(v);
-      return 2;
-    }
-    if (flag == "--screenshot" || flag == "--frameless-study") {
-      if (!need()) return -1;
-      (flag == "--screenshot" ? o.screenshot : o.study) = *value;
-      return 2;
-    }
-    if (flag == "--scale") {
-      if (!number(0.25, 1.0, v)) return -1;
-      o.scale = static_cast<float>(v);
-      return 2;
-    }
-    if (flag == "--blend") {
-      if (!number(0.0, 1.0, v)) return -1;
-      o.blend = static_cast<float>(v);
-      return 2;
-    }
-    if (flag == "--target-ms") {
-      if (!number(1.0, 10000.0, v)) return -1;
-      o.targetMs = v;
-      return 2;
-    }
-    if (flag == "--study-ms") {
-      if (!number(1.0, 600000.0, v)) return -1;
-      o.studyMs = v;
-      return 2;
-    }
-    if (flag == "--study-ref-spp") {
-      if (!number(1.0, 4096.0, v)) return -1;
-      o.studyRefSpp = static_cast<int>(v);
-      return 2;
-    }
-    if (flag == "--accumulate") return o.accumulate = true, 1;
-    if (flag == "--frameless") return o.frameless = true, 1;
-    return 0;
-  });
-  if (rc) return rc;
+  std::string vsync = "on";
+};
+
+int view(ViewArgs& args) {
+  const CommonOptions& common = args.common;
+  ViewOptions& o = args.o;
+  o.vsync = args.vsync == "on";
   if (!o.screenshot.empty() && o.frames == 0)
-    return usage("--screenshot needs --frames N (or press P in the viewer)");
+    return usageError("--screenshot needs --frames N (or press P in the viewer)");
   if (!o.screenshot.empty() &&
       (o.screenshot.size() < 4 || strcasecmp(o.screenshot.c_str() + o.screenshot.size() - 4, ".png") != 0))
-    return usage(o.screenshot + ": expected a .png file name");
+    return usageError(o.screenshot + ": expected a .png file name");
 
   // The display first: without one there is nothing to do, whatever the scene.
   bool study = !o.study.empty();
@@ -1119,6 +1047,59 @@ int cmdView(const std::vector<std::string>& args) {
     result = viewer.run();
   }
   return verdict(c, result);
+}
+
+}  // namespace
+
+std::string viewerKeysHelp() {
+  std::string out;
+  for (const auto& [keys, action] : keyBindings()) {
+    std::string line = "  " + keys;
+    line.resize(std::max<size_t>(line.size() + 1, 16), ' ');
+    out += line + action + "\n";
+  }
+  return out;
+}
+
+void addViewCommand(CLI::App& app, Run& run) {
+  auto a = std::make_shared<ViewArgs>();
+  CLI::App* cmd = addCommand(app, "view", "the interactive viewer (GLFW window, Vulkan swapchain)", run,
+                             [a] { return view(*a); });
+  addSceneArg(*cmd, a->common.scene);
+  ViewOptions& o = a->o;
+  const char* group = "Viewer";
+  addChoice(*cmd, "--vsync", a->vsync, "on|off", "FIFO (on) or MAILBOX/IMMEDIATE when available (off)")
+      ->group(group);
+  addInt(*cmd, "--frames", o.frames, 1, 1000000000,
+         "exit after N frames and print the average frame time; every frame is then a complete render "
+         "of the given settings (as `render` makes it) unless --accumulate",
+         "until the window closes")
+      ->group(group);
+  addFile(*cmd, "--screenshot", o.screenshot, "FILE.png",
+          "with --frames: save the last presented frame (read back from the swapchain)")
+      ->group(group);
+  cmd->add_flag("--accumulate", o.accumulate, "with --frames: accumulate jittered samples as interactively")
+      ->group(group);
+  addNumber(*cmd, "--scale", o.scale, 0.25, 1.0, "render at this fraction of the window, nearest upscale")
+      ->group(group);
+  cmd->add_flag("--frameless", o.frameless, "start in frameless mode")->group(group);
+  addNumber(*cmd, "--blend", o.blend, 0.0, 1.0, "frameless: 0 accumulates, else the exponential decay weight")
+      ->group(group);
+  addNumber(*cmd, "--target-ms", o.targetMs, 1.0, 10000.0,
+            "frameless: the frame time that the pixels per frame adapt to")
+      ->group(group);
+  addFile(*cmd, "--frameless-study", o.study, "OUT.csv",
+          "offscreen, needs no display: image error after a camera move, frameless against full frames, "
+          "per frame for --study-ms")
+      ->group(group);
+  addNumber(*cmd, "--study-ms", o.studyMs, 1.0, 600000.0, "frameless study: its length in milliseconds")
+      ->group(group);
+  addInt(*cmd, "--study-ref-spp", o.studyRefSpp, 1, 4096,
+         "frameless study: samples per pixel of the reference")
+      ->group(group);
+  addContextOptions(*cmd, a->common.context);
+  addKnobs(*cmd, a->common.settings, kKnobAll);
+  cmd->footer("viewer keys:\n" + viewerKeysHelp());
 }
 
 }  // namespace whitted::app

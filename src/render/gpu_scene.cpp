@@ -452,8 +452,9 @@ Result<Camera> resolveCamera(const Scene& scene, const CompiledScene& c, const R
     cam.from = centre + dist * glm::normalize(glm::vec3(0.0f, 0.35f, 1.0f));
     cam.up = {0.0f, 1.0f, 0.0f};
   }
-  if (s.camera.from) cam.from = *s.camera.from;
-  if (s.camera.at) cam.at = *s.camera.at;
+  // Positions on the command line are world coordinates; the scene's are relative to its origin.
+  if (s.camera.from) cam.from = glm::vec3(glm::dvec3(*s.camera.from) - scene.origin);
+  if (s.camera.at) cam.at = glm::vec3(glm::dvec3(*s.camera.at) - scene.origin);
   if (s.camera.up) cam.up = *s.camera.up;
   if (s.camera.fovY) cam.fovY = *s.camera.fovY;
   glm::vec3 w = cam.at - cam.from;

@@ -1,80 +1,48 @@
 #include "render/settings.h"
 
 #include <cctype>
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
 #include <sstream>
+
+#include "util/parse.h"
 
 namespace whitted {
 
-const std::vector<KnobInfo>& knobTable() {
-  static const std::vector<KnobInfo> table = {
-      {"--width", "W", "image width in pixels, 1-16384 (default: the scene's, else 640)"},
-      {"--height", "H", "image height in pixels, 1-16384 (default: the scene's, else 480)"},
-      {"--spp", "N", "samples per pixel, 1-4096 (1: pixel centre; more: stratified jitter, box filter)"},
-      {"--max-depth", "N", "ray-tree depth limit, 0-16 (default 8)"},
-      {"--min-weight", "W", "prune child rays whose weight is below W, 0-1 (default 0.02)"},
-      {"--shadows", "hard|soft|area",
-       "shadow term: hard, single-sample soft (default), or sampled area light"},
-      {"--light-samples", "N", "shadow rays per light with --shadows area, 1-4096 (default 16)"},
-      {"--ambient", "constant|paper|exact|traced", "ambient term (default paper: the authors' formula)"},
-      {"--ambient-samples", "N", "sky rays per hit with --ambient traced, 1-4096 (default 16)"},
-      {"--metal", "paper|schlick", "metal reflectance: constant ks (paper, default) or per-channel Schlick"},
-      {"--polished-direct", "rtrt|nl",
-       "polished direct matte term: without n.l as in rtrt (default) or times n.l (the paper's is unknown)"},
-      {"--glass-highlight", "shadowed|unshadowed",
-       "dielectric highlight: shadow-tested as in the paper's equation 1 (default) or not, as in rtrt"},
-      {"--tile", "N", "tile edge in pixels, 8-4096 (default 128): bounds each dispatch's length"},
-      {"--loop-budget", "N",
-       "work per invocation and dispatch in loop iterations, 64-2^30 (default 4096): past it a sample "
-       "suspends and resumes"},
-      {"--seed", "N", "seed of the stochastic estimators (default 0)"},
-      {"--specialize", "on|off", "compile kernels for the scene's features only (default on)"},
-      {"--bvh-bins", "N", "SAH bins per axis, 2-256 (default 16)"},
-      {"--bvh-leaf", "N", "largest BVH leaf, 1-64 (default 4)"},
-      {"--kernel", "mega|wavefront", "one megakernel per pixel (default) or wavefront trace/shade kernels"},
-      {"--from", "x,y,z", "camera position (overrides the scene's)"},
-      {"--at", "x,y,z", "camera target"},
-      {"--up", "x,y,z", "camera up vector"},
-      {"--fov", "DEG", "vertical field of view in degrees, (0,180)"},
-      {"--scene", "N|NAME", "glTF: the scene of index N or of this name (default: the file's default scene)"},
-      {"--camera", "N|NAME",
-       "glTF: the perspective camera of index N (depth-first) or of this node or camera name (default 0)"},
-      {"--background", "R,G,B|sky",
-       "colour of rays that miss, each >= 0, or sky: the ambient's sky gradient (default: the file's)"},
-      {"--light-radius", "R", "radius R >= 0 given to every light of radius 0 (default: the file's)"},
-  };
-  return table;
-}
-
 namespace {
 
-Result<long> parseInt(const std::string& flag, const std::string& v, long lo, long hi) {
-  errno = 0;
-  char* end = nullptr;
-  long x = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || errno != 0) return Error{flag + ": expected an integer, got '" + v + "'"};
-  if (x < lo || x > hi)
-    return Error{flag + ": " + v + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                 "]"};
-  return x;
+using S = RenderSettings;
+using K = KnobInfo;
+using V = std::string;
+
+KnobRange ints(double lo, double hi) { return {KnobRange::Kind::Integer, lo, hi}; }
+KnobRange numbers(double lo, double hi, bool openLo = false, bool openHi = false,
+                  const char* text = nullptr) {
+  return {KnobRange::Kind::Number, lo, hi, openLo, openHi, text};
+}
+KnobRange described(const char* text) { return {KnobRange::Kind::Other, 0.0, 0.0, false, false, text}; }
+
+// An integer knob (int, or the seed's uint32_t).
+template <class T>
+Status setInt(T& dst, const K& k, const V& v) {
+  return store(
+      dst, parseInteger(k.flag, v, static_cast<long long>(k.range.lo), static_cast<long long>(k.range.hi)));
 }
 
-Result<float> parseFloat(const std::string& flag, const std::string& v, float lo, float hi,
-                         bool openLo = false, bool openHi = false) {
-  errno = 0;
-  char* end = nullptr;
-  float x = std::strtof(v.c_str(), &end);
-  if (v.empty() || *end != '\0' || errno != 0 || !std::isfinite(x))
-    return Error{flag + ": expected a number, got '" + v + "'"};
-  if (x < lo || x > hi || (openLo && x == lo) || (openHi && x == hi)) {
-    std::ostringstream s;
-    s << flag << ": " << v << " is out of range " << (openLo ? "(" : "[") << lo << ", " << hi
-      << (openHi ? ")" : "]");
-    return Error{s.str()};
-  }
-  return x;
+Status setNumber(float& dst, const K& k, const V& v) {
+  return store(dst, parseNumber(k.flag, v, k.range.lo, k.range.hi, k.range.openLo, k.range.openHi));
+}
+
+// A knob whose choices (k.value) are the values of the enum in order.
+template <class E>
+Status setChoice(E& dst, const K& k, const V& v) {
+  return store(dst, parseChoice(k.flag, v, k.value));
+}
+
+// A two-valued knob: the choice of index `yes` sets true.
+Status setSwitch(bool& dst, const K& k, const V& v, int yes) {
+  auto r = parseChoice(k.flag, v, k.value);
+  if (!r) return r.error();
+  dst = *r == yes;
+  return okStatus();
 }
 
 Result<glm::vec3> parseVec3(const std::string& flag, const std::string& v) {
@@ -83,139 +51,211 @@ Result<glm::vec3> parseVec3(const std::string& flag, const std::string& v) {
   std::string part;
   int i = 0;
   while (std::getline(ss, part, ',')) {
-    if (i >= 3) return Error{flag + ": expected x,y,z, got '" + v + "'"};
-    auto f = parseFloat(flag, part, -3.0e38f, 3.0e38f);
+    auto f = i < 3 ? parseNumber(flag, part, -3.0e38, 3.0e38) : Result<double>(Error{});
     if (!f) return Error{flag + ": expected x,y,z, got '" + v + "'"};
-    out[i++] = *f;
+    out[i++] = static_cast<float>(*f);
   }
   if (i != 3) return Error{flag + ": expected x,y,z, got '" + v + "'"};
   return out;
 }
 
-// --scene / --camera: digits are an index, anything else a name.
-Status assignChoice(int& index, std::string& name, const std::string& flag, const std::string& v) {
-  if (v.empty()) return Error{flag + ": expected an index or a name, got ''"};
-  if (v.find_first_not_of("0123456789") == std::string::npos) {
-    auto r = parseInt(flag, v, 0, 0x7fffffffL);
-    if (!r) return r.error();
-    index = static_cast<int>(*r);
-    name.clear();
-  } else {
-    name = v;
-  }
-  return okStatus();
-}
-
-template <class T>
-Status assign(T& dst, Result<T> r) {
+Status setVec3(std::optional<glm::vec3>& dst, const K& k, const V& v) {
+  auto r = parseVec3(k.flag, v);
   if (!r) return r.error();
   dst = *r;
   return okStatus();
 }
 
-// A two-valued knob: `no` sets false, `yes` true.
-Status assignChoice(bool& dst, const std::string& flag, const std::string& v, const char* no,
-                    const char* yes) {
-  if (v == no || v == yes) {
-    dst = v == yes;
-    return okStatus();
+// --scene / --camera: digits are an index, anything else a name.
+Status setIndexOrName(int& index, std::string& name, const K& k, const V& v) {
+  if (v.empty()) return Error{std::string(k.flag) + ": expected an index or a name, got ''"};
+  if (v.find_first_not_of("0123456789") == std::string::npos) {
+    name.clear();
+    return store(index, parseInteger(k.flag, v, 0, 0x7fffffffLL));
   }
-  return Error{flag + ": expected " + no + " or " + yes + ", got '" + v + "'"};
+  name = v;
+  return okStatus();
 }
 
-Status assignInt(int& dst, const std::string& flag, const std::string& v, long lo, long hi) {
-  auto r = parseInt(flag, v, lo, hi);
-  if (!r) return r.error();
-  dst = static_cast<int>(*r);
+Status setScene(S& s, const K& k, const V& v) {
+  s.scene.gltfScene = -1;
+  return setIndexOrName(s.scene.gltfScene, s.scene.gltfSceneName, k, v);
+}
+
+Status setCamera(S& s, const K& k, const V& v) {
+  s.scene.gltfCamera = 0;
+  s.scene.cameraChosen = true;
+  return setIndexOrName(s.scene.gltfCamera, s.scene.gltfCameraName, k, v);
+}
+
+Status setBackground(S& s, const K& k, const V& v) {
+  if (v == "sky") {
+    s.scene.backgroundSky = true;
+    s.scene.background.reset();
+    return okStatus();
+  }
+  auto r = parseVec3(k.flag, v);
+  if (!r || r->x < 0.0f || r->y < 0.0f || r->z < 0.0f)
+    return Error{std::string(k.flag) + ": expected R,G,B (each >= 0) or sky, got '" + v + "'"};
+  s.scene.background = *r;
+  s.scene.backgroundSky = false;
   return okStatus();
+}
+
+Status setLightRadius(S& s, const K& k, const V& v) {
+  float r = 0.0f;
+  Status st = setNumber(r, k, v);
+  if (st) s.scene.lightRadius = r;
+  return st;
+}
+
+Status setFov(S& s, const K& k, const V& v) {
+  float f = 0.0f;
+  Status st = setNumber(f, k, v);
+  if (st) s.camera.fovY = f;
+  return st;
 }
 
 }  // namespace
 
+const std::vector<KnobInfo>& knobTable() {
+  static const std::vector<KnobInfo> table = {
+      {"--width", "W", ints(1, 16384), "the scene's, else 640", "image width in pixels", kKnobRender,
+       [](S& s, const K& k, const V& v) { return setInt(s.width, k, v); }},
+      {"--height", "H", ints(1, 16384), "the scene's, else 480", "image height in pixels", kKnobRender,
+       [](S& s, const K& k, const V& v) { return setInt(s.height, k, v); }},
+      {"--spp", "N", ints(1, 4096), "1",
+       "samples per pixel: 1 traces one ray through each pixel centre; more: stratified jitter, box filter",
+       kKnobRender, [](S& s, const K& k, const V& v) { return setInt(s.spp, k, v); }},
+      {"--max-depth", "N", ints(0, 16), "8",
+       "ray-tree depth limit (camera ray 0, each reflection or refraction +1)", kKnobRender,
+       [](S& s, const K& k, const V& v) { return setInt(s.maxDepth, k, v); }},
+      {"--min-weight", "W", numbers(0.0, 1.0), "0.02",
+       "prune a child ray whose weight (largest RGB component of its path's product of factors) is below W",
+       kKnobRender, [](S& s, const K& k, const V& v) { return setNumber(s.minWeight, k, v); }},
+      {"--shadows",
+       "hard|soft|area",
+       {},
+       "soft",
+       "shadow term: hard (s in {0,1}), the paper's single-sample soft shadow, or stochastic sampling of the "
+       "spherical light (area: the reference)",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setChoice(s.shadows, k, v); }},
+      {"--light-samples", "N", ints(1, 4096), "16", "shadow rays per light for --shadows area", kKnobRender,
+       [](S& s, const K& k, const V& v) { return setInt(s.lightSamples, k, v); }},
+      {"--ambient",
+       "constant|paper|exact|traced",
+       {},
+       "paper",
+       "ambient term: (A+B)/2, the authors' formula, the exact two-hemisphere irradiance, or cosine-weighted "
+       "rays with occlusion (traced: the reference)",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setChoice(s.ambient, k, v); }},
+      {"--ambient-samples", "N", ints(1, 4096), "16", "sky rays per hit for --ambient traced", kKnobRender,
+       [](S& s, const K& k, const V& v) { return setInt(s.ambientSamples, k, v); }},
+      {"--metal",
+       "paper|schlick",
+       {},
+       "paper",
+       "metal reflectance: constant ks (paper) or per-channel Schlick (rtrt)",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setSwitch(s.metalSchlick, k, v, 1); }},
+      {"--polished-direct",
+       "rtrt|nl",
+       {},
+       "rtrt",
+       "the polished class's direct matte term without n.l (rtrt) or times n.l (whether the paper's had it "
+       "is "
+       "not known)",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setSwitch(s.polishedNl, k, v, 1); }},
+      {"--glass-highlight",
+       "shadowed|unshadowed",
+       {},
+       "shadowed",
+       "the dielectric's Phong highlight shadow-tested, as the paper's equation 1 has it, or not, as rtrt "
+       "(cheaper: no shadow rays at glass hits, and highlights seen inside the glass stay)",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setSwitch(s.glassHighlightShadowed, k, v, 0); }},
+      {"--tile", "N", ints(8, 4096), "128",
+       "tile edge in pixels: each dispatch covers one tile (watchdog safety)", kKnobRender,
+       [](S& s, const K& k, const V& v) { return setInt(s.tileSize, k, v); }},
+      {"--loop-budget", "N", ints(64, 1 << 30), "4096",
+       "work of one invocation per dispatch, in loop iterations as the kernel counts them, before its sample "
+       "is suspended and resumed by the next dispatch; smaller only costs dispatches (README, \"Work per "
+       "invocation\")",
+       kKnobRender, [](S& s, const K& k, const V& v) { return setInt(s.loopBudget, k, v); }},
+      {"--seed", "N", ints(0, 4294967295.0), "0", "seed of the stochastic estimators", kKnobRender,
+       [](S& s, const K& k, const V& v) { return setInt(s.seed, k, v); }},
+      {"--specialize",
+       "on|off",
+       {},
+       "on",
+       "kernels compiled for the scene's features only (same image)",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setSwitch(s.specialize, k, v, 0); }},
+      {"--kernel",
+       "mega|wavefront",
+       {},
+       "mega",
+       "the bounded-state-machine megakernel, or the wavefront's generate/trace/shade/advance/resolve "
+       "kernels "
+       "over ray queues (same model and rays; the viewer always uses the megakernel)",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setSwitch(s.wavefront, k, v, 1); }},
+      {"--bvh-bins", "N", ints(2, 256), "16", "binned-SAH bins per axis: build time against tree quality",
+       kKnobBvh, [](S& s, const K& k, const V& v) { return setInt(s.bvhBins, k, v); }},
+      {"--bvh-leaf", "N", ints(1, 64), "4", "largest BVH leaf", kKnobBvh,
+       [](S& s, const K& k, const V& v) { return setInt(s.bvhLeafSize, k, v); }},
+      {"--from",
+       "x,y,z",
+       {},
+       "the scene's",
+       "camera position",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setVec3(s.camera.from, k, v); }},
+      {"--at",
+       "x,y,z",
+       {},
+       "the scene's",
+       "camera target",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setVec3(s.camera.at, k, v); }},
+      {"--up",
+       "x,y,z",
+       {},
+       "the scene's",
+       "camera up vector",
+       kKnobRender,
+       [](S& s, const K& k, const V& v) { return setVec3(s.camera.up, k, v); }},
+      {"--fov", "DEG", numbers(0.0, 180.0, true, true), "the scene's",
+       "vertical field of view in degrees, across the full image height", kKnobRender, setFov},
+      {"--scene", "N|NAME", described("index >= 0, or a name"), "the file's default scene",
+       "glTF: which scene (digits are an index)", kKnobScene, setScene},
+      {"--camera", "N|NAME", described("index >= 0, or a node's or camera's name"), "the first, 0",
+       "glTF: which perspective camera (depth-first index; digits are an index)", kKnobScene, setCamera},
+      {"--background", "R,G,B|sky", described("each >= 0"), "the file's",
+       "colour of rays that miss, or sky: the ambient's sky gradient (any format; glTF files default to sky)",
+       kKnobScene, setBackground},
+      {"--light-radius", "R", numbers(0.0, 3.0e38, false, false, "R >= 0, finite"), "the file's",
+       "radius of every light whose radius is 0 (any format): soft shadows from point lights", kKnobScene,
+       setLightRadius},
+  };
+  return table;
+}
+
+std::string knobRangeText(const KnobInfo& k) {
+  if (k.range.text) return k.range.text;
+  if (k.range.kind == KnobRange::Kind::Other) return "";
+  return rangeText(k.range.lo, k.range.hi, k.range.kind == KnobRange::Kind::Integer, k.range.openLo,
+                   k.range.openHi);
+}
+
 Status applyKnob(RenderSettings& s, const std::string& flag, const std::string& v, bool* known) {
-  *known = true;
-  if (flag == "--width") return assignInt(s.width, flag, v, 1, 16384);
-  if (flag == "--height") return assignInt(s.height, flag, v, 1, 16384);
-  if (flag == "--spp") return assignInt(s.spp, flag, v, 1, 4096);
-  if (flag == "--max-depth") return assignInt(s.maxDepth, flag, v, 0, 16);
-  if (flag == "--min-weight") return assign(s.minWeight, parseFloat(flag, v, 0.0f, 1.0f));
-  if (flag == "--light-samples") return assignInt(s.lightSamples, flag, v, 1, 4096);
-  if (flag == "--ambient-samples") return assignInt(s.ambientSamples, flag, v, 1, 4096);
-  if (flag == "--tile") return assignInt(s.tileSize, flag, v, 8, 4096);
-  if (flag == "--loop-budget") return assignInt(s.loopBudget, flag, v, 64, 1 << 30);
-  if (flag == "--bvh-bins") return assignInt(s.bvhBins, flag, v, 2, 256);
-  if (flag == "--bvh-leaf") return assignInt(s.bvhLeafSize, flag, v, 1, 64);
-  if (flag == "--seed") {
-    auto r = parseInt(flag, v, 0, 0xffffffffL);
-    if (!r) return r.error();
-    s.seed = static_cast<uint32_t>(*r);
-    return okStatus();
-  }
-  if (flag == "--shadows") {
-    if (v == "hard") s.shadows = ShadowMode::Hard;
-    else if (v == "soft") s.shadows = ShadowMode::Soft;
-    else if (v == "area") s.shadows = ShadowMode::Area;
-    else return Error{flag + ": expected hard, soft or area, got '" + v + "'"};
-    return okStatus();
-  }
-  if (flag == "--ambient") {
-    if (v == "constant") s.ambient = AmbientMode::Constant;
-    else if (v == "paper") s.ambient = AmbientMode::Paper;
-    else if (v == "exact") s.ambient = AmbientMode::Exact;
-    else if (v == "traced") s.ambient = AmbientMode::Traced;
-    else return Error{flag + ": expected constant, paper, exact or traced, got '" + v + "'"};
-    return okStatus();
-  }
-  if (flag == "--polished-direct") return assignChoice(s.polishedNl, flag, v, "rtrt", "nl");
-  if (flag == "--glass-highlight")
-    return assignChoice(s.glassHighlightShadowed, flag, v, "unshadowed", "shadowed");
-  if (flag == "--metal") return assignChoice(s.metalSchlick, flag, v, "paper", "schlick");
-  if (flag == "--kernel") return assignChoice(s.wavefront, flag, v, "mega", "wavefront");
-  if (flag == "--specialize") {
-    if (v == "on") s.specialize = true;
-    else if (v == "off") s.specialize = false;
-    else return Error{flag + ": expected on or off, got '" + v + "'"};
-    return okStatus();
-  }
-  if (flag == "--from" || flag == "--at" || flag == "--up") {
-    auto r = parseVec3(flag, v);
-    if (!r) return r.error();
-    (flag == "--from" ? s.camera.from : flag == "--at" ? s.camera.at : s.camera.up) = *r;
-    return okStatus();
-  }
-  if (flag == "--fov") {
-    auto r = parseFloat(flag, v, 0.0f, 180.0f, true, true);
-    if (!r) return r.error();
-    s.camera.fovY = *r;
-    return okStatus();
-  }
-  if (flag == "--scene") {
-    s.scene.gltfScene = -1;
-    return assignChoice(s.scene.gltfScene, s.scene.gltfSceneName, flag, v);
-  }
-  if (flag == "--camera") {
-    s.scene.gltfCamera = 0;
-    s.scene.cameraChosen = true;
-    return assignChoice(s.scene.gltfCamera, s.scene.gltfCameraName, flag, v);
-  }
-  if (flag == "--background") {
-    if (v == "sky") {
-      s.scene.backgroundSky = true;
-      s.scene.background.reset();
-      return okStatus();
-    }
-    auto r = parseVec3(flag, v);
-    if (!r || r->x < 0.0f || r->y < 0.0f || r->z < 0.0f)
-      return Error{flag + ": expected R,G,B (each >= 0) or sky, got '" + v + "'"};
-    s.scene.background = *r;
-    s.scene.backgroundSky = false;
-    return okStatus();
-  }
-  if (flag == "--light-radius") {
-    auto r = parseFloat(flag, v, 0.0f, 3.0e38f);
-    if (!r) return r.error();
-    s.scene.lightRadius = *r;
-    return okStatus();
+  for (const KnobInfo& k : knobTable()) {
+    if (flag != k.flag) continue;
+    *known = true;
+    return k.apply(s, k, v);
   }
   *known = false;
   return Error{"unknown option " + flag};

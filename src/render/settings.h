@@ -20,6 +20,7 @@ enum class AmbientMode : uint32_t { Constant = 0, Paper = 1, Exact = 2, Traced =
 struct CameraOverride {
   std::optional<glm::vec3> from, at, up;
   std::optional<float> fovY;
+  bool operator==(const CameraOverride&) const = default;
 };
 
 // Scene knobs: which glTF scene and camera to load, the background of rays that miss and a
@@ -33,6 +34,7 @@ struct SceneOverride {
   std::optional<glm::vec3> background;  // --background R,G,B
   bool backgroundSky = false;           // --background sky
   std::optional<float> lightRadius;     // --light-radius R (lights of radius 0)
+  bool operator==(const SceneOverride&) const = default;
 };
 
 struct RenderSettings {
@@ -64,16 +66,43 @@ struct RenderSettings {
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel
   CameraOverride camera;
   SceneOverride scene;
+  bool operator==(const RenderSettings&) const = default;
 };
 
-// One knob of the command line: "--name VALUE". Table-driven so that every front end parses and
-// documents the knobs alike.
+// The knob table (settings.cpp knobTable()) is the one place that states each knob's flag,
+// values, range, default and help text: the command line registers its options from it
+// (src/app/cli.cpp), --help and the README's knob list are printed from it, and applyKnob parses
+// with it.
+
+// Where a knob takes effect, so that each command accepts the knobs that apply to it.
+enum KnobUse : unsigned { kKnobScene = 1, kKnobBvh = 2, kKnobRender = 4, kKnobAll = 7 };
+
+// The interval of a numeric knob; `text` describes values that an interval does not.
+struct KnobRange {
+  enum class Kind { Other, Integer, Number };
+  Kind kind = Kind::Other;
+  double lo = 0.0, hi = 0.0;
+  bool openLo = false, openHi = false;
+  const char* text = nullptr;
+};
+
+struct KnobInfo;
+using KnobApply = Status (*)(RenderSettings& s, const KnobInfo& k, const std::string& value);
+
+// One knob of the command line: "--flag VALUE".
 struct KnobInfo {
   const char* flag;
-  const char* value;  // what the value looks like, for --help
-  const char* help;   // what it trades
+  const char* value;  // what the value looks like; "a|b|c": exactly one of these words
+  KnobRange range;
+  const char* defaultText;  // as --help shows it; "the ..." describes a default that is no value
+  const char* help;         // what it trades
+  unsigned use;             // KnobUse bits
+  KnobApply apply;          // parses the value into the settings, or an error naming the flag
 };
 const std::vector<KnobInfo>& knobTable();
+// The accepted values for --help: "1-4096", "(0, 180)", the range's text, or "" when `value`
+// lists the choices.
+std::string knobRangeText(const KnobInfo& k);
 
 // Applies "--flag value" to settings. Returns an error naming the flag for an unknown flag, a
 // malformed value or a value out of range; `known` says whether the flag is a knob at all.

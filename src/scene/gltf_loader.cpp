@@ -422,6 +422,7 @@ struct GltfLoader {
   const tinygltf::Model& model;
   const LoadOptions& options;
   Scene scene;
+  OriginPlacer placer{scene};  // node transforms are composed in double, then placed
   int defaultMaterial = -1;
   // (image, wrapS, wrapT, nearest, mipmaps, srgb) -> Scene::textures index
   std::map<std::tuple<int, Wrap, Wrap, bool, bool, bool>, int> textureOf;
@@ -746,10 +747,10 @@ struct GltfLoader {
   }
 
   // EXT_mesh_gpu_instancing: one transform per instance, or none.
-  std::vector<glm::mat4> instances(const tinygltf::Node& node, const std::string& what) {
+  std::vector<glm::dmat4> instances(const tinygltf::Node& node, const std::string& what) {
     const tinygltf::Value* ext = extension(node.extensions, "EXT_mesh_gpu_instancing");
     const tinygltf::Value* attrs = ext ? member(*ext, "attributes") : nullptr;
-    if (!attrs || !attrs->IsObject()) return {glm::mat4(1.0f)};
+    if (!attrs || !attrs->IsObject()) return {glm::dmat4(1.0)};
     std::vector<float> t, r, s;
     auto read = [&](const char* name, int type, std::vector<float>& out) {
       const tinygltf::Value* v = member(*attrs, name);
@@ -762,34 +763,34 @@ struct GltfLoader {
     if ((!t.empty() && t.size() / 3 != n) || (!r.empty() && r.size() / 4 != n) ||
         (!s.empty() && s.size() / 3 != n))
       fail(what + ": instancing attributes have different counts");
-    std::vector<glm::mat4> out(n, glm::mat4(1.0f));
+    std::vector<glm::dmat4> out(n, glm::dmat4(1.0));
     for (size_t i = 0; i < n; ++i) {
-      glm::mat4 T(1.0f), R(1.0f), S(1.0f);
-      if (!t.empty()) T = glm::translate(glm::mat4(1.0f), glm::vec3(t[3 * i], t[3 * i + 1], t[3 * i + 2]));
+      glm::dmat4 T(1.0), R(1.0), S(1.0);
+      if (!t.empty()) T = glm::translate(glm::dmat4(1.0), glm::dvec3(t[3 * i], t[3 * i + 1], t[3 * i + 2]));
       if (!r.empty())
         R = glm::mat4_cast(normalized(r[4 * i + 3], r[4 * i], r[4 * i + 1], r[4 * i + 2], what));
-      if (!s.empty()) S = glm::scale(glm::mat4(1.0f), glm::vec3(s[3 * i], s[3 * i + 1], s[3 * i + 2]));
+      if (!s.empty()) S = glm::scale(glm::dmat4(1.0), glm::dvec3(s[3 * i], s[3 * i + 1], s[3 * i + 2]));
       out[i] = T * R * S;
     }
     return out;
   }
 
-  static glm::quat normalized(double w, double x, double y, double z, const std::string& what) {
+  static glm::dquat normalized(double w, double x, double y, double z, const std::string& what) {
     double l = std::sqrt(w * w + x * x + y * y + z * z);
     if (!(l > 0.0) || !std::isfinite(l)) fail(what + ": invalid rotation quaternion");
-    return glm::quat(float(w / l), float(x / l), float(y / l), float(z / l));
+    return glm::dquat(w / l, x / l, y / l, z / l);
   }
 
-  static glm::mat4 localMatrix(const tinygltf::Node& n, const std::string& what) {
+  // The node's local transform in double (the file's numbers are doubles).
+  static glm::dmat4 localMatrix(const tinygltf::Node& n, const std::string& what) {
     if (!n.matrix.empty()) {
       if (n.matrix.size() != 16) fail(what + ": matrix must have 16 numbers");
-      glm::dmat4 m = glm::make_mat4(n.matrix.data());
-      return glm::mat4(m);
+      return glm::make_mat4(n.matrix.data());
     }
-    glm::mat4 m(1.0f);
+    glm::dmat4 m(1.0);
     if (!n.translation.empty()) {
       if (n.translation.size() != 3) fail(what + ": translation must have 3 numbers");
-      m = glm::translate(m, glm::vec3(glm::make_vec3(n.translation.data())));
+      m = glm::translate(m, glm::make_vec3(n.translation.data()));
     }
     if (!n.rotation.empty()) {
       if (n.rotation.size() != 4) fail(what + ": rotation must have 4 numbers");
@@ -797,12 +798,14 @@ struct GltfLoader {
     }
     if (!n.scale.empty()) {
       if (n.scale.size() != 3) fail(what + ": scale must have 3 numbers");
-      m = glm::scale(m, glm::vec3(glm::make_vec3(n.scale.data())));
+      m = glm::scale(m, glm::make_vec3(n.scale.data()));
     }
     return m;
   }
 
-  void visit(int index, const glm::mat4& world) {
+  void visit(int index, const glm::dmat4& worldD) {
+    // The world transform relative to Scene::origin: precise at any distance from the origin.
+    glm::mat4 world = placer.relative(worldD);
     const tinygltf::Node& node = model.nodes[static_cast<size_t>(index)];
     std::string what = "node " + std::to_string(index);
     if (node.camera >= 0) {
@@ -825,9 +828,10 @@ struct GltfLoader {
       fail(what + ": mesh " + std::to_string(node.mesh) + " does not exist");
     const tinygltf::Mesh& mesh = model.meshes[static_cast<size_t>(node.mesh)];
     std::string name = mesh.name.empty() ? "mesh " + std::to_string(node.mesh) : mesh.name;
-    for (const glm::mat4& inst : instances(node, what))
+    for (const glm::dmat4& inst : instances(node, what))
       for (size_t p = 0; p < mesh.primitives.size(); ++p)
-        primitive(mesh.primitives[p], name + " primitive " + std::to_string(p), world * inst);
+        primitive(mesh.primitives[p], name + " primitive " + std::to_string(p),
+                  placer.relative(worldD * inst));
   }
 
   std::vector<int> roots(const tinygltf::Scene*& chosen) {
@@ -876,8 +880,8 @@ struct GltfLoader {
   void traverse(const std::vector<int>& rootNodes) {
     checkHierarchy();
     std::vector<char> seen(model.nodes.size(), 0);
-    std::vector<std::pair<int, glm::mat4>> stack;
-    for (auto it = rootNodes.rbegin(); it != rootNodes.rend(); ++it) stack.push_back({*it, glm::mat4(1.0f)});
+    std::vector<std::pair<int, glm::dmat4>> stack;
+    for (auto it = rootNodes.rbegin(); it != rootNodes.rend(); ++it) stack.push_back({*it, glm::dmat4(1.0)});
     while (!stack.empty()) {
       auto [index, parent] = stack.back();
       stack.pop_back();
@@ -886,7 +890,7 @@ struct GltfLoader {
       if (seen[static_cast<size_t>(index)]++)
         fail("node " + std::to_string(index) + " is reached twice (a cycle in the node hierarchy)");
       const tinygltf::Node& node = model.nodes[static_cast<size_t>(index)];
-      glm::mat4 world = parent * localMatrix(node, "node " + std::to_string(index));
+      glm::dmat4 world = parent * localMatrix(node, "node " + std::to_string(index));
       visit(index, world);
       for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.push_back({*c, world});
     }

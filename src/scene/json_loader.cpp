@@ -72,22 +72,26 @@ const json& require(const json& obj, const char* key, const std::string& path) {
   return *v;
 }
 
-float number(const json& v, const std::string& path) {
+double numberD(const json& v, const std::string& path) {
   if (!v.is_number()) fail(path + ": expected a number");
   double d = v.get<double>();
   if (!std::isfinite(d) || std::fabs(d) > 3.0e38) fail(path + ": number out of range");
-  return static_cast<float>(d);
+  return d;
 }
+
+float number(const json& v, const std::string& path) { return static_cast<float>(numberD(v, path)); }
 
 std::string string(const json& v, const std::string& path) {
   if (!v.is_string()) fail(path + ": expected a string");
   return v.get<std::string>();
 }
 
-glm::vec3 vec3(const json& v, const std::string& path) {
+glm::dvec3 dvec3(const json& v, const std::string& path) {
   if (!v.is_array() || v.size() != 3) fail(path + ": expected an array of 3 numbers");
-  return {number(v[0], element(path, 0)), number(v[1], element(path, 1)), number(v[2], element(path, 2))};
+  return {numberD(v[0], element(path, 0)), numberD(v[1], element(path, 1)), numberD(v[2], element(path, 2))};
 }
+
+glm::vec3 vec3(const json& v, const std::string& path) { return glm::vec3(dvec3(v, path)); }
 
 glm::vec3 color(const json& v, const std::string& path) {
   glm::vec3 c = vec3(v, path);
@@ -107,38 +111,45 @@ int imageSize(const json& v, const std::string& path) {
   return static_cast<int>(x);
 }
 
-glm::mat4 transform(const json& t, const std::string& path) {
+// An object's transform, composed in double (a far translation keeps its precision).
+glm::dmat4 transform(const json& t, const std::string& path) {
   checkKeys(t, path, {"translate", "rotate", "scale", "matrix"});
-  glm::mat4 m(1.0f);
-  if (const json* v = find(t, "translate")) m = glm::translate(m, vec3(*v, child(path, "translate")));
+  glm::dmat4 m(1.0);
+  if (const json* v = find(t, "translate")) m = glm::translate(m, dvec3(*v, child(path, "translate")));
   if (const json* v = find(t, "rotate")) {
     std::string p = child(path, "rotate");
     if (!v->is_array() || v->size() != 4) fail(p + ": expected [axis_x, axis_y, axis_z, degrees]");
-    glm::vec3 axis(number((*v)[0], element(p, 0)), number((*v)[1], element(p, 1)),
-                   number((*v)[2], element(p, 2)));
-    if (!(glm::length(axis) > 0.0f)) fail(p + ": zero rotation axis");
-    m = glm::rotate(m, glm::radians(number((*v)[3], element(p, 3))), glm::normalize(axis));
+    glm::dvec3 axis(numberD((*v)[0], element(p, 0)), numberD((*v)[1], element(p, 1)),
+                    numberD((*v)[2], element(p, 2)));
+    if (!(glm::length(axis) > 0.0)) fail(p + ": zero rotation axis");
+    m = glm::rotate(m, glm::radians(numberD((*v)[3], element(p, 3))), glm::normalize(axis));
   }
   if (const json* v = find(t, "scale")) {
     std::string p = child(path, "scale");
-    glm::vec3 s = v->is_number() ? glm::vec3(number(*v, p)) : vec3(*v, p);
+    glm::dvec3 s = v->is_number() ? glm::dvec3(numberD(*v, p)) : dvec3(*v, p);
     m = glm::scale(m, s);
   }
   if (const json* v = find(t, "matrix")) {
     std::string p = child(path, "matrix");
     if (!v->is_array() || v->size() != 16) fail(p + ": expected 16 numbers (column-major)");
-    float a[16];
-    for (size_t i = 0; i < 16; ++i) a[i] = number((*v)[i], element(p, i));
+    double a[16];
+    for (size_t i = 0; i < 16; ++i) a[i] = numberD((*v)[i], element(p, i));
     m *= glm::make_mat4(a);
   }
   return m;
 }
 
-std::vector<glm::vec3> vec3List(const json& v, const std::string& path) {
+std::vector<glm::dvec3> dvec3List(const json& v, const std::string& path) {
   if (!v.is_array()) fail(path + ": expected an array of [x, y, z]");
-  std::vector<glm::vec3> out;
+  std::vector<glm::dvec3> out;
   out.reserve(v.size());
-  for (size_t i = 0; i < v.size(); ++i) out.push_back(vec3(v[i], element(path, i)));
+  for (size_t i = 0; i < v.size(); ++i) out.push_back(dvec3(v[i], element(path, i)));
+  return out;
+}
+
+std::vector<glm::vec3> vec3List(const json& v, const std::string& path) {
+  std::vector<glm::vec3> out;
+  for (const glm::dvec3& d : dvec3List(v, path)) out.push_back(glm::vec3(d));
   return out;
 }
 
@@ -146,6 +157,17 @@ struct JsonLoader {
   SourceInfo src;
   LoadOptions options;
   Scene scene;
+  // World positions are read in double and placed relative to Scene::origin; the points of an
+  // object with a transform are its own coordinates, placed by translate(-origin) * transform
+  // (composed in double).
+  OriginPlacer placer{scene};
+
+  // A point of object `obj`: placed when it is a world position, kept when the object's
+  // transform places it.
+  glm::vec3 point(const json& obj, const json& v, const std::string& path) {
+    if (find(obj, "transform")) return vec3(v, path);
+    return placer.place(dvec3(v, path));
+  }
   std::map<std::string, uint32_t> materialByName;
   std::map<std::string, int> textureByFile;
   int defaultMaterial = -1;
@@ -229,8 +251,8 @@ struct JsonLoader {
 
   void camera(const json& c) {
     checkKeys(c, "camera", {"from", "at", "up", "fov"});
-    scene.camera.from = vec3(require(c, "from", "camera"), "camera.from");
-    scene.camera.at = vec3(require(c, "at", "camera"), "camera.at");
+    scene.camera.from = placer.place(dvec3(require(c, "from", "camera"), "camera.from"));
+    scene.camera.at = placer.place(dvec3(require(c, "at", "camera"), "camera.at"));
     if (const json* v = find(c, "up")) scene.camera.up = vec3(*v, "camera.up");
     if (const json* v = find(c, "fov")) scene.camera.fovY = number(*v, "camera.fov");
     scene.hasCamera = true;
@@ -242,7 +264,7 @@ struct JsonLoader {
       std::string p = element("lights", i);
       checkKeys(l[i], p, {"position", "color", "radius"});
       Light light;
-      light.position = vec3(require(l[i], "position", p), child(p, "position"));
+      light.position = placer.place(dvec3(require(l[i], "position", p), child(p, "position")));
       if (const json* v = find(l[i], "color")) light.color = color(*v, child(p, "color"));
       if (const json* v = find(l[i], "radius")) {
         light.radius = number(*v, child(p, "radius"));
@@ -260,7 +282,8 @@ struct JsonLoader {
   }
 
   void addMesh(Mesh mesh, const json& obj, const std::string& path) {
-    if (const json* t = find(obj, "transform")) transformMesh(mesh, transform(*t, child(path, "transform")));
+    if (const json* t = find(obj, "transform"))
+      transformMesh(mesh, placer.relative(transform(*t, child(path, "transform"))));
     mesh.material = materialRef(obj, path);
     fixNormals(mesh, false);
     scene.meshes.push_back(std::move(mesh));
@@ -269,7 +292,7 @@ struct JsonLoader {
   void sphere(const json& o, const std::string& p) {
     checkKeys(o, p, {"type", "center", "radius", "material"});
     Sphere s;
-    s.center = vec3(require(o, "center", p), child(p, "center"));
+    s.center = placer.place(dvec3(require(o, "center", p), child(p, "center")));
     s.radius = positive(require(o, "radius", p), child(p, "radius"));
     s.material = materialRef(o, p);
     scene.spheres.push_back(s);
@@ -279,7 +302,11 @@ struct JsonLoader {
     checkKeys(o, p, {"type", "positions", "indices", "normals", "uvs", "material", "transform"});
     Mesh mesh;
     mesh.name = p;
-    mesh.positions = vec3List(require(o, "positions", p), child(p, "positions"));
+    const json& positions = require(o, "positions", p);
+    std::string pp = child(p, "positions");
+    if (!positions.is_array()) fail(pp + ": expected an array of [x, y, z]");
+    for (size_t i = 0; i < positions.size(); ++i)
+      mesh.positions.push_back(point(o, positions[i], element(pp, i)));
     const json& idx = require(o, "indices", p);
     std::string ip = child(p, "indices");
     if (!idx.is_array() || idx.size() % 3 != 0) fail(ip + ": expected an array of 3n vertex indices");
@@ -327,7 +354,7 @@ struct JsonLoader {
 
   void quad(const json& o, const std::string& p) {
     checkKeys(o, p, {"type", "corner", "edge1", "edge2", "material", "transform"});
-    glm::vec3 c = vec3(require(o, "corner", p), child(p, "corner"));
+    glm::vec3 c = point(o, require(o, "corner", p), child(p, "corner"));
     glm::vec3 e1 = vec3(require(o, "edge1", p), child(p, "edge1"));
     glm::vec3 e2 = vec3(require(o, "edge2", p), child(p, "edge2"));
     if (!(glm::length(glm::cross(e1, e2)) > 0.0f)) fail(p + ": edge1 and edge2 are parallel or zero");
@@ -339,10 +366,12 @@ struct JsonLoader {
 
   void box(const json& o, const std::string& p) {
     checkKeys(o, p, {"type", "min", "max", "material", "transform"});
-    glm::vec3 lo = vec3(require(o, "min", p), child(p, "min"));
-    glm::vec3 hi = vec3(require(o, "max", p), child(p, "max"));
-    if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
+    glm::dvec3 loD = dvec3(require(o, "min", p), child(p, "min"));
+    glm::dvec3 hiD = dvec3(require(o, "max", p), child(p, "max"));
+    if (!(loD.x < hiD.x && loD.y < hiD.y && loD.z < hiD.z))
       fail(p + ": min must be smaller than max in x, y and z");
+    glm::vec3 lo = point(o, require(o, "min", p), child(p, "min"));
+    glm::vec3 hi = point(o, require(o, "max", p), child(p, "max"));
     glm::vec3 d = hi - lo, ex(d.x, 0, 0), ey(0, d.y, 0), ez(0, 0, d.z);
     Mesh mesh;
     mesh.name = p;
@@ -362,14 +391,16 @@ struct JsonLoader {
     std::string ext = lowerExtension(file);
     if (ext != ".gltf" && ext != ".glb" && ext != ".nff")
       fail(fp + ": mesh files must be .gltf, .glb or .nff, not '" + file + "'");
-    glm::mat4 m(1.0f);
-    if (const json* t = find(o, "transform")) m = transform(*t, child(p, "transform"));
+    glm::dmat4 md(1.0);
+    if (const json* t = find(o, "transform")) md = transform(*t, child(p, "transform"));
     Scene sub;
     try {
       sub = loadSceneFileOrThrow(joinPath(src.baseDir, file), LoadOptions{});
     } catch (const SceneError& e) {
       fail(fp + ": " + e.what());
     }
+    // The sub-scene's coordinates are relative to its own origin.
+    glm::mat4 m = placer.relative(md * glm::translate(glm::dmat4(1.0), sub.origin));
     bool override = find(o, "material") != nullptr;
     uint32_t mat = override ? materialRef(o, p) : 0;
     uint32_t matOffset = static_cast<uint32_t>(scene.materials.size());

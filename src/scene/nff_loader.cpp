@@ -82,6 +82,7 @@ struct NffParser {
 
   Tokenizer tok;
   Scene scene;
+  OriginPlacer placer{scene};
   NffView view;
   bool haveView = false;
   int material = -1;           // current `f`, -1 = none yet
@@ -94,7 +95,9 @@ struct NffParser {
     fail("line " + std::to_string(keywordLine) + ": '" + keyword + "': " + what);
   }
 
-  float number() {
+  float number() { return static_cast<float>(numberD()); }
+
+  double numberD() {
     std::string_view t = tok.next();
     if (t.empty()) error("unexpected end of file");
     if (t.front() == '+') t.remove_prefix(1);
@@ -104,7 +107,7 @@ struct NffParser {
       error("expected a number, got '" + std::string(t.substr(0, 40)) + "' (line " +
             std::to_string(tok.tokenLine) + ")");
     if (!std::isfinite(v) || std::fabs(v) > 3.0e38) error("number out of range");
-    return static_cast<float>(v);
+    return v;
   }
 
   int integer(int lo, int hi) {
@@ -119,6 +122,12 @@ struct NffParser {
     return {x, y, z};
   }
 
+  // A position: read in double and placed relative to Scene::origin.
+  glm::vec3 point() {
+    double x = numberD(), y = numberD(), z = numberD();
+    return placer.place({x, y, z});
+  }
+
   void expectLabel(std::string_view label) {
     std::string_view t = tok.next();
     if (t != label)
@@ -128,9 +137,9 @@ struct NffParser {
   void parseView() {
     Camera& c = scene.camera;
     expectLabel("from");
-    c.from = vec3();
+    c.from = point();
     expectLabel("at");
-    c.at = vec3();
+    c.at = point();
     expectLabel("up");
     c.up = vec3();
     expectLabel("angle");
@@ -153,7 +162,7 @@ struct NffParser {
 
   void parseLight() {
     Light l;
-    l.position = vec3();
+    l.position = point();
     // An optional colour: three more numbers before the next keyword.
     Tokenizer save = tok;
     std::string_view t = tok.next();
@@ -223,7 +232,7 @@ struct NffParser {
 
   void parseSphere() {
     Sphere s;
-    s.center = vec3();
+    s.center = point();
     s.radius = std::fabs(number());
     if (!(s.radius > 0.0f)) error("sphere radius must not be 0");
     s.material = currentMaterial();
@@ -237,7 +246,7 @@ struct NffParser {
     std::vector<glm::vec3> pos(static_cast<size_t>(n)), nrm;
     if (patch) nrm.resize(static_cast<size_t>(n));
     for (size_t i = 0; i < pos.size(); ++i) {
-      pos[i] = vec3();
+      pos[i] = point();
       if (patch) nrm[i] = vec3();
     }
     Mesh& mesh = meshFor(patch);
@@ -263,9 +272,9 @@ struct NffParser {
   }
 
   void parseCone() {
-    glm::vec3 base = vec3();
+    glm::vec3 base = point();
     float r0 = std::fabs(number());
-    glm::vec3 apex = vec3();
+    glm::vec3 apex = point();
     float r1 = std::fabs(number());
     glm::vec3 axis = apex - base;
     float len = glm::length(axis);

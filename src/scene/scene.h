@@ -160,7 +160,12 @@ struct Scene {
   bool backgroundSky = false;
   Camera camera;
   bool hasCamera = false;  // false: the renderer frames the scene's bounds
-  int width = 0;           // preferred image size from the file, 0 = unspecified
+  // World position of the scene's coordinate origin: every position above (geometry, lights,
+  // camera) is relative to it. Loaders compute world coordinates in double and set it for a
+  // scene 1e3 or more from the world origin, so that its float coordinates stay precise;
+  // 0 otherwise. Camera positions given on the command line are world coordinates.
+  glm::dvec3 origin{0.0};
+  int width = 0;  // preferred image size from the file, 0 = unspecified
   int height = 0;
 
   size_t triangleCount() const {

@@ -63,6 +63,36 @@ void fixNormals(Mesh& mesh, bool create);
 // xyz by M (renormalised); flips the winding and the tangents' handedness w when det(M) < 0
 // so that front faces stay counter-clockwise. Tangent w becomes exactly +1 or -1.
 void transformMesh(Mesh& mesh, const glm::mat4& m);
+
+// Places world coordinates, computed in double, into a scene's float coordinates relative to
+// Scene::origin (docs/robustness.md, "Far from the origin"). The first point placed fixes the
+// origin: itself when it is 1e3 or more from the world origin, else the world origin (a scene
+// near the origin keeps its coordinates bit for bit). Far scenes thus never round their
+// coordinates to float at their world position.
+class OriginPlacer {
+ public:
+  explicit OriginPlacer(Scene& scene) : scene_(scene) {}
+  glm::vec3 place(const glm::dvec3& world) {
+    fix(world);
+    return glm::vec3(world - scene_.origin);
+  }
+  // translate(-origin) * m for an affine m, as float.
+  glm::mat4 relative(const glm::dmat4& m) {
+    fix(glm::dvec3(m[3]));
+    glm::dmat4 r = m;
+    r[3] = glm::dvec4(glm::dvec3(m[3]) - scene_.origin, 1.0);
+    return glm::mat4(r);
+  }
+
+ private:
+  void fix(const glm::dvec3& p) {
+    if (fixed_) return;
+    fixed_ = true;
+    scene_.origin = glm::length(p) >= 1e3 ? p : glm::dvec3(0.0);
+  }
+  Scene& scene_;
+  bool fixed_ = false;
+};
 // Per-vertex tangents in the MikkTSpace convention of glTF, from the texture coordinates `uvs`
 // (one per position; the set the normal texture reads): per triangle, the position gradients
 // along +u and along -v (the image's "up": glTF's v grows downwards, and a normal texture's

@@ -35,9 +35,25 @@ expect 2 "\-\-light-radius" render "$scene" -o /tmp/x.png --light-radius -0.5
 expect 2 "\-\-light-radius" render "$scene" -o /tmp/x.png --light-radius inf
 expect 2 "\-\-light-radius" render "$scene" -o /tmp/x.png --light-radius abc
 expect 2 "\-\-light-radius" view "$scene" --light-radius
-expect 2 "no scene" render -o /tmp/x.png
+expect 2 "SCENE is required" render -o /tmp/x.png
+expect 2 "SCENE is required" bench --runs 1
 expect 2 "expected a .png" render "$scene" -o /tmp/x.jpg
-expect 2 "unknown command" frobnicate
-expect 2 "usage" 
+expect 2 "unknown option --bogus" view "$scene" --bogus
+expect 2 "unexpected argument 'extra.json'" render "$scene" extra.json -o /tmp/x.png
+expect 2 "unknown option --spp" info "$scene" --spp 4
+expect 2 "unknown option --width" selfcheck --width 4
+expect 2 "\-\-frames" view "$scene" --frames 1.5
+expect 2 "\-\-vsync" view "$scene" --vsync maybe
+expect 2 "\-\-scale" view "$scene" --scale 2
+expect 2 "\-\-runs" bench "$scene" --runs 0
+expect 2 "\-\-trace-kernel" bench "$scene" --trace-kernel fast
+expect 2 "\-\-kernel: expected mega or wavefront" bench "$scene" --kernel prod
+expect 2 "\-\-workgroup" bench "$scene" --workgroup 64x64
+expect 2 "\-\-exp" bench "$scene" --exp stack=1
+expect 2 "\-\-bins" tradeoff "$scene" --bvh --bins 2,0
+expect 2 "\-\-ref-min-weight" tradeoff "$scene" --ref-min-weight 2
+expect 2 "unknown command 'frobnicate'" frobnicate
+expect 2 "unknown option --bogus" --bogus
+expect 2 "Usage" 
 if [ "$fail" -ne 0 ]; then exit 1; fi
 echo "usage errors: all cases exit 2 naming the flag"

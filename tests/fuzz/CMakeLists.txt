@@ -1,6 +1,6 @@
 # libFuzzer targets of every parser, built with -DWHITTED_FUZZ=ON and clang (tools/ci-fuzz.sh):
 #   fuzz_json, fuzz_nff, fuzz_gltf   the scene loaders on arbitrary bytes
-#   fuzz_cli                         the command line (parseCommon, applyKnob)
+#   fuzz_cli                         the command line (parseCommandLine, applyKnob)
 # Everything in this build directory is compiled with -fsanitize=fuzzer-no-link plus ASan and
 # UBSan, so that coverage reaches into the loaders and the third-party parsers they call.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -22,6 +22,7 @@ endforeach()
 foreach(name json nff gltf)
   target_link_libraries(fuzz_${name} PRIVATE whitted_scene)
 endforeach()
-# The command-line parser lives in src/app/commands.cpp, next to the commands it serves.
-target_sources(fuzz_cli PRIVATE ${CMAKE_SOURCE_DIR}/src/app/commands.cpp)
+# The command line's CLI11 glue lives in src/app/cli.cpp; the commands themselves are not linked.
+target_sources(fuzz_cli PRIVATE ${CMAKE_SOURCE_DIR}/src/app/cli.cpp)
+target_include_directories(fuzz_cli SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
 target_link_libraries(fuzz_cli PRIVATE whitted_render)

@@ -1,14 +1,15 @@
-// libFuzzer target: the command-line parser (app::parseCommon with a `render`-like callback for
-// its own flags, and whitted::applyKnob on every adjacent pair of arguments). The input is the
-// argument list, one argument per line. Never crashes; whatever it accepts is within the ranges
-// that --help documents.
+// libFuzzer target: the command-line parser (app::parseCommandLine on a CLI11 app with a
+// `render`-like subcommand: the knobs, the common options and a few output flags; and
+// whitted::applyKnob on every adjacent pair of arguments). The input is the argument list, one
+// argument per line. Never crashes; whatever it accepts is within the ranges that --help documents.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "app/commands.h"
+#include "app/cli.h"
 #include "render/settings.h"
 
 namespace {
@@ -48,22 +49,26 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > 4096) return 0;  // a command line, not a file
   std::vector<std::string> args = splitLines(data, size);
 
-  whitted::app::CommonOptions o;
+  namespace app = whitted::app;
+  app::CommonOptions o;
   std::string png, hdr;
   bool stats = false;
-  int rc = whitted::app::parseCommon(
-      args, o, size % 2 == 0, [&](const std::string& flag, const std::string* value) -> int {
-        std::string* target = flag == "-o" ? &png : flag == "--hdr" ? &hdr : nullptr;
-        if (target) {
-          if (!value) return -1;
-          *target = *value;
-          return 2;
-        }
-        if (flag == "--stats") return stats = true, 1;
-        return 0;
-      });
-  if (rc != 0 && rc != 2) __builtin_trap();
-  if (rc == 0 && !inRange(o.settings)) __builtin_trap();
+  CLI::App cli("fuzz", "whitted");
+  app::configureApp(cli);
+  app::Run run;
+  CLI::App* cmd = app::addCommand(cli, "render", "render-like", run, [] { return 0; });
+  if (size % 2 == 0) app::addSceneArg(*cmd, o.scene);
+  app::addFile(*cmd, "-o", png, "FILE.png", "output");
+  app::addFile(*cmd, "--hdr", hdr, "FILE.pfm", "output");
+  cmd->add_flag("--stats", stats, "stats");
+  app::addContextOptions(*cmd, o.context);
+  app::addKnobs(*cmd, o.settings, whitted::kKnobAll);
+  std::vector<std::string> line = args;  // the corpus holds the arguments after the command
+  line.insert(line.begin(), "render");
+  std::optional<int> rc = app::parseCommandLine(cli, line);
+  if (rc && *rc != 0 && *rc != 2) __builtin_trap();
+  if (!rc && (!run || !inRange(o.settings))) __builtin_trap();
+  if (!rc) run();
 
   for (size_t i = 0; i + 1 < args.size(); ++i) {
     whitted::RenderSettings s;

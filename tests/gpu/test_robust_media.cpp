@@ -322,7 +322,7 @@ TEST_F(RobustMedia, BeerLawOverKappaTimesDistanceZeroToTenThousand) {
            ok ? "PASS" : "FAIL",
            fmt("L %.6g vs %.6g, transmitted part rel. error %.2g", got, expect, rel) +
                (nf.empty() ? "" : ", " + nf),
-           "beerAttenuation: exp underflows to 0, never NaN; bias kappa*offset per segment");
+           "beerAttenuation: exp underflows to 0, never NaN; segments measured from the true surface points");
   }
 }
 

@@ -9,7 +9,11 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <fstream>
+#include <stdexcept>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "robust_util.h"
 
@@ -100,8 +104,9 @@ TEST_F(RobustScale, DefaultSceneIsScaleInvariant) {
 // ---- 2. Distance from the origin: the scene and its camera moved by |t| along a skew axis.
 // compileScene rebases a scene that is far from the origin for its size on its bounds centre
 // (device coordinates relative to it, the camera moved alike in Renderer::frameFor), so the
-// image holds 40 dB out to 1e5; at 1e6 the scene's own float coordinates are rounded to 1/16
-// before whitted sees them, the remaining, documented limit.
+// image holds 40 dB out to 1e5. This scene is built in code in float world coordinates, so at
+// 1e6 they are rounded to 1/16 before whitted sees them; files go through the loaders, which
+// keep far scenes precise (FarSceneFileKeepsItsPrecision below).
 TEST_F(RobustPosition, DefaultSceneFarFromTheOrigin) {
   Scene base = defaultScene();
   RenderSettings rs;
@@ -116,10 +121,66 @@ TEST_F(RobustPosition, DefaultSceneFarFromTheOrigin) {
     EXPECT_GT(glm::length(r.compiled.origin), 0.5 * d) << "the far scene was not rebased";
     bool required = d <= 1e5 ? e.psnr >= 40.0 : true;
     EXPECT_TRUE(required) << "offset " << d << ": PSNR " << e.psnr;
-    report(fmt("translated by %g", d), !nf.empty() || !required ? "FAIL" : (e.psnr >= 40.0 ? "PASS" : "INFO"),
+    report(
+        fmt("translated by %g", d), !nf.empty() || !required ? "FAIL" : (e.psnr >= 40.0 ? "PASS" : "INFO"),
+        fmt("PSNR %.1f dB, %d px > 0.1", e.psnr, badPixels(r.out.color, ref.out.color)),
+        d <= 1e3
+            ? "256-ULP integer offset (Waechter & Binder)"
+            : "rebased on the bounds centre (compileScene); at 1e6 the in-code scene's own float rounding");
+  }
+}
+
+// ---- 2b. Far from the origin, from a file: scenes/default.json with every world position moved
+// by |t| along a skew axis (objects with a transform through its translation), loaded by the
+// JSON loader. The loaders compute world coordinates in double and keep them relative to
+// Scene::origin, so nothing is rounded at the far position; before, the file's coordinates
+// became floats first (28-34 dB at 1e6).
+nlohmann::json movedJson(nlohmann::json j, const glm::dvec3& t) {
+  auto shift = [&](nlohmann::json& v) {
+    for (int k = 0; k < 3; ++k) v[k] = v[k].get<double>() + t[k];
+  };
+  shift(j["camera"]["from"]);
+  shift(j["camera"]["at"]);
+  for (auto& l : j["lights"]) shift(l["position"]);
+  for (auto& o : j["objects"]) {
+    if (o.contains("transform")) {
+      o["transform"]["translate"] = {t.x, t.y, t.z};  // T * R * S: moves the whole object
+      continue;
+    }
+    for (const char* key : {"center", "corner", "min", "max"})
+      if (o.contains(key)) shift(o[key]);
+    if (o.contains("positions"))
+      for (auto& p : o["positions"]) shift(p);
+  }
+  return j;
+}
+
+TEST_F(RobustPosition, FarSceneFileKeepsItsPrecision) {
+  std::ifstream f(std::string(WHITTED_SOURCE_DIR) + "/scenes/default.json");
+  nlohmann::json base = nlohmann::json::parse(f);
+  RenderSettings rs;
+  rs.width = 64;
+  rs.height = 48;
+  auto load = [](const nlohmann::json& j) {
+    auto s = whitted::loadSceneFromMemory(j.dump(), ".json", "moved.json");
+    if (!s) throw std::runtime_error(s.error().message);
+    return std::move(s.value());
+  };
+  auto ref = renderScene(load(base), rs);
+  const glm::dvec3 axis = glm::normalize(glm::dvec3(1.0, 0.6, -0.8));
+  for (double d : {1e3, 1e6, 1e7}) {
+    Scene moved = load(movedJson(base, d * axis));
+    if (d >= 1e6) {
+      EXPECT_GT(glm::length(moved.origin), 0.5 * d) << "the loader did not keep the far origin";
+    }
+    auto r = renderScene(moved, rs);
+    auto e = compareImages(r.out.color, ref.out.color);
+    std::string nf = nonFiniteIn(r.out);
+    EXPECT_EQ(nf, "") << "offset " << d;
+    EXPECT_GE(e.psnr, 60.0) << "offset " << d;
+    report(fmt("scene file translated by %g", d), nf.empty() && e.psnr >= 60.0 ? "PASS" : "FAIL",
            fmt("PSNR %.1f dB, %d px > 0.1", e.psnr, badPixels(r.out.color, ref.out.color)),
-           d <= 1e3 ? "256-ULP integer offset (Waechter & Binder)"
-                    : "rebased on the bounds centre (compileScene); at 1e6 the input's own float rounding");
+           "loaders compute world coordinates in double, relative to Scene::origin");
   }
 }
 
