@@ -5,6 +5,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include <unistd.h>
 
 #include "vk/vk_check.h"
 
@@ -158,9 +163,82 @@ int Context::findMemoryType(uint32_t typeBits, VkMemoryPropertyFlags required,
   return fallback;
 }
 
+namespace {
+
+// Where the pipeline cache of a device lives ("" = no cache).
+std::string pipelineCacheFile(const VkPhysicalDeviceProperties& p) {
+  if (const char* v = std::getenv("WHITTED_PIPELINE_CACHE")) return std::string(v) == "off" ? "" : v;
+  std::filesystem::path dir;
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) dir = x;
+  else if (const char* h = std::getenv("HOME"); h && *h) dir = std::filesystem::path(h) / ".cache";
+  else return "";
+  char uuid[2 * VK_UUID_SIZE + 1];
+  for (uint32_t i = 0; i < VK_UUID_SIZE; ++i) std::snprintf(uuid + 2 * i, 3, "%02x", p.pipelineCacheUUID[i]);
+  return (dir / "whitted" / ("pipelines-" + std::string(uuid) + ".bin")).string();
+}
+
+// Whether cache data was written for this device and driver (VkPipelineCacheHeaderVersionOne).
+bool cacheHeaderMatches(const std::vector<char>& data, const VkPhysicalDeviceProperties& p) {
+  if (data.size() < 16 + VK_UUID_SIZE) return false;
+  uint32_t words[4];
+  std::memcpy(words, data.data(), sizeof words);
+  return words[0] >= 16 + VK_UUID_SIZE && words[1] == VK_PIPELINE_CACHE_HEADER_VERSION_ONE &&
+         words[2] == p.vendorID && words[3] == p.deviceID &&
+         std::memcmp(data.data() + 16, p.pipelineCacheUUID, VK_UUID_SIZE) == 0;
+}
+
+void createPipelineCache(Context& ctx) {
+  ctx.pipelineCachePath = pipelineCacheFile(ctx.properties);
+  std::vector<char> data;
+  if (!ctx.pipelineCachePath.empty()) {
+    std::ifstream f(ctx.pipelineCachePath, std::ios::binary);
+    if (f) data.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+    if (!cacheHeaderMatches(data, ctx.properties)) data.clear();
+  }
+  VkPipelineCacheCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+  ci.initialDataSize = data.size();
+  ci.pInitialData = data.empty() ? nullptr : data.data();
+  if (vkCreatePipelineCache(ctx.device, &ci, nullptr, &ctx.pipelineCache) != VK_SUCCESS) {
+    ctx.pipelineCache = VK_NULL_HANDLE;  // a cache is an optimisation: go on without one
+  }
+}
+
+// Writes the cache's data beside its path and renames it into place; failures are ignored
+// (the next process compiles again).
+void savePipelineCache(Context& ctx) {
+  if (!ctx.pipelineCache || ctx.pipelineCachePath.empty()) return;
+  size_t size = 0;
+  if (vkGetPipelineCacheData(ctx.device, ctx.pipelineCache, &size, nullptr) != VK_SUCCESS || size == 0)
+    return;
+  std::vector<char> data(size);
+  if (vkGetPipelineCacheData(ctx.device, ctx.pipelineCache, &size, data.data()) != VK_SUCCESS) return;
+  std::error_code ec;
+  std::filesystem::path path(ctx.pipelineCachePath);
+  std::filesystem::create_directories(path.parent_path(), ec);
+  std::string tmp = ctx.pipelineCachePath + ".tmp" + std::to_string(static_cast<long>(getpid()));
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) return;
+    f.write(data.data(), static_cast<std::streamsize>(size));
+    if (!f) {
+      f.close();
+      std::filesystem::remove(tmp, ec);
+      return;
+    }
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) std::filesystem::remove(tmp, ec);
+}
+
+}  // namespace
+
 Context::~Context() {
   if (device) vkDeviceWaitIdle(device);
   commandPool.reset();
+  if (pipelineCache) {
+    savePipelineCache(*this);
+    vkDestroyPipelineCache(device, pipelineCache, nullptr);
+  }
   if (device) vkDestroyDevice(device, nullptr);
   if (messenger) {
     auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
@@ -288,6 +366,7 @@ Result<std::unique_ptr<Context>> createContext(const ContextOptions& options) {
   r = vkCreateCommandPool(ctx->device, &cpi, nullptr, &pool);
   if (r != VK_SUCCESS) return Error{std::string("vkCreateCommandPool failed: ") + resultName(r)};
   ctx->commandPool = CommandPool(ctx->device, pool);
+  createPipelineCache(*ctx);
   return ctx;
 }
 

@@ -43,6 +43,13 @@ class Context {
   VkPhysicalDeviceProperties properties{};
   VkPhysicalDeviceMemoryProperties memory{};
   CommandPool commandPool;
+  // Every pipeline is created through this cache; its data is loaded at creation and saved
+  // at destruction (atomically) to pipelineCachePath, beside Mesa's shader cache:
+  // $WHITTED_PIPELINE_CACHE (a file; "off" disables it), else
+  // ${XDG_CACHE_HOME:-~/.cache}/whitted/pipelines-<pipelineCacheUUID>.bin. Data written for
+  // another device or driver version is ignored (its header is checked).
+  VkPipelineCache pipelineCache = VK_NULL_HANDLE;
+  std::string pipelineCachePath;
   bool validationEnabled = false;
   bool printValidationMessages = true;
 

@@ -64,7 +64,7 @@ Result<ComputePipeline> createComputePipeline(Context& ctx, const PipelineDesc& 
   ci.stage.pSpecializationInfo = entries.empty() ? nullptr : &spec;
   ci.layout = layout;
   VkPipeline pipeline;
-  VkResult r = vkCreateComputePipelines(ctx.device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline);
+  VkResult r = vkCreateComputePipelines(ctx.device, ctx.pipelineCache, 1, &ci, nullptr, &pipeline);
   if (r != VK_SUCCESS)
     return Error{"cannot create the compute pipeline '" + desc.shader + "': " + resultName(r)};
   p.pipeline = Pipeline_(ctx.device, pipeline);
