@@ -26,7 +26,9 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$root/tool
 # ASan runtime in the library list.
 keep_libs=""
 for lib in libvulkan_lvp.so libVkLayer_khronos_validation.so; do
-  path="$(ldconfig -p | awk -v l="$lib" '$1 == l { print $NF; exit }')"
+  # awk reads all of ldconfig's output: exiting at the first match could kill ldconfig with
+  # SIGPIPE, which pipefail and set -e turn into a failed CI run (seen: exit 141).
+  path="$(ldconfig -p | awk -v l="$lib" '$1 == l && !found { print $NF; found = 1 }')"
   if [ -n "$path" ]; then keep_libs="${keep_libs:+$keep_libs:}$path"; else echo "ci-sanitize: no $lib" >&2; fi
 done
 export ASAN_OPTIONS="$ASAN_OPTIONS:verify_asan_link_order=0"
