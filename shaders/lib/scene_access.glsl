@@ -165,13 +165,17 @@ float wrapCoordinate(float x, uint mode) {
   return clamp(x, -1.0, 2.0);
 }
 
+// A footprint that selects level 0 of any texture (sampleTextureLod).
+const float kTextureLevelZero = -1.0e30;
+
 // The texture `index` (base record) at uv (v = 0 the first row), linear RGBA, from the mip
-// level nearest to `lod` (log2 of the footprint in level-0 texels; 0 for level 0), bilinear
-// unless the sampler says nearest. Non-finite uv reads texel (0,0) so a broken attribute never
-// produces NaN.
-vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv, float lod) {
+// level nearest to the footprint: `lodUv` is log2 of the footprint in uv units (the texture's
+// size turns it into level-0 texels; kTextureLevelZero for level 0), bilinear unless the
+// sampler says nearest. Non-finite uv reads texel (0,0) so a broken attribute never produces NaN.
+vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv, float lodUv) {
   GpuTexture t0 = loadTexture(textures, index);
   uint levels = max((t0.flags >> 8u) & 31u, 1u);
+  float lod = lodUv + 0.5 * log2(float(max(t0.width * t0.height, 1u)));
   int level = isnan(lod) ? 0 : int(clamp(floor(lod + 0.5), 0.0, float(levels - 1u)));
   GpuTexture t = level == 0 ? t0 : loadTexture(textures, index + level);
   if (t.width == 0u || t.height == 0u) return vec4(1.0);
@@ -195,7 +199,7 @@ vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec
 
 // Level 0, RGB: the base-colour texture of a classic material.
 vec3 sampleTexture(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv) {
-  return sampleTextureLod(textures, texels, index, uv, 0.0).rgb;
+  return sampleTextureLod(textures, texels, index, uv, kTextureLevelZero).rgb;
 }
 
 #endif

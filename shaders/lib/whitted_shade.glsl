@@ -196,14 +196,7 @@ vec2 slotUv(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine
 vec4 sampleSlot(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine) {
   float lodUv;
   vec2 uv = slotUv(rec, k, slot, s, width, cosine, lodUv);
-  int index = int(slot & 0xffffffu);
-  GpuTexture t = loadTexture(gTextures, index);
-  float lod = lodUv + 0.5 * log2(float(max(t.width * t.height, 1u)));
-  return sampleTextureLod(gTextures, gTexels, index, uv, lod);
-}
-
-uint slotWord(uvec4 slots0, uvec4 slots1, uint k) {
-  return k < 4u ? slots0[k] : slots1[k - 4u];
+  return sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, lodUv);
 }
 
 // The glTF material of a hit (docs/MODEL.md, "glTF"): the record's factors times the texels,
@@ -310,7 +303,7 @@ float surfaceTransmittance(uint primIndex, GpuPrim p, vec2 bary, bool shadow) {
   if (slot != kPbrSlotNone) {
     float unused;
     vec2 uv = slotUv(rec, kPbrSlotBase, slot, s, 0.0, 1.0, unused);
-    alpha *= sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, 0.0).a;
+    alpha *= sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, kTextureLevelZero).a;
   }
   uint mode = att.w & 3u;
   if (mode == 1u) return alpha >= cutoff ? 0.0 : 1.0;
