@@ -92,6 +92,7 @@ struct Sample {
   uint light;      // kPhaseLight: the light being sampled
   uint sampleIndex;
   float visible;   // kPhaseLight: visibility summed over the light's samples so far
+  uint hitDraw;    // gDraw when the hit's shading began: its samples draw hitDraw + slot
   RayTask task;    // the ray being traced or shaded
 };
 
@@ -100,8 +101,6 @@ SurfaceHit gSurface;
 HitMaterial gHit;
 GpuMaterial gMaterial;  // gHit.m
 vec3 gKd;               // gHit.m.kd
-
-uint gQueryDraw;  // gDraw before the pending query drew its random numbers
 
 Interface gInterface;  // of a dielectric hit: the media on both sides
 
@@ -139,14 +138,14 @@ bool twoChildren() { return hasFeature(kFeatureDielectric) || hasFeature(kFeatur
 // random-number key, the state and the stack.
 void storeSample(uint base, uint target, Sample st) {
   cont[base] = vec4(st.result, uintBitsToFloat(target));
-  // The draw counter as it was before the pending query drew its random numbers, so that
-  // the resumed sample draws them again: the split changes no random number.
-  cont[base + 1u] = vec4(st.color, uintBitsToFloat(st.phase == kPhaseTrace ? gDraw : gQueryDraw));
+  // A pending visibility query takes its random numbers again from its slot (hitDraw), so
+  // the split changes no random number.
+  cont[base + 1u] = vec4(st.color, uintBitsToFloat(gDraw));
   cont[base + 2u] = vec4(st.weight, uintBitsToFloat(st.phase));
   cont[base + 3u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
   cont[base + 4u] = vec4(st.visible, uintBitsToFloat(st.light), uintBitsToFloat(st.sampleIndex), uintBitsToFloat(gTop));
   cont[base + 5u] = vec4(st.ambientSum, uintBitsToFloat(gSample));
-  cont[base + 6u] = vec4(uintBitsToFloat(gPixel.x), uintBitsToFloat(gPixel.y), 0.0, 0.0);
+  cont[base + 6u] = vec4(uintBitsToFloat(gPixel.x), uintBitsToFloat(gPixel.y), uintBitsToFloat(st.hitDraw), 0.0);
   storeTask(base + 7u, st.task);  // vec4 7..10; the stack follows at kContHeaderVec4
 }
 
@@ -157,10 +156,10 @@ void storeSample(uint base, uint target, Sample st) {
 // (n.l <= 0) or not shadow-tested (the dielectric's highlight) take no ray.
 bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
   q.trace = false;
-  gQueryDraw = gDraw;
   if (st.phase == kPhaseAmbient) {
     if (st.sampleIndex < frame.ambientSamples) {
       vec3 sky;
+      gDraw = st.hitDraw + st.sampleIndex;
       q = ambientQuery(gSurface, sky);
       return true;
     }
@@ -185,7 +184,7 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
       bool lit = lightDirection(gSurface, light, l, dist);
       uint n = shadowSamples(light);
       if (lit && st.sampleIndex < n && lightShadowTested(gMaterial)) {
-        gQueryDraw = gDraw;
+        gDraw = st.hitDraw + lightSlot(st.light, st.sampleIndex);
         q = shadowQuery(gSurface, l, dist, light);
         found = true;
         more = false;
@@ -213,6 +212,7 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
 bool finishHit(inout Sample st, bool spawn) {
   // (On a miss st.color is 0: the stale opacity of an earlier hit multiplies nothing.)
   st.result += st.weight * (st.color * gHit.opacity);
+  if (spawn) gDraw = st.hitDraw + hitSampleSlots();  // past every slot of the hit
   bool haveNext = false;
   RayTask next = st.task;
   if (spawn && st.task.depth < frame.maxDepth) {
@@ -250,6 +250,7 @@ bool startHit(inout Sample st) {
   st.visible = 0.0;
   st.ambientSum = vec3(0.0);
   st.phase = kPhaseLight;
+  st.hitDraw = gDraw;
   if (!found) {
     st.result += st.weight * missRadiance(st.task.dir);
     return false;
@@ -432,6 +433,7 @@ void main() {
       st.ambientSum = h5.xyz;
       gSample = floatBitsToUint(h5.w);
       gPixel = uvec2(floatBitsToUint(h6.x), floatBitsToUint(h6.y));
+      st.hitDraw = floatBitsToUint(h6.z);
       st.task = loadTask(base + 7u);
       if (twoChildren())
         for (uint k = 0u; k < gTop; ++k) gStack[k] = loadTask(base + kContHeaderVec4 + 4u * k);
@@ -461,6 +463,7 @@ void main() {
     st.light = 0u;
     st.sampleIndex = 0u;
     st.visible = 0.0;
+    st.hitDraw = 0u;
     st.hit.t = 0.0;
     st.hit.prim = 0xffffffffu;
     st.hit.u = 0.0;

@@ -153,39 +153,55 @@ void traceMain() {
 // ---- Stage: shade ----------------------------------------------------------------------
 
 // Local shading of a hit with its shadow and ambient rays traced inline (the megakernel
-// interleaves the same queries with its walk instead).
-vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, inout uint steps) {
+// interleaves the same queries with its walk instead), for the hit's sample slots [begin, end)
+// (lib/whitted_shade.glsl, ambientSlots): the shade stage runs once per chunk of slots, so that
+// no invocation traces more than a chunk's queries whatever the sample counts. Every term is
+// linear in its samples' sum, so each chunk adds its share; the terms that take no sample
+// (emission, the analytic ambient, lights that are not shadow-tested) come with the chunk that
+// begins at slot 0.
+vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, uint begin, uint end, inout uint steps) {
   GpuMaterial m = hm.m;
   vec3 kd = m.kd;
   vec3 v = -d;
-  vec3 color = hm.emission;
+  bool first = begin == 0u;
+  uint hitDraw = gDraw;
+  vec3 color = first ? hm.emission : vec3(0.0);
   uint cls = m.cls;
   if (hasAmbientTerm(cls)) {
-    vec3 la = ambientAnalytic(s);
     if (kAmbientMode == kAmbientTraced) {
       vec3 sum = vec3(0.0);
-      for (uint k = 0u; k < frame.ambientSamples; ++k) {
+      for (uint k = begin; k < min(end, frame.ambientSamples); ++k) {
         vec3 sky;
+        gDraw = hitDraw + k;
         Query q = ambientQuery(s, sky);
         if (q.trace) {
           gRays[kStatOther] += 1u;
           if (traceQuery(q, steps) > 0.0) sum += sky;
         }
       }
-      la = sum / float(frame.ambientSamples);
+      color += shadeAmbient(cls, kd, s.ns, v, hm.occlusion * (sum / float(frame.ambientSamples)));
+    } else if (first) {
+      color += shadeAmbient(cls, kd, s.ns, v, hm.occlusion * ambientAnalytic(s));
     }
-    color += shadeAmbient(cls, kd, s.ns, v, hm.occlusion * la);
   }
   for (uint i = 0u; i < frame.lightCount; ++i) {
+    // This light's slots in the chunk: [lo, hi) of its samples.
+    uint slot0 = lightSlot(i, 0u);
+    uint n = 0u, lo = 0u, hi = 0u;
     GpuLight light = loadLight(gLights, i);
+    n = shadowSamples(light);
+    lo = clamp(begin, slot0, slot0 + n) - slot0;
+    hi = clamp(end, slot0, slot0 + n) - slot0;
+    bool tested = lightShadowTested(m);
+    if (tested ? lo >= hi : !first) continue;
     vec3 l;
     float dist;
     if (!lightDirection(s, light, l, dist)) continue;
     float sh = 1.0;
-    if (lightShadowTested(m)) {
-      uint n = shadowSamples(light);
+    if (tested) {
       float visible = 0.0;
-      for (uint k = 0u; k < n; ++k) {
+      for (uint k = lo; k < hi; ++k) {
+        gDraw = hitDraw + slot0 + k;
         Query q = shadowQuery(s, l, dist, light);
         if (q.trace) gRays[kStatShadow] += 1u;
         visible += traceQuery(q, steps);
@@ -232,7 +248,7 @@ void shadeMain() {
     vec3 weight = segmentWeight(task, found, h.t);
     vec3 result;
     if (!found) {
-      result = weight * missRadiance(r.dir);
+      result = push.slotBegin == 0u ? weight * missRadiance(r.dir) : vec3(0.0);
     } else {
       gPixel = pixelOf(r.pixel);
       gPath = r.path;
@@ -248,8 +264,8 @@ void shadeMain() {
       uint steps = 0u;
       Interface face = interfaceAt(task, s, m);
       bool invisible = hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric && invisibleInterface(face);
-      result = invisible ? vec3(0.0) : weight * localShading(s, hm, r.dir, steps);
-      if (task.depth < frame.maxDepth) {
+      result = invisible ? vec3(0.0) : weight * localShading(s, hm, r.dir, push.slotBegin, push.slotEnd, steps);
+      if (push.slotBegin == 0u && task.depth < frame.maxDepth) {
         RayTask refl, refr;
         bool haveRefl, haveRefr;
         childRays(task, s, hm, face, weight, refl, haveRefl, refr, haveRefr);

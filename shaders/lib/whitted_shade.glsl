@@ -379,6 +379,17 @@ uint shadowSamples(GpuLight light) {
   return areaLights() && light.radius > 0.0 ? frame.lightSamples : 1u;
 }
 
+// A hit's visibility samples in one fixed order, the same in every kernel: traced-ambient
+// sample k is slot k, light i's sample k slot A + i S + k (A = ambientSlots(), S =
+// lightSlotStride()). A sample's random numbers are keyed by its slot (the hit's first draw plus
+// the slot), never by how many were drawn before it, so splitting a hit's samples across
+// invocations or dispatches (the megakernel's suspensions, the wavefront's sample chunks)
+// changes no number. The host computes the same count (wavefront.cpp, hitSampleSlots).
+uint ambientSlots() { return kAmbientMode == kAmbientTraced ? frame.ambientSamples : 0u; }
+uint lightSlotStride() { return areaLights() ? frame.lightSamples : 1u; }
+uint lightSlot(uint light, uint k) { return ambientSlots() + light * lightSlotStride() + k; }
+uint hitSampleSlots() { return ambientSlots() + frame.lightCount * lightSlotStride(); }
+
 // Shadow query towards a light (docs/MODEL.md, "Soft shadows"): area mode draws one direction
 // of the cone the spherical light subtends (the reference); soft mode enlarges occluders by
 // the light's radius; hard mode tests the segment.

@@ -396,8 +396,8 @@ struct GpuWavePush {
   uint statSlot;     // the pass's counters: binding 3 words [statSlot * kStatCount, + kStatCount)
   uint capacity;     // entries per queue half
   uint commit;       // resolve even if rays were dropped (else a pass with drops is not resolved)
-  uint pad0;
-  uint pad1;
+  uint slotBegin;    // shade: the chunk of each hit's sample slots [slotBegin, slotEnd) it traces
+  uint slotEnd;      //   (lib/whitted_shade.glsl ambientSlots; slotBegin 0 also adds the rest)
 };
 
 #ifdef __cplusplus

@@ -62,6 +62,21 @@ namespace {
 
 uint32_t groupsFor(uint32_t n) { return (n + gpu::kWaveLocalSize - 1) / gpu::kWaveLocalSize; }
 
+// The sample slots of one hit, as lib/whitted_shade.glsl numbers them (hitSampleSlots): the
+// traced ambient's samples, then a stride per light that holds its shadow samples.
+uint32_t hitSampleSlots(const KernelKey& key, const gpu::GpuFrame& frame) {
+  bool traced = key.ambientMode == gpu::kAmbientTraced;
+  bool area = key.shadowMode == gpu::kShadowArea && (key.features & gpu::kFeatureSphereLights) != 0;
+  return (traced ? frame.ambientSamples : 0u) + frame.lightCount * (area ? frame.lightSamples : 1u);
+}
+
+// Visibility queries one shade invocation traces per dispatch: the loop budget over the
+// iterations a query is assumed to take (kQueryIterations), at least one.
+constexpr uint32_t kQueryIterations = 64;
+uint32_t slotsPerChunk(const gpu::GpuFrame& frame) {
+  return std::max(1u, frame.loopBudget / kQueryIterations);
+}
+
 }  // namespace
 
 Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const Camera& camera,
@@ -101,7 +116,12 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
       vk::createBuffer(ctx, VkDeviceSize(slots) * gpu::kStatCount * 4, 0, vk::MemoryKind::HostVisible);
   if (!passStats) return passStats.error();
 
-  WavefrontKernels& kernels = renderer.wavefrontKernels(renderer.keyFor(s));
+  KernelKey key = renderer.keyFor(s);
+  WavefrontKernels& kernels = renderer.wavefrontKernels(key);
+  // The shade stage runs once per chunk of each hit's sample slots (bounded work per invocation).
+  uint32_t slotCount = std::max(1u, hitSampleSlots(key, frame));
+  uint32_t chunk = slotsPerChunk(frame);
+  info.shadeChunks = (slotCount + chunk - 1) / chunk;
   const GpuScene& sc = renderer.gpuScene();
   std::array<VkDescriptorSet, kStages> sets{};
   for (uint32_t stage = 0; stage < kStages; ++stage)
@@ -147,7 +167,12 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
     for (uint32_t level = 0; level <= maxDepth; ++level) {
       push.parity = level & 1u;
       dispatch(cmd, gpu::kWaveStageTrace, push, 0, true);
-      dispatch(cmd, gpu::kWaveStageShade, push, 0, true);
+      for (uint32_t begin = 0; begin < slotCount; begin += chunk) {
+        push.slotBegin = begin;
+        push.slotEnd = std::min(slotCount, begin + chunk);
+        dispatch(cmd, gpu::kWaveStageShade, push, 0, true);
+      }
+      push.slotBegin = push.slotEnd = 0;
       if (level == maxDepth) break;  // no children at the maximum depth
       push.parity = (level & 1u) ^ 1u;
       dispatch(cmd, gpu::kWaveStageAdvance, push, 1, false);

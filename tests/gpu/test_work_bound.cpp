@@ -141,6 +141,49 @@ TEST_F(WorkBound, TracedAmbientSamplesAtTheMaximumKeepTheMean) {
   EXPECT_GT(many.rays.other, 12u * few.rays.other);
 }
 
+// The wavefront traces a hit's visibility samples inline in its shade stage, in chunks of
+// loopBudget / 64 queries per dispatch. At both knobs' maximum (8192 queries per hit here: far
+// past lavapipe's loop limit in one invocation, which cut them and made the render fail before
+// the chunks), every sample is traced, the random numbers are keyed by sample slot so the chunk
+// size changes nothing but summation order, and at depth 0 the image is the megakernel's.
+TEST_F(WorkBound, WavefrontSampleChunksTraceEverySample) {
+  RenderSettings rs;
+  rs.width = 16;
+  rs.height = 12;
+  rs.shadows = whitted::ShadowMode::Area;
+  rs.ambient = whitted::AmbientMode::Traced;
+  rs.lightSamples = 4096;
+  rs.ambientSamples = 4096;
+  rs.maxDepth = 0;
+  rs.wavefront = true;
+  Bench b("scenes/soft_shadows.json", rs);
+  RenderOutput chunked = b.render(rs);  // the default budget: 64 queries per chunk
+  rs.loopBudget = 64 * 1024;            // 1024 queries per chunk
+  RenderOutput coarse = b.render(rs);
+  rs.loopBudget = RenderSettings{}.loopBudget;
+  rs.wavefront = false;
+  RenderOutput mega = b.render(rs);
+  for (const RenderOutput* o : {&chunked, &coarse, &mega}) {
+    EXPECT_EQ(o->rays.truncated, 0u);
+    EXPECT_EQ(o->rays.shadow, mega.rays.shadow);
+    EXPECT_EQ(o->rays.other, mega.rays.other);
+  }
+  // Every camera hit traces all its ambient samples but those below the true surface.
+  EXPECT_GT(mega.rays.other, 3000u * mega.rays.primary / 2);
+  ASSERT_EQ(chunked.color.pixels.size(), mega.color.pixels.size());
+  float worst = 0.0f, worstCoarse = 0.0f;
+  for (size_t i = 0; i < mega.color.pixels.size(); ++i) {
+    float scale = std::max(1.0f, std::abs(mega.color.pixels[i]));
+    worst = std::max(worst, std::abs(chunked.color.pixels[i] - mega.color.pixels[i]) / scale);
+    worstCoarse = std::max(worstCoarse, std::abs(chunked.color.pixels[i] - coarse.color.pixels[i]) / scale);
+  }
+  // Sums of 4096 samples in another order: a few float roundings apart (a wrong key would
+  // differ by the noise, about 1/sqrt(4096) = 1.6 %).
+  EXPECT_LT(worst, 1e-4f);
+  EXPECT_LT(worstCoarse, 1e-4f);
+  EXPECT_GT(mean(mega.color), 0.0);
+}
+
 // The detector: with a budget far beyond what lavapipe allows, its loop limit cuts the deep
 // trees, and the render says so (the command line then exits 1). On a driver without such a
 // limit nothing is cut and nothing is reported.
