@@ -8,10 +8,11 @@
 // compiles no sphere code, one without triangles no triangle code.
 //
 // One loop serves all queries (stack-based, after Aila and Laine 2009, "Understanding the
-// Efficiency of Ray Traversal on GPUs"): both child boxes of a node are tested, leaf children
-// are intersected at once, and of two interior children the nearer is visited first while
-// the farther is pushed. Only interior nodes are pushed, at most one per level below the root,
-// so the stack never holds more than (tree depth - 1) entries; the builder keeps the depth
+// Efficiency of Ray Traversal on GPUs"): both child boxes of a node are tested, the nearer
+// child hit is taken and the other pushed, leaf or not; a leaf's primitives are then tested one
+// per iteration, so an iteration holds at most one node visit and one primitive test (see the
+// loop for why that matters on lavapipe). At most one entry is pushed per level below the
+// root, so the stack never holds more than the tree depth; the builder keeps the depth
 // <= kBvhStackSize - 2 (BvhBuildOptions::maxDepth), so kBvhStackSize entries never overflow.
 #ifndef WHITTED_TRAVERSE_GLSL
 #define WHITTED_TRAVERSE_GLSL
@@ -119,6 +120,23 @@ float penumbraPad(RayInfo ray, vec3 bmin, vec3 bmax, float rL, float dL) {
   return reach > 0.0 ? rL * clamp(tFar / reach, 0.0, 1.0) * 1.0001 : rL;
 }
 
+// The leaf range [first, first + count) of child `side` (0 a, 1 b) of node `node`: two texels
+// of the node record when the nodes are texels.
+uvec2 leafRange(NodeBuffer nodes, uint node, uint side) {
+#ifdef WHITTED_SCENE_TEXEL_BINDING
+  if (kSceneTexel) {
+    int b = int(node) * 4 + int(side) * 2;
+    return uvec2(texelFetch(texSceneNodes, b).w, texelFetch(texSceneNodes, b + 1).w);
+  }
+#endif
+  GpuBvhNode n = loadNode(nodes, node);
+  return side == 0u ? uvec2(n.aIndex, n.aCount) : uvec2(n.bIndex, n.bCount);
+}
+
+// A stack entry is an interior node's index, or (bit 31 set) a leaf child waiting to be
+// tested: (parent node << 1) | side, whose range leafRange reads again when it is popped.
+const uint kStackLeaf = 0x80000000u;
+
 float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, float tMax,
                   uint mode, float rL, inout HitInfo hit, inout uint steps) {
   if (!ray.valid) return mode == kTraceClosest ? 0.0 : 1.0;
@@ -130,97 +148,114 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   uint stack[kBvhStackSize];
   uint sp = 0u;
   uint node = 0u;
+  // The leaf being tested, one primitive per iteration: [cur, end).
+  uint cur = 0u, end = 0u;
+  // One loop, and every iteration does at most one node visit and one primitive test: a
+  // driver that runs both sides of a branch (lavapipe) pays one of each per iteration, where
+  // loops over the leaves inside the node loop cost their body at least once per node visit
+  // even when no lane was at a leaf. A lane visits a node when it has no leaf to test.
   for (;;) {
     steps += 1u;
-    GpuBvhNode n = loadNode(nodes, node);
-    float an, af, bn, bf;
-    float padA = soft ? penumbraPad(ray, n.aMin, n.aMax, rL, tMax) : 0.0;
-    float padB = soft ? penumbraPad(ray, n.bMin, n.bMax, rL, tMax) : 0.0;
-    bool hitA = intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
-    bool hitB = intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
-    // Leaf children: a then b.
-    for (uint c = 0u; c < 2u; ++c) {
-      bool leafHit = c == 0u ? (hitA && n.aCount > 0u) : (hitB && n.bCount > 0u);
-      if (!leafHit) continue;
-      uint first = c == 0u ? n.aIndex : n.bIndex;
-      uint end = first + (c == 0u ? n.aCount : n.bCount);
-      steps += end - first;
-      for (uint i = first; i < end; ++i) {
-        GpuPrim p = loadPrim(prims, i);
-        bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
-        if (sphere) {
-          if (soft) {
-            s = min(s, sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
-          } else {
-            float t;
-            if (intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
-              if (shadow) return 0.0;
-              tBest = t;
-              hit.t = t;
-              hit.prim = i;
-              hit.u = 0.0;
-              hit.v = 0.0;
-              found = true;
-            }
-          }
-        } else if ((kFeatures & kFeatureTriangles) != 0u) {
-          // A triangle the traversal must ask about (alpha, single-sided) gets the exact test
-          // in every mode: soft shadows do not widen cut-outs.
-          bool asked = false;
-#ifdef WHITTED_TRAVERSE_FILTER
-          asked = ((kFeatures & (kFeatureAlpha | kFeatureSingleSided)) != 0u) &&
-                  (p.kindMaterial & (kPrimFlagAlpha | kPrimFlagSingleSided)) != 0u;
-#endif
-          if (soft && !asked) {
-            s = min(s, triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
-          } else {
-            float t;
-            vec2 uv;
-            bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv);
-            float pass = 0.0;  // the triangle's transmittance where the ray crosses it
-#ifdef WHITTED_TRAVERSE_FILTER
-            if (crossed && asked) {
-              // Seen from behind by a closest-hit ray: not there. Shadow rays are blocked from
-              // either side (light does not leak through a single-sided wall).
-              if ((kFeatures & kFeatureSingleSided) != 0u && (p.kindMaterial & kPrimFlagSingleSided) != 0u &&
-                  !shadow && dot(cross(p.p1 - p.p0, p.p2 - p.p0), ray.dir) > 0.0)
-                pass = 1.0;
-              if ((kFeatures & kFeatureAlpha) != 0u && (p.kindMaterial & kPrimFlagAlpha) != 0u && pass < 1.0)
-                pass = surfaceTransmittance(i, p, uv, shadow);
-            }
-#endif
-            if (crossed && shadow && pass > 0.0) {
-              s *= pass;  // a partly transparent occluder
-              crossed = false;
-            }
-            if (crossed && pass >= 1.0) crossed = false;
-            if (crossed) {
-              if (shadow) return 0.0;
-              tBest = t;
-              hit.t = t;
-              hit.prim = i;
-              hit.u = uv.x;
-              hit.v = uv.y;
-              found = true;
-            }
+    bool inLeaf = cur < end;
+    bool pop = false;
+    if (!inLeaf) {
+      GpuBvhNode n = loadNode(nodes, node);
+      float an, af, bn, bf;
+      float padA = soft ? penumbraPad(ray, n.aMin, n.aMax, rL, tMax) : 0.0;
+      float padB = soft ? penumbraPad(ray, n.bMin, n.bMax, rL, tMax) : 0.0;
+      bool hitA = intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
+      bool hitB = intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
+      // The nearer child hit goes on now, the other waits on the stack (a leaf by reference).
+      bool takeA = hitA && (!hitB || an <= bn);
+      uint index = takeA ? n.aIndex : n.bIndex;
+      uint count = takeA ? n.aCount : n.bCount;
+      if (hitA && hitB) {
+        uint otherCount = takeA ? n.bCount : n.aCount;
+        uint otherIndex = takeA ? n.bIndex : n.aIndex;
+        stack[sp++] = otherCount > 0u ? (kStackLeaf | (node << 1u) | (takeA ? 1u : 0u)) : otherIndex;
+      }
+      if (!(hitA || hitB)) {
+        pop = true;
+      } else if (count > 0u) {
+        cur = index;
+        end = index + count;
+      } else {
+        node = index;
+      }
+    } else {
+      uint i = cur++;
+      GpuPrim p = loadPrim(prims, i);
+      bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
+      if (sphere) {
+        if (soft) {
+          s = min(s, sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
+        } else {
+          float t;
+          if (intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
+            if (shadow) return 0.0;
+            tBest = t;
+            hit.t = t;
+            hit.prim = i;
+            hit.u = 0.0;
+            hit.v = 0.0;
+            found = true;
           }
         }
-        if (s == 0.0) return 0.0;
+      } else if ((kFeatures & kFeatureTriangles) != 0u) {
+        // A triangle the traversal must ask about (alpha, single-sided) gets the exact test
+        // in every mode: soft shadows do not widen cut-outs.
+        bool asked = false;
+#ifdef WHITTED_TRAVERSE_FILTER
+        asked = ((kFeatures & (kFeatureAlpha | kFeatureSingleSided)) != 0u) &&
+                (p.kindMaterial & (kPrimFlagAlpha | kPrimFlagSingleSided)) != 0u;
+#endif
+        if (soft && !asked) {
+          s = min(s, triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
+        } else {
+          float t;
+          vec2 uv;
+          bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv);
+          float pass = 0.0;  // the triangle's transmittance where the ray crosses it
+#ifdef WHITTED_TRAVERSE_FILTER
+          if (crossed && asked) {
+            // Seen from behind by a closest-hit ray: not there. Shadow rays are blocked from
+            // either side (light does not leak through a single-sided wall).
+            if ((kFeatures & kFeatureSingleSided) != 0u && (p.kindMaterial & kPrimFlagSingleSided) != 0u &&
+                !shadow && dot(cross(p.p1 - p.p0, p.p2 - p.p0), ray.dir) > 0.0)
+              pass = 1.0;
+            if ((kFeatures & kFeatureAlpha) != 0u && (p.kindMaterial & kPrimFlagAlpha) != 0u && pass < 1.0)
+              pass = surfaceTransmittance(i, p, uv, shadow);
+          }
+#endif
+          if (crossed && shadow && pass > 0.0) {
+            s *= pass;  // a partly transparent occluder
+            crossed = false;
+          }
+          if (crossed && pass >= 1.0) crossed = false;
+          if (crossed) {
+            if (shadow) return 0.0;
+            tBest = t;
+            hit.t = t;
+            hit.prim = i;
+            hit.u = uv.x;
+            hit.v = uv.y;
+            found = true;
+          }
+        }
       }
+      if (s == 0.0) return 0.0;
+      pop = cur >= end;
     }
-    bool innerA = hitA && n.aCount == 0u;
-    bool innerB = hitB && n.bCount == 0u;
-    if (innerA && innerB) {
-      bool aFirst = an <= bn;
-      stack[sp++] = aFirst ? n.bIndex : n.aIndex;
-      node = aFirst ? n.aIndex : n.bIndex;
-    } else if (innerA) {
-      node = n.aIndex;
-    } else if (innerB) {
-      node = n.bIndex;
-    } else {
+    if (pop) {
       if (sp == 0u) break;
-      node = stack[--sp];
+      uint e = stack[--sp];
+      if (e >= kStackLeaf) {
+        uvec2 range = leafRange(nodes, (e & ~kStackLeaf) >> 1u, e & 1u);
+        cur = range.x;
+        end = range.x + range.y;
+      } else {
+        node = e;
+      }
     }
   }
   return shadow ? s : (found ? 1.0 : 0.0);

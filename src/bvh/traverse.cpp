@@ -30,70 +30,85 @@ float traverse(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu:
   float tBest = tMax;
   float s = 1.0f;
   bool found = false;
+  // A stack entry is an interior node, or (kStackLeaf) a leaf child (parent << 1 | side).
+  constexpr uint32_t kStackLeaf = 0x80000000u;
   uint32_t stack[gpu::kBvhStackSize];
   uint32_t sp = 0;
   uint32_t node = 0;
+  uint32_t cur = 0, end = 0;  // the leaf being tested, one primitive per iteration
   for (;;) {
-    const gpu::GpuBvhNode& n = nodes[node];
-    float an, af, bn, bf;
-    glm::vec3 padA = padFor(n.aMin, n.aMax), padB = padFor(n.bMin, n.bMax);
-    bool hitA = ref::intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
-    bool hitB = ref::intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
-    for (int c = 0; c < 2; ++c) {
-      bool leafHit = c == 0 ? (hitA && n.aCount > 0) : (hitB && n.bCount > 0);
-      if (!leafHit) continue;
-      uint32_t first = c == 0 ? n.aIndex : n.bIndex;
-      uint32_t end = first + (c == 0 ? n.aCount : n.bCount);
-      for (uint32_t i = first; i < end; ++i) {
-        const gpu::GpuPrim& p = prims[i];
-        if (isSphere(p)) {
-          if (soft) {
-            s = std::min(s, ref::sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
-          } else {
-            float t;
-            if (ref::intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
-              if (shadow) return 0.0f;
-              tBest = t;
-              hit.t = t;
-              hit.prim = i;
-              hit.u = 0.0f;
-              hit.v = 0.0f;
-              found = true;
-            }
-          }
+    bool pop = false;
+    if (cur >= end) {
+      const gpu::GpuBvhNode& n = nodes[node];
+      float an, af, bn, bf;
+      glm::vec3 padA = padFor(n.aMin, n.aMax), padB = padFor(n.bMin, n.bMax);
+      bool hitA = ref::intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
+      bool hitB = ref::intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
+      bool takeA = hitA && (!hitB || an <= bn);
+      uint32_t index = takeA ? n.aIndex : n.bIndex;
+      uint32_t count = takeA ? n.aCount : n.bCount;
+      if (hitA && hitB) {
+        uint32_t otherCount = takeA ? n.bCount : n.aCount;
+        uint32_t otherIndex = takeA ? n.bIndex : n.aIndex;
+        stack[sp++] = otherCount > 0 ? (kStackLeaf | (node << 1) | (takeA ? 1u : 0u)) : otherIndex;
+      }
+      if (!(hitA || hitB)) {
+        pop = true;
+      } else if (count > 0) {
+        cur = index;
+        end = index + count;
+      } else {
+        node = index;
+      }
+    } else {
+      uint32_t i = cur++;
+      const gpu::GpuPrim& p = prims[i];
+      if (isSphere(p)) {
+        if (soft) {
+          s = std::min(s, ref::sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
         } else {
-          if (soft) {
-            s = std::min(s, ref::triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
-          } else {
-            float t;
-            glm::vec2 uv;
-            if (ref::intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv)) {
-              if (shadow) return 0.0f;
-              tBest = t;
-              hit.t = t;
-              hit.prim = i;
-              hit.u = uv.x;
-              hit.v = uv.y;
-              found = true;
-            }
+          float t;
+          if (ref::intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
+            if (shadow) return 0.0f;
+            tBest = t;
+            hit.t = t;
+            hit.prim = i;
+            hit.u = 0.0f;
+            hit.v = 0.0f;
+            found = true;
           }
         }
-        if (s == 0.0f) return 0.0f;
+      } else {
+        if (soft) {
+          s = std::min(s, ref::triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
+        } else {
+          float t;
+          glm::vec2 uv;
+          if (ref::intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv)) {
+            if (shadow) return 0.0f;
+            tBest = t;
+            hit.t = t;
+            hit.prim = i;
+            hit.u = uv.x;
+            hit.v = uv.y;
+            found = true;
+          }
+        }
       }
+      if (s == 0.0f) return 0.0f;
+      pop = cur >= end;
     }
-    bool innerA = hitA && n.aCount == 0;
-    bool innerB = hitB && n.bCount == 0;
-    if (innerA && innerB) {
-      bool aFirst = an <= bn;
-      stack[sp++] = aFirst ? n.bIndex : n.aIndex;
-      node = aFirst ? n.aIndex : n.bIndex;
-    } else if (innerA) {
-      node = n.aIndex;
-    } else if (innerB) {
-      node = n.bIndex;
-    } else {
+    if (pop) {
       if (sp == 0) break;
-      node = stack[--sp];
+      uint32_t e = stack[--sp];
+      if (e >= kStackLeaf) {
+        const gpu::GpuBvhNode& parent = nodes[(e & ~kStackLeaf) >> 1];
+        bool sideB = (e & 1u) != 0;
+        cur = sideB ? parent.bIndex : parent.aIndex;
+        end = cur + (sideB ? parent.bCount : parent.aCount);
+      } else {
+        node = e;
+      }
     }
   }
   return shadow ? s : (found ? 1.0f : 0.0f);
