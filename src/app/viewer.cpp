@@ -23,6 +23,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -325,13 +326,15 @@ class Viewer {
     Clock::time_point steadyStart{};
     double titleRays = 0.0;
     int titleFrames = 0;
+    inLoop_ = true;
     while (!glfwWindowShouldClose(window_) && !cancelRequested()) {
       if (options_.frames > 0 && frame_ >= options_.frames) break;
-      glfwPollEvents();
+      pollEvents();
       int fbw = 0, fbh = 0;
       glfwGetFramebufferSize(window_, &fbw, &fbh);
       if (fbw == 0 || fbh == 0 || glfwGetWindowAttrib(window_, GLFW_ICONIFIED)) {  // nothing to present to
         glfwWaitEvents();
+        lastPoll_ = Clock::now();  // waiting for events is handling them
         continue;
       }
       auto now = Clock::now();
@@ -343,6 +346,12 @@ class Viewer {
         if (!recreate()) break;
       }
 
+      if (!renderer_.kernelsReady(settings_)) {
+        // A knob change's kernel is being created on a worker thread: the last frame stays on
+        // screen and the window's events are handled until it is ready.
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        continue;
+      }
       FrameSlot& f = slots_[slot_];
       waitSlot(f);
       uint32_t image = 0;
@@ -361,6 +370,11 @@ class Viewer {
       record(f, image, capture);
       if (capture) captureSlot_ = static_cast<int>(slot_);
       submit(f, image);
+      // The frame is waited for before it is presented, handling window events meanwhile:
+      // lavapipe's present copies the image on the CPU and blocks until the frame is done (and
+      // a knob change's first frame includes seconds of kernel compilation), which froze the
+      // window for as long. The price elsewhere is one frame in flight instead of two.
+      waitSlot(f);
       r = swapchain_.present(image);
       if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR || stale) events_.resized = true;
 
@@ -385,9 +399,14 @@ class Viewer {
         titleFrames = 0;
       }
     }
+    inLoop_ = false;
     vkDeviceWaitIdle(ctx_.device);
     for (FrameSlot& f : slots_) waitSlot(f);
     int rc = finishCapture() && !captureFailed_ ? 0 : 1;
+    std::printf(
+        "whitted view: longest wait for a frame %.0f ms, longest time without handling window events %.0f "
+        "ms\n",
+        waitMs_, stallMs_);
     if (options_.frames > 0) {
       auto end = Clock::now();
       double total = frame_ > 1 ? msBetween(steadyStart, end) : msBetween(frameStart_, end);
@@ -413,10 +432,31 @@ class Viewer {
     f.presentSet = VK_NULL_HANDLE;
   }
 
+  // Handles the window's events, and keeps the longest interval without doing so.
+  void pollEvents() {
+    auto now = Clock::now();
+    if (polled_) stallMs_ = std::max(stallMs_, msBetween(lastPoll_, now));
+    lastPoll_ = now;
+    polled_ = true;
+    glfwPollEvents();
+  }
+
+  // Waits for a frame slot's commands. In the frame loop the window's events are handled every
+  // few milliseconds meanwhile, so that the window stays responsive while the device works:
+  // lavapipe compiles a new kernel variant (a knob change) inside the first dispatch, for
+  // seconds, and the frame that dispatches it is waited for here. The events are only queued
+  // (InputEvents), so handling them here changes nothing of the frame in flight.
   void waitSlot(FrameSlot& f) {
     if (!f.pending) return;
     VkFence fence = f.fence;
-    VkResult r = vkWaitForFences(ctx_.device, 1, &fence, VK_TRUE, 10'000'000'000ull);
+    auto start = Clock::now();
+    VkResult r = VK_TIMEOUT;
+    for (;;) {
+      r = vkWaitForFences(ctx_.device, 1, &fence, VK_TRUE, inLoop_ ? 10'000'000ull : 10'000'000'000ull);
+      if (r != VK_TIMEOUT || msBetween(start, Clock::now()) >= 10'000.0) break;
+      pollEvents();
+    }
+    waitMs_ = std::max(waitMs_, msBetween(start, Clock::now()));
     if (r == VK_TIMEOUT) throw vk::VulkanError("the device did not finish a frame within 10 s", r);
     VK_CHECK(r);
     f.pending = false;
@@ -486,6 +526,7 @@ class Viewer {
     glfwGetFramebufferSize(window_, &w, &h);
     while ((w == 0 || h == 0) && !glfwWindowShouldClose(window_)) {
       glfwWaitEvents();
+      lastPoll_ = Clock::now();
       glfwGetFramebufferSize(window_, &w, &h);
     }
     if (glfwWindowShouldClose(window_)) return false;
@@ -807,6 +848,11 @@ class Viewer {
   bool mouseValid_ = false;
   double frameMs_ = 0.0;
   Clock::time_point frameStart_ = Clock::now();
+  bool inLoop_ = false;  // in the frame loop: waits handle window events (waitSlot)
+  bool polled_ = false;  // lastPoll_ is set
+  Clock::time_point lastPoll_{};
+  double stallMs_ = 0.0;  // longest interval between two event polls in the frame loop
+  double waitMs_ = 0.0;   // longest wait for one frame slot
   RayCounts rays_;
 };
 

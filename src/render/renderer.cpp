@@ -39,9 +39,7 @@ KernelKey Renderer::keyFor(const RenderSettings& s) const {
   return k;
 }
 
-vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
-  for (auto& [k, p] : pipelines_)
-    if (k == key) return p.get();
+vk::PipelineDesc Renderer::descFor(const KernelKey& key) const {
   vk::PipelineDesc d;
   d.shader = "render";
   // Bindings of render.comp: frame, accumulation, AOVs, counters, pixel list, the seven scene
@@ -55,10 +53,45 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
                       key.resume ? 1u : 0u};
   d.pushConstantBytes = sizeof(gpu::GpuRenderPush);
   d.maxSets = 256;
-  auto p = vk::createComputePipeline(ctx_, d);
+  return d;
+}
+
+bool Renderer::cached(const KernelKey& key) const {
+  for (const auto& e : pipelines_)
+    if (e.first == key) return true;
+  return false;
+}
+
+vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
+  for (auto& [k, p] : pipelines_)
+    if (k == key) return p.get();
+  Result<vk::ComputePipeline> p = Error{""};
+  if (pending_.valid() && pendingKey_ == key) p = pending_.get();  // being created: wait for it
+  else p = vk::createComputePipeline(ctx_, descFor(key));
   if (!p) throw vk::VulkanError(p.error().message, VK_ERROR_INITIALIZATION_FAILED);
   pipelines_.emplace_back(key, std::make_unique<vk::ComputePipeline>(std::move(p.value())));
   return pipelines_.back().second.get();
+}
+
+bool Renderer::kernelsReady(const RenderSettings& s) {
+  KernelKey keys[2] = {keyFor(s), keyFor(s)};
+  keys[1].resume = true;
+  int needed = resumeSeen_ ? 2 : 1;  // recordTile adds resume rounds once a sample suspended
+  for (int i = 0; i < needed; ++i) {
+    if (cached(keys[i])) continue;
+    if (pending_.valid()) {
+      if (pending_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+      pipelineFor(pendingKey_);  // adopts the finished pipeline (or throws its error)
+      if (cached(keys[i])) continue;
+    }
+    // Device-level creation is thread-safe in Vulkan, and so is the pipeline cache (created
+    // without VK_PIPELINE_CACHE_CREATE_EXTERNALLY_SYNCHRONIZED_BIT).
+    pendingKey_ = keys[i];
+    pending_ = std::async(std::launch::async,
+                          [this, d = descFor(keys[i])] { return vk::createComputePipeline(ctx_, d); });
+    return false;
+  }
+  return true;
 }
 
 gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int width, int height) const {

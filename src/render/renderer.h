@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <future>
 #include <memory>
 #include <string>
 #include <vector>
@@ -113,6 +114,11 @@ class Renderer {
 
   KernelKey keyFor(const RenderSettings& s) const;
   vk::ComputePipeline* pipelineFor(const KernelKey& key);
+  // Whether recording the settings' frame (recordTile, recordPixelList) needs no pipeline to
+  // be created. If one is missing, its creation starts on a worker thread (one at a time) and
+  // false is returned: a viewer then keeps handling its window instead of freezing in
+  // pipelineFor for the second or so lavapipe takes to create the megakernel's pipeline.
+  bool kernelsReady(const RenderSettings& s);
   // The wavefront's pipelines for a key, created on first use and kept (render/wavefront.cpp).
   WavefrontKernels& wavefrontKernels(const KernelKey& key);
   const CompiledScene& compiled() const { return compiled_; }
@@ -131,7 +137,13 @@ class Renderer {
   vk::Context& ctx_;
   const CompiledScene& compiled_;
   const GpuScene& scene_;
+  vk::PipelineDesc descFor(const KernelKey& key) const;
+  bool cached(const KernelKey& key) const;
+
   std::vector<std::pair<KernelKey, std::unique_ptr<vk::ComputePipeline>>> pipelines_;
+  // The pipeline kernelsReady is creating on a worker thread, and its key.
+  KernelKey pendingKey_;
+  std::future<Result<vk::ComputePipeline>> pending_;
   std::unique_ptr<vk::ComputePipeline> args_;
   mutable bool resumeSeen_ = false;  // a sample was left suspended (takeRayCounts saw it)
   std::vector<std::pair<KernelKey, std::unique_ptr<WavefrontKernels>>> wavefront_;

@@ -142,4 +142,10 @@ shot="$(ls "$tmp"/whitted-*.png 2>/dev/null | head -n 1)"
 if [ -z "$shot" ]; then echo "FAIL: P wrote no screenshot:"; cat "$tmp/log"; exit 1; fi
 size="$(python3 -c 'import struct,sys; d=open(sys.argv[1],"rb").read(24); print("%dx%d" % struct.unpack(">II", d[16:24]))' "$shot")"
 if [ "$size" != "200x150" ]; then echo "FAIL: the screenshot after the resize is $size, want 200x150"; cat "$tmp/log"; exit 1; fi
-echo "viewer interactive session: every key, drags, scroll, resize and a $size screenshot, no validation message"
+# Knob keys switch kernel variants, which lavapipe takes seconds to create and compile; the
+# viewer creates them on a worker thread and waits for frames while handling events, so its
+# window never goes a second without handling its events (it went 1.7 s and more before).
+stall="$(sed -n 's/.*longest time without handling window events \([0-9]*\) ms.*/\1/p' "$tmp/log")"
+if [ -z "$stall" ]; then echo "FAIL: the viewer reported no event-handling figure:"; cat "$tmp/log"; exit 1; fi
+if [ "$stall" -ge 1000 ]; then echo "FAIL: the window went $stall ms without handling events"; cat "$tmp/log"; exit 1; fi
+echo "viewer interactive session: every key, drags, scroll, resize and a $size screenshot, no validation message, longest time without handling events $stall ms"
