@@ -661,19 +661,19 @@ void addBenchCommand(CLI::App& app, Run& run) {
   BenchOptions& opt = a->opt;
   const char* group = "Benchmark";
   addInt(*cmd, "--runs", opt.runs, 1, 1000, "timed runs per measurement (the median is reported)")
-      ->group(group);
-  addInt(*cmd, "--warmup", opt.warmup, 0, 1000, "untimed runs before them")->group(group);
+      .group(group);
+  addInt(*cmd, "--warmup", opt.warmup, 0, 1000, "untimed runs before them").group(group);
   addInt(*cmd, "--frame-runs", opt.frameRuns, 0, 1000, "timed full Whitted frames (0: none)", "as --runs")
-      ->group(group);
+      .group(group);
   addInt(*cmd, "--frame-warmup", opt.frameWarmup, 0, 1000, "untimed full frames before them", "as --warmup")
-      ->group(group);
-  addInt(*cmd, "--threads", opt.threads, 0, 1000, "Embree threads", "0: all cores")->group(group);
+      .group(group);
+  addInt(*cmd, "--threads", opt.threads, 0, 1000, "Embree threads", "0: all cores").group(group);
   addFile(*cmd, "--json", opt.json, "FILE|-",
           "also write one JSON line per scene (-: stdout, the table to stderr)")
-      ->group(group);
+      .group(group);
   addChoice(*cmd, "--trace-kernel", opt.kernel, "prod|exp",
             "the traversal kernel: bench_trace.comp (prod) or the experimental bench_trace_exp.comp")
-      ->group(group);
+      .group(group);
   addParsed(
       *cmd, "--exp", "ordered=0|1,early-exit=0|1,stack=N,ssbo=0|1",
       [&opt](const std::string& v) {
@@ -681,25 +681,25 @@ void addBenchCommand(CLI::App& app, Run& run) {
         return parseExp(v, opt.exp);
       },
       "the experimental kernel's specialization (implies --trace-kernel exp)")
-      ->group(group);
+      .group(group);
   addParsed(
       *cmd, "--workgroup", "WxH",
       [&opt](const std::string& v) { return parseWorkgroup(v, opt.wgX, opt.wgY); },
       "workgroup size of the traversal kernel, W*H <= 1024 (default 8x8)")
-      ->group(group);
+      .group(group);
   addChoice(*cmd, "--order", opt.order, "linear|tile",
             "ray order: row-major or Morton order inside 8x8 tiles")
-      ->group(group);
-  cmd->add_flag_callback(
-         "--no-embree", [&opt] { opt.embree = false; }, "skip Embree")
-      ->group(group);
-  cmd->add_flag_callback(
-         "--no-packets", [&opt] { opt.packets = false; }, "skip Embree's 8-wide packets")
-      ->group(group);
-  cmd->add_flag_callback(
-         "--no-specialize", [&opt] { opt.specialize = false; },
-         "traversal kernels compiled for every feature, not the scene's")
-      ->group(group);
+      .group(group);
+  addFlag(
+      *cmd, "--no-embree", [&opt] { opt.embree = false; }, "skip Embree")
+      .group(group);
+  addFlag(
+      *cmd, "--no-packets", [&opt] { opt.packets = false; }, "skip Embree's 8-wide packets")
+      .group(group);
+  addFlag(
+      *cmd, "--no-specialize", [&opt] { opt.specialize = false; },
+      "traversal kernels compiled for every feature, not the scene's")
+      .group(group);
   addContextOptions(*cmd, a->o.context);
   addKnobs(*cmd, a->o.settings, kKnobAll);
 }

@@ -1,5 +1,7 @@
 #include "app/cli.h"
 
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <cstdio>
 #include <sstream>
@@ -43,22 +45,21 @@ std::string describeOption(const std::string& help, const std::string& range, co
 }
 
 // An option with one value, handed as text to `parse`.
-CLI::Option* addValue(CLI::App& cmd, const std::string& name, const std::string& value,
-                      std::function<Status(const std::string&)> parse, const std::string& description) {
-  return cmd
-      .add_option_function<std::string>(
-          name,
-          [parse = std::move(parse)](const std::string& v) {
-            Status st = parse(v);
-            if (!st) throw CLI::ValidationError(st.error().message);
-          },
-          description)
-      ->type_name(value);
+OptionRef addValue(CLI::App& cmd, const std::string& name, const std::string& value,
+                   std::function<Status(const std::string&)> parse, const std::string& description) {
+  return OptionRef(cmd.add_option_function<std::string>(
+                          name,
+                          [parse = std::move(parse)](const std::string& v) {
+                            Status st = parse(v);
+                            if (!st) throw CLI::ValidationError(st.error().message);
+                          },
+                          description)
+                       ->type_name(value));
 }
 
 template <class T>
-CLI::Option* addNumberAs(CLI::App& cmd, const std::string& name, T& dst, double lo, double hi,
-                         const std::string& help, const std::string& defaultText) {
+OptionRef addNumberAs(CLI::App& cmd, const std::string& name, T& dst, double lo, double hi,
+                      const std::string& help, const std::string& defaultText) {
   auto parse = [&dst, name, lo, hi](const std::string& v) {
     return store(dst, parseNumber(name, v, lo, hi));
   };
@@ -93,10 +94,18 @@ std::string numberText(double v) {
   return s.str();
 }
 
-void configureApp(CLI::App& app) {
-  app.get_formatter()->column_width(kNameColumn);
-  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  app.require_subcommand(1);
+CommandLine::CommandLine(const std::string& description, const std::string& name)
+    : app_(std::make_unique<CLI::App>(description, name)) {
+  app_->get_formatter()->column_width(kNameColumn);
+  app_->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  app_->require_subcommand(1);
+}
+
+CommandLine::~CommandLine() = default;
+
+OptionRef& OptionRef::group(const std::string& heading) {
+  option_->group(heading);
+  return *this;
 }
 
 CLI::App* addCommand(CLI::App& app, const std::string& name, const std::string& description, Run& run,
@@ -106,13 +115,15 @@ CLI::App* addCommand(CLI::App& app, const std::string& name, const std::string& 
   return cmd;
 }
 
+void setFooter(CLI::App& cmd, const std::string& text) { cmd.footer(text); }
+
 void addKnobs(CLI::App& cmd, RenderSettings& s, unsigned use) {
   for (const KnobInfo& k : knobTable()) {
     if ((k.use & use) == 0) continue;
     addValue(
         cmd, k.flag, k.value, [&s, &k](const std::string& v) { return k.apply(s, k, v); },
         describeOption(k.help, knobRangeText(k), k.defaultText))
-        ->group("Knobs (RenderSettings)");
+        .group("Knobs (RenderSettings)");
   }
 }
 
@@ -142,8 +153,8 @@ void addSceneArgs(CLI::App& cmd, std::vector<std::string>& scenes) {
       ->required();
 }
 
-CLI::Option* addInt(CLI::App& cmd, const std::string& name, int& dst, long long lo, long long hi,
-                    const std::string& help, const std::string& defaultText) {
+OptionRef addInt(CLI::App& cmd, const std::string& name, int& dst, long long lo, long long hi,
+                 const std::string& help, const std::string& defaultText) {
   auto parse = [&dst, name, lo, hi](const std::string& v) {
     return store(dst, parseInteger(name, v, lo, hi));
   };
@@ -153,18 +164,18 @@ CLI::Option* addInt(CLI::App& cmd, const std::string& name, int& dst, long long 
       describeOption(help, rangeText(static_cast<double>(lo), static_cast<double>(hi), true), def));
 }
 
-CLI::Option* addNumber(CLI::App& cmd, const std::string& name, double& dst, double lo, double hi,
-                       const std::string& help, const std::string& defaultText) {
+OptionRef addNumber(CLI::App& cmd, const std::string& name, double& dst, double lo, double hi,
+                    const std::string& help, const std::string& defaultText) {
   return addNumberAs(cmd, name, dst, lo, hi, help, defaultText);
 }
 
-CLI::Option* addNumber(CLI::App& cmd, const std::string& name, float& dst, double lo, double hi,
-                       const std::string& help, const std::string& defaultText) {
+OptionRef addNumber(CLI::App& cmd, const std::string& name, float& dst, double lo, double hi,
+                    const std::string& help, const std::string& defaultText) {
   return addNumberAs(cmd, name, dst, lo, hi, help, defaultText);
 }
 
-CLI::Option* addChoice(CLI::App& cmd, const std::string& name, std::string& dst, const char* choices,
-                       const std::string& help) {
+OptionRef addChoice(CLI::App& cmd, const std::string& name, std::string& dst, const char* choices,
+                    const std::string& help) {
   auto parse = [&dst, name, choices](const std::string& v) -> Status {
     auto r = parseChoice(name, v, choices);
     if (!r) return r.error();
@@ -174,14 +185,23 @@ CLI::Option* addChoice(CLI::App& cmd, const std::string& name, std::string& dst,
   return addValue(cmd, name, choices, parse, describeOption(help, "", dst));
 }
 
-CLI::Option* addParsed(CLI::App& cmd, const std::string& name, const std::string& value,
-                       std::function<Status(const std::string&)> parse, const std::string& help) {
+OptionRef addParsed(CLI::App& cmd, const std::string& name, const std::string& value,
+                    std::function<Status(const std::string&)> parse, const std::string& help) {
   return addValue(cmd, name, value, std::move(parse), wrap(help));
 }
 
-CLI::Option* addFile(CLI::App& cmd, const std::string& name, std::string& dst, const std::string& value,
-                     const std::string& help) {
-  return cmd.add_option(name, dst, wrap(help))->type_name(value);
+OptionRef addFile(CLI::App& cmd, const std::string& name, std::string& dst, const std::string& value,
+                  const std::string& help) {
+  return OptionRef(cmd.add_option(name, dst, wrap(help))->type_name(value));
+}
+
+OptionRef addFlag(CLI::App& cmd, const std::string& name, bool& dst, const std::string& help) {
+  return OptionRef(cmd.add_flag(name, dst, help));
+}
+
+OptionRef addFlag(CLI::App& cmd, const std::string& name, std::function<void()> set,
+                  const std::string& help) {
+  return OptionRef(cmd.add_flag_callback(name, std::move(set), help));
 }
 
 std::optional<int> parseCommandLine(CLI::App& app, std::vector<std::string> args) {

@@ -252,24 +252,24 @@ void addRenderCommand(CLI::App& app, Run& run) {
   CLI::App* cmd = addCommand(app, "render", "render offscreen to files", run, [a] { return render(*a); });
   addSceneArg(*cmd, a->o.scene);
   const char* out = "Output (give at least one, or --stats)";
-  addFile(*cmd, "-o,--output", a->png, "FILE.png", "8-bit sRGB PNG (clamped)")->group(out);
-  addFile(*cmd, "--hdr", a->hdr, "FILE.pfm", "linear RGB 32-bit float PFM")->group(out);
+  addFile(*cmd, "-o,--output", a->png, "FILE.png", "8-bit sRGB PNG (clamped)").group(out);
+  addFile(*cmd, "--hdr", a->hdr, "FILE.pfm", "linear RGB 32-bit float PFM").group(out);
   addFile(*cmd, "--depth", a->depth, "FILE.pfm",
           "one-channel PFM: distance from the eye to the first hit along the primary ray through the "
           "pixel centre, +inf on a miss")
-      ->group(out);
+      .group(out);
   addFile(*cmd, "--normal", a->normal, "FILE.pfm",
           "three-channel PFM: world-space shading normal at the first hit (0 on a miss)")
-      ->group(out);
+      .group(out);
   addFile(*cmd, "--exr", a->exr, "FILE.exr",
           "one OpenEXR file with the beauty image (R, G, B), depth.Z and normal.X/Y/Z")
-      ->group(out);
-  cmd->add_flag("--stats", a->stats, "print one JSON line of timings and ray counts")->group(out);
-  cmd->add_flag("--progress", a->progress, "a percentage on stderr (default when stderr is a terminal)")
-      ->group(out);
-  cmd->add_flag_callback(
-         "--no-progress", [p = &a->progress] { *p = false; }, "no percentage")
-      ->group(out);
+      .group(out);
+  addFlag(*cmd, "--stats", a->stats, "print one JSON line of timings and ray counts").group(out);
+  addFlag(*cmd, "--progress", a->progress, "a percentage on stderr (default when stderr is a terminal)")
+      .group(out);
+  addFlag(
+      *cmd, "--no-progress", [p = &a->progress] { *p = false; }, "no percentage")
+      .group(out);
   addContextOptions(*cmd, a->o.context);
   addKnobs(*cmd, a->o.settings, kKnobAll);
 }

@@ -13,8 +13,9 @@
 
 int main(int argc, char** argv) {
   namespace app = whitted::app;
-  CLI::App cli("whitted: an interactive Whitted-style ray tracer in Vulkan compute shaders", "whitted");
-  app::configureApp(cli);
+  app::CommandLine commandLine("whitted: an interactive Whitted-style ray tracer in Vulkan compute shaders",
+                               "whitted");
+  CLI::App& cli = commandLine.root();
   app::Run run;
   app::addRenderCommand(cli, run);
   app::addViewCommand(cli, run);
@@ -22,7 +23,8 @@ int main(int argc, char** argv) {
   app::addSelfcheckCommand(cli, run);
   app::addBenchCommand(cli, run);
   app::addTradeoffCommand(cli, run);
-  cli.footer("SCENE is a .json, .nff, .gltf or .glb file.\n\nviewer keys:\n" + app::viewerKeysHelp());
+  app::setFooter(cli,
+                 "SCENE is a .json, .nff, .gltf or .glb file.\n\nviewer keys:\n" + app::viewerKeysHelp());
   try {
     if (auto rc = app::parseCommandLine(cli, std::vector<std::string>(argv + 1, argv + argc))) return *rc;
     whitted::installCancelHandlers();

@@ -644,7 +644,10 @@ Status parseList(const std::string& flag, const std::string& v, int lo, int hi, 
 
 std::string listText(const std::vector<int>& v) {
   std::string s;
-  for (int x : v) s += (s.empty() ? "" : ",") + std::to_string(x);
+  for (int x : v) {  // not `"," + std::to_string(x)`: GCC 12's -Wrestrict false positive (PR 105329)
+    if (!s.empty()) s += ',';
+    s += std::to_string(x);
+  }
   return s;
 }
 
@@ -687,38 +690,38 @@ void addTradeoffCommand(CLI::App& app, Run& run) {
   Options& opt = a->opt;
   const RenderSettings ref = referenceSettings(RenderSettings{});
   const char* group = "Sweep";
-  addFile(*cmd, "--out", opt.out, "DIR", "output directory (default tradeoff-out)")->group(group);
+  addFile(*cmd, "--out", opt.out, "DIR", "output directory (default tradeoff-out)").group(group);
   addFile(*cmd, "--cache", opt.cache, "DIR",
           "reference cache (default $WHITTED_CACHE/tradeoff, else ~/.cache/whitted/tradeoff)")
-      ->group(group);
+      .group(group);
   addFile(*cmd, "--only", opt.only, "NAME",
           "only the sweep points whose name contains NAME, or of group NAME")
-      ->group(group);
-  addInt(*cmd, "--runs", opt.runs, 1, 1000, "timed renders per point (the median is reported)")->group(group);
-  addInt(*cmd, "--warmup", opt.warmup, 0, 100, "untimed renders before them")->group(group);
+      .group(group);
+  addInt(*cmd, "--runs", opt.runs, 1, 1000, "timed renders per point (the median is reported)").group(group);
+  addInt(*cmd, "--warmup", opt.warmup, 0, 100, "untimed renders before them").group(group);
   addInt(*cmd, "--ref-spp", opt.refSpp, 1, 4096, "the reference's samples per pixel", std::to_string(ref.spp))
-      ->group(group);
+      .group(group);
   addInt(*cmd, "--ref-light-samples", opt.refLight, 1, 4096, "the reference's shadow rays per light",
          std::to_string(ref.lightSamples))
-      ->group(group);
+      .group(group);
   addInt(*cmd, "--ref-ambient-samples", opt.refAmbient, 1, 4096, "the reference's sky rays per hit",
          std::to_string(ref.ambientSamples))
-      ->group(group);
+      .group(group);
   addInt(*cmd, "--ref-max-depth", opt.refDepth, 0, 16, "the reference's ray-tree depth",
          std::to_string(ref.maxDepth))
-      ->group(group);
+      .group(group);
   addNumber(*cmd, "--ref-min-weight", opt.refMinWeight, 0.0, 1.0, "the reference's weight cutoff",
             numberText(ref.minWeight))
-      ->group(group);
-  addInt(*cmd, "--ref-seed", opt.refSeed, 0, 1 << 30, "seed of the reference")->group(group);
-  cmd->add_flag_callback(
-         "--no-ref-check", [&opt] { opt.refCheck = false; },
-         "skip the second reference that measures the reference's own noise")
-      ->group(group);
-  cmd->add_flag("--images", opt.images, "also write each point's image")->group(group);
+      .group(group);
+  addInt(*cmd, "--ref-seed", opt.refSeed, 0, 1 << 30, "seed of the reference").group(group);
+  addFlag(
+      *cmd, "--no-ref-check", [&opt] { opt.refCheck = false; },
+      "skip the second reference that measures the reference's own noise")
+      .group(group);
+  addFlag(*cmd, "--images", opt.images, "also write each point's image").group(group);
   const char* bvh = "BVH sweep";
-  cmd->add_flag("--bvh", opt.bvh, "sweep the BVH builder's bins and leaf sizes instead of the knobs")
-      ->group(bvh);
+  addFlag(*cmd, "--bvh", opt.bvh, "sweep the BVH builder's bins and leaf sizes instead of the knobs")
+      .group(bvh);
   // The lists take the values of the knobs they sweep.
   for (auto [flag, knobFlag, list] :
        {std::tuple{"--bins", "--bvh-bins", &opt.bins}, std::tuple{"--leaves", "--bvh-leaf", &opt.leaves}}) {
@@ -731,12 +734,12 @@ void addTradeoffCommand(CLI::App& app, Run& run) {
         },
         std::string("values of ") + knobFlag + " to sweep, each " + knobRangeText(k) + " (default " +
             listText(*list) + ")")
-        ->group(bvh);
+        .group(bvh);
   }
-  addInt(*cmd, "--build-runs", opt.buildRuns, 1, 100, "timed builds per point")->group(bvh);
+  addInt(*cmd, "--build-runs", opt.buildRuns, 1, 100, "timed builds per point").group(bvh);
   addContextOptions(*cmd, a->o.context);
   addKnobs(*cmd, a->o.settings, kKnobAll);
-  cmd->footer("Here --tile defaults to 4096 (one submission per render) and the size to 160x120.");
+  setFooter(*cmd, "Here --tile defaults to 4096 (one submission per render) and the size to 160x120.");
 }
 
 }  // namespace whitted::app

@@ -1069,37 +1069,37 @@ void addViewCommand(CLI::App& app, Run& run) {
   ViewOptions& o = a->o;
   const char* group = "Viewer";
   addChoice(*cmd, "--vsync", a->vsync, "on|off", "FIFO (on) or MAILBOX/IMMEDIATE when available (off)")
-      ->group(group);
+      .group(group);
   addInt(*cmd, "--frames", o.frames, 1, 1000000000,
          "exit after N frames and print the average frame time; every frame is then a complete render "
          "of the given settings (as `render` makes it) unless --accumulate",
          "until the window closes")
-      ->group(group);
+      .group(group);
   addFile(*cmd, "--screenshot", o.screenshot, "FILE.png",
           "with --frames: save the last presented frame (read back from the swapchain)")
-      ->group(group);
-  cmd->add_flag("--accumulate", o.accumulate, "with --frames: accumulate jittered samples as interactively")
-      ->group(group);
+      .group(group);
+  addFlag(*cmd, "--accumulate", o.accumulate, "with --frames: accumulate jittered samples as interactively")
+      .group(group);
   addNumber(*cmd, "--scale", o.scale, 0.25, 1.0, "render at this fraction of the window, nearest upscale")
-      ->group(group);
-  cmd->add_flag("--frameless", o.frameless, "start in frameless mode")->group(group);
+      .group(group);
+  addFlag(*cmd, "--frameless", o.frameless, "start in frameless mode").group(group);
   addNumber(*cmd, "--blend", o.blend, 0.0, 1.0, "frameless: 0 accumulates, else the exponential decay weight")
-      ->group(group);
+      .group(group);
   addNumber(*cmd, "--target-ms", o.targetMs, 1.0, 10000.0,
             "frameless: the frame time that the pixels per frame adapt to")
-      ->group(group);
+      .group(group);
   addFile(*cmd, "--frameless-study", o.study, "OUT.csv",
           "offscreen, needs no display: image error after a camera move, frameless against full frames, "
           "per frame for --study-ms")
-      ->group(group);
+      .group(group);
   addNumber(*cmd, "--study-ms", o.studyMs, 1.0, 600000.0, "frameless study: its length in milliseconds")
-      ->group(group);
+      .group(group);
   addInt(*cmd, "--study-ref-spp", o.studyRefSpp, 1, 4096,
          "frameless study: samples per pixel of the reference")
-      ->group(group);
+      .group(group);
   addContextOptions(*cmd, a->common.context);
   addKnobs(*cmd, a->common.settings, kKnobAll);
-  cmd->footer("viewer keys:\n" + viewerKeysHelp());
+  setFooter(*cmd, "viewer keys:\n" + viewerKeysHelp());
 }
 
 }  // namespace whitted::app

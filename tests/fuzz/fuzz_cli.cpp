@@ -53,14 +53,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   app::CommonOptions o;
   std::string png, hdr;
   bool stats = false;
-  CLI::App cli("fuzz", "whitted");
-  app::configureApp(cli);
+  app::CommandLine commandLine("fuzz", "whitted");
+  CLI::App& cli = commandLine.root();
   app::Run run;
   CLI::App* cmd = app::addCommand(cli, "render", "render-like", run, [] { return 0; });
   if (size % 2 == 0) app::addSceneArg(*cmd, o.scene);
   app::addFile(*cmd, "-o", png, "FILE.png", "output");
   app::addFile(*cmd, "--hdr", hdr, "FILE.pfm", "output");
-  cmd->add_flag("--stats", stats, "stats");
+  app::addFlag(*cmd, "--stats", stats, "stats");
   app::addContextOptions(*cmd, o.context);
   app::addKnobs(*cmd, o.settings, whitted::kKnobAll);
   std::vector<std::string> line = args;  // the corpus holds the arguments after the command
