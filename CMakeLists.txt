@@ -43,11 +43,11 @@ if(WHITTED_SANITIZE)
   target_link_options(whitted_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
-# ---- Shaders: every .comp under shaders/ and tests/shaders/ becomes SPIR-V embedded in the
+# ---- Shaders: every .comp under shaders/ and tests/shader/ becomes SPIR-V embedded in the
 # binary. glslang writes a depfile, so editing an included GLSL file rebuilds exactly the
 # modules that include it; warnings fail the build and spirv-val checks every module.
 file(GLOB WHITTED_SHADERS CONFIGURE_DEPENDS
-  ${CMAKE_SOURCE_DIR}/shaders/*.comp ${CMAKE_SOURCE_DIR}/tests/shaders/*.comp)
+  ${CMAKE_SOURCE_DIR}/shaders/*.comp ${CMAKE_SOURCE_DIR}/tests/shader/*.comp)
 set(SPIRV_DIR ${CMAKE_BINARY_DIR}/spirv)
 file(MAKE_DIRECTORY ${SPIRV_DIR})
 set(SPIRV_HEADERS "")
@@ -60,7 +60,7 @@ foreach(src ${WHITTED_SHADERS})
     OUTPUT ${hdr}
     COMMAND ${CMAKE_SOURCE_DIR}/tools/compile-shader.sh ${GLSLANG_VALIDATOR} ${SPIRV_VAL}
             ${src} ${hdr} ${SPIRV_DIR}/${name}.d kSpirv_${name}
-            ${CMAKE_SOURCE_DIR}/shaders ${CMAKE_SOURCE_DIR}/tests/shaders
+            ${CMAKE_SOURCE_DIR}/shaders ${CMAKE_SOURCE_DIR}/tests/shader
     DEPENDS ${src} ${CMAKE_SOURCE_DIR}/tools/compile-shader.sh
     DEPFILE ${SPIRV_DIR}/${name}.d
     COMMENT "glslang ${name}.comp"
@@ -125,9 +125,15 @@ file(GLOB WHITTED_CPU_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cpu/*.cp
 add_executable(test_cpu ${WHITTED_CPU_TESTS} ${CMAKE_SOURCE_DIR}/src/app/frameless.cpp)
 target_link_libraries(test_cpu PRIVATE whitted_render GTest::gtest_main OpenEXR::OpenEXR)
 target_compile_definitions(test_cpu PRIVATE WHITTED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(test_cpu DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cpu)
+# BvhSlow.* (the 5M-triangle build) is not discovered: it is one entry labelled `slow`, below.
+gtest_discover_tests(test_cpu DISCOVERY_TIMEOUT 60 TEST_FILTER "-BvhSlow.*" PROPERTIES LABELS cpu)
+add_test(NAME BvhSlow.FiveMillionTrianglesBuild COMMAND test_cpu --gtest_filter=BvhSlow.FiveMillionTrianglesBuild)
+# It must have run and passed (a filter that matches nothing would pass with no test).
+set_tests_properties(BvhSlow.FiveMillionTrianglesBuild PROPERTIES LABELS "cpu;slow" TIMEOUT 600
+                     PASS_REGULAR_EXPRESSION "\\[  PASSED  \\] 1 test\\.")
 
-# The shader unit-test harness: GLSL functions on the device against their CPU references.
+# The shader unit-test harness: GLSL functions on the device against their CPU references; each
+# driver tests/shader/test_NAME.cpp runs the kernels tests/shader/test_*.comp beside it.
 file(GLOB WHITTED_SHADER_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/shader/*.cpp)
 add_executable(test_shaders ${WHITTED_SHADER_TESTS} ${CMAKE_SOURCE_DIR}/tests/gpu/harness.cpp)
 target_include_directories(test_shaders PRIVATE ${CMAKE_SOURCE_DIR}/tests/gpu)

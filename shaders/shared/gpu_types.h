@@ -47,7 +47,7 @@ GPU_CONST uint kBindingContinuations = 13;  // storage vec4[2 * capacity * kCont
 GPU_CONST uint kContHeaderVec4 = 11;
 GPU_CONST uint kContRecordVec4 = 11 + 4 * 16;  // header + kMaxRayDepth stacked RayTasks
 
-// ---- Bindings of shader unit tests (tests/shaders/*.comp).
+// ---- Bindings of shader unit tests (tests/shader/*.comp).
 GPU_CONST uint kBindingTestIn = 0;
 GPU_CONST uint kBindingTestOut = 1;
 

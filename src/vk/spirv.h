@@ -1,4 +1,4 @@
-// Embedded SPIR-V modules, compiled from shaders/*.comp and tests/shaders/*.comp at build time.
+// Embedded SPIR-V modules, compiled from shaders/*.comp and tests/shader/*.comp at build time.
 #pragma once
 #include <cstddef>
 #include <cstdint>

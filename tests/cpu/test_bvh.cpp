@@ -413,9 +413,10 @@ TEST(Bvh, MillionTriangleMeshBuildsAndTraces) {
   }
 }
 
-// DISABLED_ by default: 13 s unloaded but 30 s and more while the 2-core machine is busy.
-// Run with --gtest_also_run_disabled_tests --gtest_filter=Bvh.DISABLED_FiveMillion*.
-TEST(Bvh, DISABLED_FiveMillionTrianglesBuild) {
+// Its own ctest entry with the label `slow` (CMakeLists.txt: 13 s unloaded, 30 s and more while
+// the 2-core machine is busy), left out of the sanitizer pass with the other slow tests:
+//   ctest --test-dir build -L slow      or      build/test_cpu --gtest_filter='BvhSlow.*'
+TEST(BvhSlow, FiveMillionTrianglesBuild) {
   Rng big(12);
   auto prims = soup(big, 5000000, 0, 100.0f, 0.05f);
   auto t0 = std::chrono::steady_clock::now();

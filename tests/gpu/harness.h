@@ -1,7 +1,7 @@
 // The shader unit-test harness: run one GLSL function on the device over a buffer of inputs and
 // compare every result with a CPU reference.
 //
-// A test shader tests/shaders/test_NAME.comp includes "harness.glsl" (local size, the push
+// A test shader tests/shader/test_NAME.comp includes "harness.glsl" (local size, the push
 // constants with the input count and up to four extra buffer addresses), declares its input
 // array at binding kBindingTestIn and output array at kBindingTestOut, and calls the function
 // under test for index gl_GlobalInvocationID.x < harness.count. On the host:
@@ -44,7 +44,7 @@ class GpuTest : public ::testing::Test {
   uint32_t messagesBefore_ = 0;
 };
 
-// Matches the push constant block of tests/shaders/harness.glsl.
+// Matches the push constant block of tests/shader/harness.glsl.
 struct HarnessPush {
   uint32_t count = 0;
   uint32_t pad = 0;
@@ -54,7 +54,7 @@ struct HarnessPush {
 std::vector<uint8_t> runShaderBytes(const char* shader, const void* in, size_t inBytes, size_t count,
                                     size_t outBytes, const HarnessPush& push);
 
-// Runs tests/shaders/<shader>.comp over `in`; `outPerIn` outputs per input.
+// Runs tests/shader/<shader>.comp over `in`; `outPerIn` outputs per input.
 template <class In, class Out>
 std::vector<Out> runShader(const char* shader, const std::vector<In>& in, HarnessPush push = {},
                            size_t outPerIn = 1) {
