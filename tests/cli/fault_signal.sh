@@ -15,7 +15,10 @@ interrupt() {  # interrupt SIGNAL COUNT: signals a render COUNT times once its f
   mkdir "$out"
   "$whitted" "${long[@]}" -o "$out/x.png" --hdr "$out/x.pfm" 2>"$out.log" &
   local pid=$!
-  ( sleep 90; kill -KILL "$pid" 2>/dev/null ) &
+  # The watchdog stops its sleep when it is stopped and holds none of ctest's output: an orphaned
+  # `sleep 90` kept ctest's pipe open, and so this test running, for 90 s after its last render.
+  ( trap 'kill "$nap" 2>/dev/null; exit 0' TERM; sleep 90 & nap=$!; wait "$nap"; kill -KILL "$pid" 2>/dev/null ) \
+    >/dev/null 2>&1 &
   local watchdog=$!
   local started=0
   for _ in $(seq 1 600); do  # up to 60 s for the scene, the device and the first tile

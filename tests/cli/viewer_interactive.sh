@@ -91,8 +91,9 @@ def title():
     return (name.value or b"").decode()
 
 def expect_title(text):
-    # The title bar shows the settings, refreshed every half second.
-    for _ in range(100):
+    # The title bar shows the settings, refreshed every half second, between frames: up to 30 s,
+    # as a frame under ASan on a loaded 2-core machine takes up to 8 s.
+    for _ in range(300):
         if text in title():
             return
         time.sleep(0.1)
