@@ -72,7 +72,7 @@ endforeach()
 configure_file(${CMAKE_SOURCE_DIR}/src/vk/spirv_registry.cpp.in ${SPIRV_DIR}/spirv_registry.cpp @ONLY)
 
 # ---- Third-party implementations (tinygltf, stb), compiled once without our warning set.
-add_library(whitted_thirdparty STATIC src/thirdparty/impl.cpp)
+add_library(whitted_thirdparty STATIC src/thirdparty/stb_impl.cpp src/thirdparty/tinygltf_impl.cpp)
 target_include_directories(whitted_thirdparty PUBLIC ${STB_INCLUDE_DIR})
 target_compile_options(whitted_thirdparty PRIVATE -w)
 target_link_libraries(whitted_thirdparty PUBLIC nlohmann_json::nlohmann_json)

@@ -22,7 +22,11 @@ endforeach()
 foreach(name json nff gltf)
   target_link_libraries(fuzz_${name} PRIVATE whitted_scene)
 endforeach()
-# The command line's CLI11 glue lives in src/app/cli.cpp; the commands themselves are not linked.
-target_sources(fuzz_cli PRIVATE ${CMAKE_SOURCE_DIR}/src/app/cli.cpp)
+# The command line's CLI11 glue lives in src/app/cli.cpp, the knob table in render/settings.cpp
+# and the value parsers in util/parse.cpp: those three are compiled in, not whitted_render (the
+# commands, the renderer and its shaders are not what this fuzzer reaches; `ninja fuzz` then
+# builds only the loaders besides the fuzzers).
+target_sources(fuzz_cli PRIVATE ${CMAKE_SOURCE_DIR}/src/app/cli.cpp ${CMAKE_SOURCE_DIR}/src/render/settings.cpp
+                                ${CMAKE_SOURCE_DIR}/src/util/parse.cpp)
 target_include_directories(fuzz_cli SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(fuzz_cli PRIVATE whitted_render)
+target_link_libraries(fuzz_cli PRIVATE whitted_scene Vulkan::Vulkan)
