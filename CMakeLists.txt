@@ -149,7 +149,27 @@ target_link_libraries(test_gpu PRIVATE whitted_render GTest::gtest)
 target_compile_definitions(test_gpu PRIVATE WHITTED_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                            WHITTED_BINARY="$<TARGET_FILE:whitted>")
 add_dependencies(test_gpu whitted)
-gtest_discover_tests(test_gpu DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
+# Repeats of a kind of render test, labelled `repeat` (not also `gpu`: CMake 3.25's discovery
+# splits a list-valued LABELS into separate properties): the cases of the parametrised
+# suites but one (by index: RenderDepthAov keeps 5, teapot_s2.nff; RenderWavefrontScenes keeps 7,
+# BoxTextured.glb) and the Robust* cases whose suite keeps smaller cases of the same renders. The
+# Release pass runs them; the sanitizer pass leaves them out (-LE 'slow|repeat'): the host code
+# they exercise is that of the cases it keeps (docs/hardening.md).
+set(WHITTED_GPU_REPEATS
+  RobustGeometry.ClosedMeshesSeenFromInsideAreWatertight RobustGeometry.CoincidentSurfacesShowOneOfThem
+  RobustGeometry.LongThinTrianglesLeaveNoCracks RobustMedia.BeerLawOverKappaTimesDistanceZeroToTenThousand
+  RobustMedia.IorOneDielectricIsInvisible RobustScale.DefaultSceneIsScaleInvariant)
+foreach(i 0 1 2 3 4 6 7)
+  list(APPEND WHITTED_GPU_REPEATS Scenes/RenderDepthAov.MatchesTheCpuTraversal/${i})
+endforeach()
+foreach(i 0 1 2 3 4 5 6)
+  list(APPEND WHITTED_GPU_REPEATS Scenes/RenderWavefrontScenes.MatchesTheMegakernel/${i})
+endforeach()
+string(JOIN ":" WHITTED_GPU_REPEATS_FILTER ${WHITTED_GPU_REPEATS})
+gtest_discover_tests(test_gpu DISCOVERY_TIMEOUT 60 TEST_FILTER "-${WHITTED_GPU_REPEATS_FILTER}"
+                     PROPERTIES LABELS gpu)
+gtest_discover_tests(test_gpu DISCOVERY_TIMEOUT 60 TEST_FILTER "${WHITTED_GPU_REPEATS_FILTER}"
+                     PROPERTIES LABELS repeat)
 endif()
 
 file(GLOB WHITTED_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)

@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
 # CI, second pass: the CPU, shader, device and CLI tests again, built with AddressSanitizer and
-# UndefinedBehaviorSanitizer (-DWHITTED_SANITIZE=ON, RelWithDebInfo) in build-asan/, then the
-# render tests once more under synchronization validation. Tests labelled `slow` (the 3M-triangle
-# scene) are left out: they test size, not memory safety, and take minutes under ASan.
+# UndefinedBehaviorSanitizer (-DWHITTED_SANITIZE=ON, RelWithDebInfo at -O1 -g1) in build-asan/,
+# then the render tests under synchronization validation. Left out of the ctest run, each still
+# run by the Release pass (docs/hardening.md):
+#   label `slow`    (the 5M-triangle scene and BVH build) they test size, not memory safety, and
+#                   take minutes under ASan;
+#   label `repeat`  (CMakeLists.txt: the parametrised render cases but one, the larger Robust*
+#                   cases) their host code is that of the cases of the same suite run here;
+#   RenderAnalytic.*, RenderTiles.*, RenderGolden.*   run by the synchronization validation step
+#                   below, on this build, with every check of the validation layer besides.
 #   tools/ci-sanitize.sh [CTEST_ARGS...]
 # Suppressions (only for the Vulkan loader, lavapipe and LLVM) are in tools/*-suppressions.txt.
 set -euo pipefail
@@ -19,8 +25,9 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$root/tool
 # vkDestroyInstance. LeakSanitizer then finds blocks whose only references lived in the
 # unmapped libraries and reports them as leaks "in <unknown module>", which no suppression can
 # name (62 device tests failed so, each at exit). A tiny preloaded library, built here, opens
-# both at start-up with RTLD_NODELETE (and RTLD_LOCAL: it exports nothing, unlike preloading the
-# libraries themselves, whose vk* entry points would interpose on the loader's), so they stay
+# both at start-up in the processes that link the Vulkan loader, with RTLD_NODELETE (and
+# RTLD_LOCAL: it exports nothing, unlike preloading the libraries themselves, whose vk* entry
+# points would interpose on the loader's), so they stay
 # mapped until exit: those false reports disappear and what remains is attributed to its
 # library (tools/lsan-suppressions.txt). verify_asan_link_order=0 lets the helper precede the
 # ASan runtime in the library list.
@@ -36,7 +43,10 @@ export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp/whitted-xdg-$(id -u)}"
 mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 
 t0=$SECONDS
-cmake -S . -B "$build" -G Ninja -DWHITTED_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+# -O1 -g1 rather than RelWithDebInfo's -O2 -g: ASan's recommended level, and line tables (what
+# the reports' file:line needs) without the variable info; the build takes about half the time.
+cmake -S . -B "$build" -G Ninja -DWHITTED_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
 ninja -C "$build"
 keep="$build/whitted-keep-loaded.so"
 cat >"$build/whitted-keep-loaded.c" <<'C'
@@ -47,6 +57,10 @@ cat >"$build/whitted-keep-loaded.c" <<'C'
 #include <string.h>
 
 __attribute__((constructor)) static void whittedKeepLoaded(void) {
+  /* Only where the Vulkan loader is linked (whitted, the tests): the shells, tools and Python of
+     the CLI tests would each map lavapipe's LLVM and the layer for nothing (readme_cli took 26 s
+     under ASan so, 1.3 s in Release). */
+  if (!dlopen("libvulkan.so.1", RTLD_NOW | RTLD_NOLOAD)) return;
   const char* list = getenv("WHITTED_KEEP_LOADED");
   char path[4096];
   while (list && *list) {
@@ -67,15 +81,21 @@ export WHITTED_KEEP_LOADED="$keep_libs"
 preload="$(cd "$(dirname "$keep")" && pwd)/$(basename "$keep")${LD_PRELOAD:+:$LD_PRELOAD}"  # tests only
 echo "ci-sanitize: build $((SECONDS - t0)) s"
 
-t0=$SECONDS
-LD_PRELOAD="$preload" ctest --test-dir "$build" --output-on-failure -j2 --timeout 900 -LE slow "$@"
-echo "ci-sanitize: ctest (ASan+UBSan, without label slow) $((SECONDS - t0)) s"
+# The render tests whose command buffers hold the most barriers: run under synchronization
+# validation below, so not in the ctest run.
+sync_suites=(RenderAnalytic RenderTiles RenderGolden)
+sync_filter="$(printf '%s.*:' "${sync_suites[@]}")"
+sync_regex="^($(IFS='|'; echo "${sync_suites[*]}"))\\."
 
-# Synchronization validation (tests/gpu/harness.cpp reads WHITTED_SYNC_VALIDATION): the render
-# tests, whose command buffers hold the most barriers, and one CLI render.
 t0=$SECONDS
-LD_PRELOAD="$preload" WHITTED_SYNC_VALIDATION=1 timeout 900 "$build/test_gpu" \
-  --gtest_filter='RenderAnalytic.*:RenderTiles.*:RenderGolden.*'
+LD_PRELOAD="$preload" ctest --test-dir "$build" --output-on-failure -j2 --timeout 900 -LE 'slow|repeat' \
+  -E "$sync_regex" "$@"
+echo "ci-sanitize: ctest (ASan+UBSan, without labels slow and repeat, nor ${sync_suites[*]}) $((SECONDS - t0)) s"
+
+# Synchronization validation (tests/gpu/harness.cpp reads WHITTED_SYNC_VALIDATION): those render
+# tests, and one CLI render.
+t0=$SECONDS
+LD_PRELOAD="$preload" WHITTED_SYNC_VALIDATION=1 timeout 900 "$build/test_gpu" --gtest_filter="${sync_filter%:}"
 LD_PRELOAD="$preload" timeout 300 "$build/whitted" render scenes/default.json --width 96 --height 72 --spp 2 \
   --sync-validation --stats >/dev/null
 echo "ci-sanitize: synchronization validation $((SECONDS - t0)) s"

@@ -3,6 +3,7 @@
 // class, and queue overflow handled by rerunning passes without changing the image.
 #include <algorithm>
 #include <cmath>
+#include <ostream>
 
 #include "render/wavefront.h"
 #include "render_util.h"
@@ -75,6 +76,12 @@ struct Case {
   whitted::ShadowMode shadows;
   whitted::AmbientMode ambient;
 };
+
+// How gtest (and so ctest's test name) shows a case: "scenes/glass.json hard exact". Without it
+// the name held the bytes of the case, the scene pointer's address among them, which ASLR moves.
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.scene << ' ' << whitted::toString(c.shadows) << ' ' << whitted::toString(c.ambient);
+}
 
 class RenderWavefrontScenes : public whitted::test::GpuTest, public ::testing::WithParamInterface<Case> {};
 
