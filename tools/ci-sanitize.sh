@@ -44,7 +44,7 @@ mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
 
 t0=$SECONDS
 # -O1 -g1 rather than RelWithDebInfo's -O2 -g: ASan's recommended level, and line tables (what
-# the reports' file:line needs) without the variable info; the build takes about half the time.
+# the reports' file:line needs) without the variable info, which the compiler spends less on.
 cmake -S . -B "$build" -G Ninja -DWHITTED_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
 ninja -C "$build"
