@@ -279,7 +279,19 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
   }
   const Scene& scene = *scenePtr;
 
-  // Textures: each a run of GpuTexture records, one per mip level.
+  // Textures: each a run of GpuTexture records, one per mip level. The texel array is sized
+  // once: grown level by level it was copied again at every reallocation (DamagedHelmet's
+  // scene compile took 1.2 s, most of it in memmove and page faults).
+  size_t texelCount = 0, levelCount = 0;
+  for (const Texture& t : scene.textures) {
+    for (int w = t.width, h = t.height;; w = std::max(1, w / 2), h = std::max(1, h / 2)) {
+      texelCount += size_t(w) * h;
+      ++levelCount;
+      if (!t.mipmaps || (w == 1 && h == 1)) break;
+    }
+  }
+  c.texels.reserve(texelCount);
+  c.textures.reserve(levelCount);
   std::vector<uint32_t> textureBase;
   for (const Texture& t : scene.textures) {
     textureBase.push_back(static_cast<uint32_t>(c.textures.size()));
