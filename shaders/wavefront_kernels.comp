@@ -186,12 +186,11 @@ vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, uint begin, uint end, in
   }
   for (uint i = 0u; i < frame.lightCount; ++i) {
     // This light's slots in the chunk: [lo, hi) of its samples.
-    uint slot0 = lightSlot(i, 0u);
-    uint n = 0u, lo = 0u, hi = 0u;
     GpuLight light = loadLight(gLights, i);
-    n = shadowSamples(light);
-    lo = clamp(begin, slot0, slot0 + n) - slot0;
-    hi = clamp(end, slot0, slot0 + n) - slot0;
+    uint slot0 = lightSlot(i, 0u);
+    uint n = shadowSamples(light);
+    uint lo = clamp(begin, slot0, slot0 + n) - slot0;
+    uint hi = clamp(end, slot0, slot0 + n) - slot0;
     bool tested = lightShadowTested(m);
     if (tested ? lo >= hi : !first) continue;
     vec3 l;

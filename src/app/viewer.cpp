@@ -327,6 +327,7 @@ class Viewer {
     double titleRays = 0.0;
     int titleFrames = 0;
     inLoop_ = true;
+    lastPoll_ = Clock::now();
     while (!glfwWindowShouldClose(window_) && !cancelRequested()) {
       if (options_.frames > 0 && frame_ >= options_.frames) break;
       pollEvents();
@@ -435,9 +436,8 @@ class Viewer {
   // Handles the window's events, and keeps the longest interval without doing so.
   void pollEvents() {
     auto now = Clock::now();
-    if (polled_) stallMs_ = std::max(stallMs_, msBetween(lastPoll_, now));
+    stallMs_ = std::max(stallMs_, msBetween(lastPoll_, now));
     lastPoll_ = now;
-    polled_ = true;
     glfwPollEvents();
   }
 
@@ -849,7 +849,6 @@ class Viewer {
   double frameMs_ = 0.0;
   Clock::time_point frameStart_ = Clock::now();
   bool inLoop_ = false;  // in the frame loop: waits handle window events (waitSlot)
-  bool polled_ = false;  // lastPoll_ is set
   Clock::time_point lastPoll_{};
   double stallMs_ = 0.0;  // longest interval between two event polls in the frame loop
   double waitMs_ = 0.0;   // longest wait for one frame slot

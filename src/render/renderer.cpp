@@ -56,26 +56,26 @@ vk::PipelineDesc Renderer::descFor(const KernelKey& key) const {
   return d;
 }
 
-bool Renderer::cached(const KernelKey& key) const {
-  for (const auto& e : pipelines_)
-    if (e.first == key) return true;
-  return false;
+vk::ComputePipeline* Renderer::cached(const KernelKey& key) const {
+  for (const auto& [k, p] : pipelines_)
+    if (k == key) return p.get();
+  return nullptr;
 }
 
 vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
-  for (auto& [k, p] : pipelines_)
-    if (k == key) return p.get();
-  Result<vk::ComputePipeline> p = Error{""};
-  if (pending_.valid() && pendingKey_ == key) p = pending_.get();  // being created: wait for it
-  else p = vk::createComputePipeline(ctx_, descFor(key));
+  if (vk::ComputePipeline* p = cached(key)) return p;
+  // Being created on the worker thread (kernelsReady): wait for it rather than create it twice.
+  Result<vk::ComputePipeline> p =
+      pending_.valid() && pendingKey_ == key ? pending_.get() : vk::createComputePipeline(ctx_, descFor(key));
   if (!p) throw vk::VulkanError(p.error().message, VK_ERROR_INITIALIZATION_FAILED);
   pipelines_.emplace_back(key, std::make_unique<vk::ComputePipeline>(std::move(p.value())));
   return pipelines_.back().second.get();
 }
 
 bool Renderer::kernelsReady(const RenderSettings& s) {
-  KernelKey keys[2] = {keyFor(s), keyFor(s)};
-  keys[1].resume = true;
+  KernelKey fresh = keyFor(s), resume = fresh;
+  resume.resume = true;
+  const KernelKey keys[2] = {fresh, resume};
   int needed = resumeSeen_ ? 2 : 1;  // recordTile adds resume rounds once a sample suspended
   for (int i = 0; i < needed; ++i) {
     if (cached(keys[i])) continue;

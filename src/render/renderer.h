@@ -138,7 +138,7 @@ class Renderer {
   const CompiledScene& compiled_;
   const GpuScene& scene_;
   vk::PipelineDesc descFor(const KernelKey& key) const;
-  bool cached(const KernelKey& key) const;
+  vk::ComputePipeline* cached(const KernelKey& key) const;  // null when not created yet
 
   std::vector<std::pair<KernelKey, std::unique_ptr<vk::ComputePipeline>>> pipelines_;
   // The pipeline kernelsReady is creating on a worker thread, and its key.

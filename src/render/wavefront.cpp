@@ -121,7 +121,6 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
   // The shade stage runs once per chunk of each hit's sample slots (bounded work per invocation).
   uint32_t slotCount = std::max(1u, hitSampleSlots(key, frame));
   uint32_t chunk = slotsPerChunk(frame);
-  info.shadeChunks = (slotCount + chunk - 1) / chunk;
   const GpuScene& sc = renderer.gpuScene();
   std::array<VkDescriptorSet, kStages> sets{};
   for (uint32_t stage = 0; stage < kStages; ++stage)

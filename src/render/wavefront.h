@@ -20,7 +20,6 @@ struct WavefrontInfo {
   uint64_t passes = 0;         // passes resolved (one sample of a range of a tile's pixels)
   uint64_t retriedPasses = 0;  // passes that overflowed a queue and were split and rerun
   uint64_t droppedRays = 0;    // child rays lost in single-pixel passes that still overflowed
-  uint32_t shadeChunks = 0;    // shade dispatches per level: chunks of each hit's sample slots
 };
 
 // The five pipelines of one kernel key, created once per Renderer and key
