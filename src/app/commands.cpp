@@ -11,6 +11,7 @@
 
 #include "app/cli.h"
 #include "render/gpu_scene.h"
+#include "render/passes.h"
 #include "render/renderer.h"
 #include "util/cancel.h"
 #include "vk/buffer.h"
@@ -22,16 +23,6 @@ namespace {
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Fails when the validation layer reported anything: tests run with --validation.
-int validationVerdict(const vk::Context& ctx, int rc) {
-  if (ctx.validationEnabled && ctx.validationMessages.load() > 0) {
-    std::fprintf(stderr, "whitted: the validation layer reported %u message(s)\n",
-                 ctx.validationMessages.load());
-    return rc == 0 ? 1 : rc;
-  }
-  return rc;
 }
 
 struct RenderArgs {
@@ -64,8 +55,7 @@ int selfcheck(const CommonOptions& o) {
   }
   VkDescriptorSet set = p->makeSet(c, {&*buf});
   vk::submitAndWait(c, [&](VkCommandBuffer cmd) {
-    p->bind(cmd, set);
-    vkCmdDispatch(cmd, n / 64, 1, 1);
+    recordDispatch(cmd, *p, set, nullptr, 0, {n / 64, 1, 1});
     vk::computeBarrier(cmd);
   });
   auto values = vk::readback<uint32_t>(c, *buf, n);
@@ -241,6 +231,15 @@ int render(const RenderArgs& args) {
 }
 
 }  // namespace
+
+int validationVerdict(const vk::Context& ctx, int rc) {
+  if (ctx.validationEnabled && ctx.validationMessages.load() > 0) {
+    std::fprintf(stderr, "whitted: the validation layer reported %u message(s)\n",
+                 ctx.validationMessages.load());
+    return rc == 0 ? 1 : rc;
+  }
+  return rc;
+}
 
 int usageError(const std::string& message) {
   std::fprintf(stderr, "whitted: %s (see whitted --help)\n", message.c_str());

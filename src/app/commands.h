@@ -34,6 +34,10 @@ struct CommonOptions {
   RenderSettings settings;
 };
 
+// `rc`, or 1 in place of 0 when the validation layer reported anything (saying so on stderr):
+// tests run with --validation.
+int validationVerdict(const vk::Context& ctx, int rc);
+
 // Prints "whitted: MESSAGE (see whitted --help)" for a usage error found after parsing; returns 2.
 int usageError(const std::string& message);
 

@@ -1,0 +1,47 @@
+// The Vulkan commands the application records besides the renderer's own: one compute
+// dispatch of a pipeline with its descriptor set and push constants, and synchronization2
+// barriers on whole buffers and on colour images, written as the stage and access on each side.
+// The selfcheck kernel and the viewer's present pass record through these.
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <initializer_list>
+
+#include <glm/glm.hpp>
+
+#include "vk/pipeline.h"
+
+namespace whitted {
+
+// Binds `p` with `set`, pushes `pushBytes` of `push` (none when 0) and dispatches `groups`.
+void recordDispatch(VkCommandBuffer cmd, const vk::ComputePipeline& p, VkDescriptorSet set, const void* push,
+                    uint32_t pushBytes, glm::uvec3 groups);
+template <class Push>
+void recordDispatch(VkCommandBuffer cmd, const vk::ComputePipeline& p, VkDescriptorSet set, const Push& push,
+                    glm::uvec3 groups) {
+  recordDispatch(cmd, p, set, &push, sizeof(Push), groups);
+}
+
+// One side of a barrier: the pipeline stage and the memory access there.
+struct Access {
+  VkPipelineStageFlags2 stage = VK_PIPELINE_STAGE_2_NONE;
+  VkAccessFlags2 access = VK_ACCESS_2_NONE;
+};
+constexpr Access kComputeWrite{VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_WRITE_BIT};
+constexpr Access kCopyRead{VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT};
+constexpr Access kCopyWrite{VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT};
+constexpr Access kCopyNone{VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE};  // orders, makes nothing visible
+constexpr Access kHostRead{VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT};
+
+// The whole of `buffer`, no queue family transfer.
+VkBufferMemoryBarrier2 bufferBarrier(VkBuffer buffer, Access src, Access dst);
+// A layout transition of a colour image's first mip level and array layer.
+VkImageMemoryBarrier2 imageBarrier(VkImage image, VkImageLayout from, VkImageLayout to, Access src,
+                                   Access dst);
+// One vkCmdPipelineBarrier2 with all of them.
+void recordBarriers(VkCommandBuffer cmd, std::initializer_list<VkBufferMemoryBarrier2> buffers,
+                    std::initializer_list<VkImageMemoryBarrier2> images);
+
+}  // namespace whitted
