@@ -113,16 +113,21 @@ whitted_room(whitted_render ${CMAKE_SOURCE_DIR}/src/render/*.cpp)
 target_link_libraries(whitted_render ${scope} whitted_vk whitted_bvh whitted_scene whitted_ref)
 target_link_libraries(whitted_render PRIVATE OpenEXR::OpenEXR)  # writeExr (render/image.cpp)
 
+# The viewer: window (the only room that includes GLFW), frame loop, camera rig, present pass,
+# frameless scheduling, the frameless study.
+whitted_room(whitted_viewer ${CMAKE_SOURCE_DIR}/src/viewer/*.cpp)
+target_link_libraries(whitted_viewer ${scope} whitted_render glfw)
+
 file(GLOB WHITTED_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(whitted ${WHITTED_APP_SOURCES})
 target_include_directories(whitted SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(whitted PRIVATE whitted_render glfw)
+target_link_libraries(whitted PRIVATE whitted_render whitted_viewer)
 
 # ---- Tests: CPU tests and device tests (shader harness, render tests), all through ctest.
 enable_testing()
 include(GoogleTest)
 file(GLOB WHITTED_CPU_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cpu/*.cpp)
-add_executable(test_cpu ${WHITTED_CPU_TESTS} ${CMAKE_SOURCE_DIR}/src/app/frameless.cpp)
+add_executable(test_cpu ${WHITTED_CPU_TESTS} ${CMAKE_SOURCE_DIR}/src/viewer/frameless.cpp)
 target_link_libraries(test_cpu PRIVATE whitted_render GTest::gtest_main OpenEXR::OpenEXR)
 target_compile_definitions(test_cpu PRIVATE WHITTED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # BvhSlow.* (the 5M-triangle build) is not discovered: it is one entry labelled `slow`, below.

@@ -5,9 +5,9 @@
 #include <set>
 
 // frameless.cpp is compiled into test_cpu as well as into the whitted executable (CMakeLists.txt).
-#include "app/frameless.h"
+#include "viewer/frameless.h"
 
-using namespace whitted::app;
+using namespace whitted::viewer;
 
 TEST(Frameless, HilbertCurveVisitsEverySquarePointAsANeighbourChain) {
   for (uint32_t order = 0; order <= 5; ++order) {

@@ -1,10 +1,11 @@
-#include "app/frameless.h"
+// Frameless scheduling: pixel order, per-frame segments, pixel count, sample order (frameless.h).
+#include "viewer/frameless.h"
 
 #include <algorithm>
 #include <cmath>
 #include <utility>
 
-namespace whitted::app {
+namespace whitted::viewer {
 
 namespace {
 
@@ -124,4 +125,4 @@ uint32_t progressiveSampleIndex(uint32_t c) {
   return (c - j) + y * 64 + x;
 }
 
-}  // namespace whitted::app
+}  // namespace whitted::viewer

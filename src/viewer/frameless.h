@@ -12,11 +12,15 @@
 
 #include <glm/glm.hpp>
 
-namespace whitted::app {
+namespace whitted::viewer {
 
 // Point d of the Hilbert curve filling a (1 << order)-square, d in [0, 4^order). Consecutive
 // d are 4-neighbours; d = 0 is (0, 0), the last point is (side - 1, 0).
 glm::uvec2 hilbertPoint(uint32_t order, uint64_t d);
+
+// The viewer's schedule: pixels per chunk of the order, and the fewest pixels a frame updates.
+constexpr uint32_t kFramelessChunk = 64;
+constexpr uint32_t kFramelessMinPixels = 1024;
 
 // Packed pixel entry of RenderTarget::pixelList (gpu_types.h kBindingPixelList).
 inline uint32_t packPixel(uint32_t x, uint32_t y) { return x | y << 16; }
@@ -59,4 +63,4 @@ uint32_t adaptPixelCount(uint32_t current, double measuredMs, double targetMs, u
 constexpr uint32_t kProgressiveStrata = 4096;
 uint32_t progressiveSampleIndex(uint32_t c);
 
-}  // namespace whitted::app
+}  // namespace whitted::viewer

@@ -1,0 +1,145 @@
+// `whitted view SCENE`: the viewer's options, their checks, and the scene and device it runs
+// on. The viewer itself (window, frame loop, camera rig, present pass, frameless scheduling,
+// the frameless study) is src/viewer/.
+#include <strings.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "app/cli.h"
+#include "app/commands.h"
+#include "render/gpu_scene.h"
+#include "render/renderer.h"
+#include "viewer/study.h"
+#include "viewer/viewer.h"
+#include "viewer/window.h"
+
+namespace whitted::app {
+
+namespace {
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "whitted: %s\n", message.c_str());
+  return 1;
+}
+
+struct ViewArgs {
+  CommonOptions common;
+  viewer::ViewOptions o;
+  std::string vsync = "on";
+};
+
+int view(ViewArgs& args) {
+  const CommonOptions& common = args.common;
+  viewer::ViewOptions& o = args.o;
+  o.vsync = args.vsync == "on";
+  if (!o.screenshot.empty() && o.frames == 0)
+    return usageError("--screenshot needs --frames N (or press P in the viewer)");
+  if (!o.screenshot.empty() &&
+      (o.screenshot.size() < 4 || strcasecmp(o.screenshot.c_str() + o.screenshot.size() - 4, ".png") != 0))
+    return usageError(o.screenshot + ": expected a .png file name");
+
+  // The display first: without one there is nothing to do, whatever the scene.
+  bool study = !o.study.empty();
+  viewer::Display display;
+  if (!study) {
+    Status st = display.open();
+    if (!st) return fail(st.error().message);
+  }
+
+  auto scene = loadSceneFor(common.scene, common.settings);
+  if (!scene) return fail(scene.error().message);
+  auto compiled = compileScene(*scene, common.settings);
+  if (!compiled) return fail(compiled.error().message);
+  auto camera = resolveCamera(*scene, *compiled, common.settings);
+  if (!camera) return fail(common.scene + ": " + camera.error().message);
+  glm::ivec2 size = resolveSize(*scene, common.settings);
+  RenderSettings s = common.settings;
+  s.width = size.x;
+  s.height = size.y;
+  std::string sceneName = common.scene.substr(common.scene.find_last_of('/') + 1);
+
+  vk::ContextOptions co = common.context;
+  if (!study) {
+    auto names = display.instanceExtensions();
+    if (!names) return fail(names.error().message);
+    co.instanceExtensions.insert(co.instanceExtensions.end(), names->begin(), names->end());
+    co.swapchain = true;
+  }
+  auto ctx = vk::createContext(co);
+  if (!ctx) return fail(ctx.error().message);
+  vk::Context& c = **ctx;
+  auto gpuScene = uploadScene(c, *compiled);
+  if (!gpuScene) return validationVerdict(c, fail(common.scene + ": " + gpuScene.error().message));
+  Renderer renderer(c, *compiled, *gpuScene);
+
+  viewer::CameraRig rig;
+  rig.camera = rig.home = *camera;
+  rig.boundsMin = compiled->boundsMin;
+  rig.boundsMax = compiled->boundsMax;
+  if (study) {
+    Status st = viewer::runStudy(c, renderer, rig, s, o, sceneName);
+    if (!st) return fail(st.error().message);
+    return validationVerdict(c, 0);
+  }
+  auto rc = viewer::runWindow(c, display, renderer, rig, s, o, sceneName);
+  if (!rc) return validationVerdict(c, fail(rc.error().message));
+  return validationVerdict(c, *rc);
+}
+
+}  // namespace
+
+std::string viewerKeysHelp() {
+  std::string out;
+  for (const auto& [keys, action] : viewer::keyBindings()) {
+    std::string line = "  " + keys;
+    line.resize(std::max<size_t>(line.size() + 1, 16), ' ');
+    out += line + action + "\n";
+  }
+  return out;
+}
+
+void addViewCommand(CLI::App& app, Run& run) {
+  auto a = std::make_shared<ViewArgs>();
+  CLI::App* cmd = addCommand(app, "view", "the interactive viewer (GLFW window, Vulkan swapchain)", run,
+                             [a] { return view(*a); });
+  addSceneArg(*cmd, a->common.scene);
+  viewer::ViewOptions& o = a->o;
+  const char* group = "Viewer";
+  addChoice(*cmd, "--vsync", a->vsync, "on|off", "FIFO (on) or MAILBOX/IMMEDIATE when available (off)")
+      .group(group);
+  addInt(*cmd, "--frames", o.frames, 1, 1000000000,
+         "exit after N frames and print the average frame time; every frame is then a complete render "
+         "of the given settings (as `render` makes it) unless --accumulate",
+         "until the window closes")
+      .group(group);
+  addFile(*cmd, "--screenshot", o.screenshot, "FILE.png",
+          "with --frames: save the last presented frame (read back from the swapchain)")
+      .group(group);
+  addFlag(*cmd, "--accumulate", o.accumulate, "with --frames: accumulate jittered samples as interactively")
+      .group(group);
+  addNumber(*cmd, "--scale", o.scale, 0.25, 1.0, "render at this fraction of the window, nearest upscale")
+      .group(group);
+  addFlag(*cmd, "--frameless", o.frameless, "start in frameless mode").group(group);
+  addNumber(*cmd, "--blend", o.blend, 0.0, 1.0, "frameless: 0 accumulates, else the exponential decay weight")
+      .group(group);
+  addNumber(*cmd, "--target-ms", o.targetMs, 1.0, 10000.0,
+            "frameless: the frame time that the pixels per frame adapt to")
+      .group(group);
+  addFile(*cmd, "--frameless-study", o.study, "OUT.csv",
+          "offscreen, needs no display: image error after a camera move, frameless against full frames, "
+          "per frame for --study-ms")
+      .group(group);
+  addNumber(*cmd, "--study-ms", o.studyMs, 1.0, 600000.0, "frameless study: its length in milliseconds")
+      .group(group);
+  addInt(*cmd, "--study-ref-spp", o.studyRefSpp, 1, 4096,
+         "frameless study: samples per pixel of the reference")
+      .group(group);
+  addContextOptions(*cmd, a->common.context);
+  addKnobs(*cmd, a->common.settings, kKnobAll);
+  setFooter(*cmd, "viewer keys:\n" + viewerKeysHelp());
+}
+
+}  // namespace whitted::app

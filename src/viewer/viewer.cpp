@@ -1,0 +1,577 @@
+// The viewer's frame loop: each frame the render kernel adds samples to the HDR accumulation
+// buffer (or, in frameless mode, updates a quasi-random subset of its pixels: frameless.h), the
+// present pass tone-maps it into the acquired swapchain image (present.h), and the window's keys
+// change the knobs while the camera rig follows the mouse and the fly keys (camera_rig.h).
+//
+// Frames in flight: two, each with its command buffer, fence, image-acquired semaphore, frame
+// uniform slot of the render target and texel buffer; one "render finished" semaphore per
+// swapchain image (vk/swapchain.h). The accumulation buffer is shared by both frames: every
+// frame begins with a barrier, so on the one queue its work runs after the previous frame's.
+#include "viewer/viewer.h"
+
+#include <GLFW/glfw3.h>
+#include <vulkan/vulkan.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "render/image.h"
+#include "util/cancel.h"
+#include "viewer/capture.h"
+#include "viewer/frameless.h"
+#include "viewer/present.h"
+#include "vk/buffer.h"
+#include "vk/swapchain.h"
+#include "vk/vk_check.h"
+
+namespace whitted::viewer {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msBetween(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+constexpr float kScales[] = {0.25f, 0.5f, 0.75f, 1.0f};
+constexpr int kMaxSppPerFrame = 64;
+
+// ---- The viewer ---------------------------------------------------------------------------
+
+struct FrameSlot {
+  VkCommandBuffer cmd = VK_NULL_HANDLE;
+  vk::Fence fence;
+  vk::Semaphore acquired;
+  vk::Buffer texels;  // present.comp output at the swapchain size
+  VkDescriptorSet presentSet = VK_NULL_HANDLE;
+  bool pending = false;  // submitted, fence not yet waited for
+};
+
+class Viewer {
+ public:
+  Viewer(vk::Context& ctx, vk::Swapchain& swapchain, Renderer& renderer, Display& display,
+         const CameraRig& rig, const RenderSettings& settings, const ViewOptions& options,
+         std::string sceneName)
+      : ctx_(ctx),
+        swapchain_(swapchain),
+        renderer_(renderer),
+        display_(display),
+        window_(display.window()),
+        events_(display.events()),
+        rig_(rig),
+        settings_(settings),
+        options_(options),
+        sceneName_(std::move(sceneName)) {
+    scripted_ = options.frames > 0 && !options.accumulate;
+    frameless_ = options.frameless;
+    scaleIndex_ = 3;
+    for (int i = 0; i < 4; ++i)
+      if (std::abs(kScales[i] - options.scale) < 1e-3f) scaleIndex_ = i;
+    scale_ = options.scale;
+    if (!scripted_) settings_.spp = std::clamp(settings_.spp, 1, kMaxSppPerFrame);
+  }
+
+  ~Viewer() {
+    // Closing mid-frame: nothing may be destroyed while the device still uses it.
+    vkDeviceWaitIdle(ctx_.device);
+    renderer_.releaseTarget(target_);
+    for (FrameSlot& f : slots_) freeSet(f);
+    for (FrameSlot& f : slots_)
+      if (f.cmd) vkFreeCommandBuffers(ctx_.device, pool_, 1, &f.cmd);
+  }
+
+  Status init() {
+    Status pass = present_.create(ctx_);
+    if (!pass) return pass;
+
+    VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+    cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+    cpi.queueFamilyIndex = ctx_.queueFamily;
+    VkCommandPool pool;
+    VK_CHECK(vkCreateCommandPool(ctx_.device, &cpi, nullptr, &pool));
+    pool_ = vk::CommandPool(ctx_.device, pool);
+    for (FrameSlot& f : slots_) {
+      VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+      ai.commandPool = pool_;
+      ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+      ai.commandBufferCount = 1;
+      VK_CHECK(vkAllocateCommandBuffers(ctx_.device, &ai, &f.cmd));
+      VkFenceCreateInfo fi{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+      fi.flags = VK_FENCE_CREATE_SIGNALED_BIT;
+      VkFence fence;
+      VK_CHECK(vkCreateFence(ctx_.device, &fi, nullptr, &fence));
+      f.fence = vk::Fence(ctx_.device, fence);
+      VkSemaphoreCreateInfo si{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+      VkSemaphore s;
+      VK_CHECK(vkCreateSemaphore(ctx_.device, &si, nullptr, &s));
+      f.acquired = vk::Semaphore(ctx_.device, s);
+    }
+    return rebuild();
+  }
+
+  // The frame loop. Returns the exit code.
+  int run() {
+    auto last = Clock::now();
+    auto titleTime = last;
+    Clock::time_point steadyStart{};
+    double titleRays = 0.0;
+    int titleFrames = 0;
+    inLoop_ = true;
+    lastPoll_ = Clock::now();
+    while (!glfwWindowShouldClose(window_) && !cancelRequested()) {
+      if (options_.frames > 0 && frame_ >= options_.frames) break;
+      pollEvents();
+      int fbw = 0, fbh = 0;
+      glfwGetFramebufferSize(window_, &fbw, &fbh);
+      if (fbw == 0 || fbh == 0 || glfwGetWindowAttrib(window_, GLFW_ICONIFIED)) {  // nothing to present to
+        glfwWaitEvents();
+        lastPoll_ = Clock::now();  // waiting for events is handling them
+        continue;
+      }
+      auto now = Clock::now();
+      float dt = static_cast<float>(std::min(msBetween(last, now), 250.0) * 1e-3);
+      last = now;
+      handleInput(dt);
+      if (events_.resized) {
+        events_.resized = false;
+        if (!recreate()) break;
+      }
+
+      if (!renderer_.kernelsReady(settings_)) {
+        // A knob change's kernel is being created on a worker thread: the last frame stays on
+        // screen and the window's events are handled until it is ready.
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        continue;
+      }
+      FrameSlot& f = slots_[slot_];
+      waitSlot(f);
+      uint32_t image = 0;
+      // A short timeout: a hidden window may hold its images back; events are polled meanwhile.
+      VkResult r = swapchain_.acquire(f.acquired, &image, 100'000'000ull);
+      if (r == VK_TIMEOUT || r == VK_NOT_READY) continue;
+      if (r == VK_ERROR_OUT_OF_DATE_KHR) {
+        if (!recreate()) break;
+        continue;
+      }
+      bool stale = r == VK_SUBOPTIMAL_KHR;
+      if (options_.frames > 0 && frame_ + 1 == options_.frames && !options_.screenshot.empty() &&
+          captureSlot_ < 0)
+        capturePath_ = options_.screenshot;
+      bool capture = !capturePath_.empty() && captureSlot_ < 0;
+      record(f, image, capture);
+      if (capture) captureSlot_ = static_cast<int>(slot_);
+      submit(f, image);
+      // The frame is waited for before it is presented, handling window events meanwhile:
+      // lavapipe's present copies the image on the CPU and blocks until the frame is done (and
+      // a knob change's first frame includes seconds of kernel compilation), which froze the
+      // window for as long. The price elsewhere is one frame in flight instead of two.
+      waitSlot(f);
+      r = swapchain_.present(image);
+      if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR || stale) events_.resized = true;
+
+      // Frame time: the interval between frame starts, which with frames in flight is the
+      // throughput once the pipeline is full. Frame 0 (kernel compilation) is excluded.
+      double ms = msBetween(frameStart_, now);
+      frameStart_ = now;
+      if (frame_ >= 2) frameMs_ = frameMs_ > 0.0 ? 0.7 * frameMs_ + 0.3 * ms : ms;
+      if (frame_ == 1) steadyStart = now;
+      if (frameless_ && frame_ >= 2)
+        perFrame_ = adaptPixelCount(perFrame_, frameMs_, options_.targetMs, kFramelessMinPixels, listSize());
+      ++frame_;
+      slot_ = (slot_ + 1) % 2;
+
+      ++titleFrames;
+      double sinceTitle = msBetween(titleTime, Clock::now());
+      if (sinceTitle > 500.0) {
+        double rays = double(rays_.total()) - titleRays;
+        titleRays = double(rays_.total());
+        updateTitle(sinceTitle / titleFrames, rays / (sinceTitle * 1e3));
+        titleTime = Clock::now();
+        titleFrames = 0;
+      }
+    }
+    inLoop_ = false;
+    vkDeviceWaitIdle(ctx_.device);
+    for (FrameSlot& f : slots_) waitSlot(f);
+    int rc = finishCapture() && !captureFailed_ ? 0 : 1;
+    std::printf(
+        "whitted view: longest wait for a frame %.0f ms, longest time without handling window events %.0f "
+        "ms\n",
+        waitMs_, stallMs_);
+    if (options_.frames > 0) {
+      auto end = Clock::now();
+      double total = frame_ > 1 ? msBetween(steadyStart, end) : msBetween(frameStart_, end);
+      int counted = std::max(1, frame_ - 1);
+      double avg = total / counted;
+      std::printf(
+          "whitted view: %s, %d frames at %ux%u (render %dx%d), %s, average %.2f ms/frame over "
+          "the last %d (%.1f fps), %.2f Mrays/s, present mode %s\n",
+          sceneName_.c_str(), frame_, swapchain_.extent().width, swapchain_.extent().height, target_.width,
+          target_.height, frameless_ ? "frameless" : "full frames", avg, counted, 1000.0 / avg,
+          double(rays_.total()) / std::max(frame_, 1) / (avg * 1e3),
+          vk::presentModeName(swapchain_.presentMode()));
+      if (frameless_) std::printf("whitted view: frameless, %u pixels per frame at the end\n", perFrame_);
+    }
+    return rc;
+  }
+
+ private:
+  uint32_t listSize() const { return static_cast<uint32_t>(target_.width * target_.height); }
+
+  void freeSet(FrameSlot& f) { present_.freeSet(ctx_, f.presentSet); }
+
+  // Handles the window's events, and keeps the longest interval without doing so.
+  void pollEvents() {
+    auto now = Clock::now();
+    stallMs_ = std::max(stallMs_, msBetween(lastPoll_, now));
+    lastPoll_ = now;
+    glfwPollEvents();
+  }
+
+  // Waits for a frame slot's commands. In the frame loop the window's events are handled every
+  // few milliseconds meanwhile, so that the window stays responsive while the device works:
+  // lavapipe compiles a new kernel variant (a knob change) inside the first dispatch, for
+  // seconds, and the frame that dispatches it is waited for here. The events are only queued
+  // (InputEvents), so handling them here changes nothing of the frame in flight.
+  void waitSlot(FrameSlot& f) {
+    if (!f.pending) return;
+    VkFence fence = f.fence;
+    auto start = Clock::now();
+    VkResult r = VK_TIMEOUT;
+    for (;;) {
+      r = vkWaitForFences(ctx_.device, 1, &fence, VK_TRUE, inLoop_ ? 10'000'000ull : 10'000'000'000ull);
+      if (r != VK_TIMEOUT || msBetween(start, Clock::now()) >= 10'000.0) break;
+      pollEvents();
+    }
+    waitMs_ = std::max(waitMs_, msBetween(start, Clock::now()));
+    if (r == VK_TIMEOUT) throw vk::VulkanError("the device did not finish a frame within 10 s", r);
+    VK_CHECK(r);
+    f.pending = false;
+    rays_ += renderer_.takeRayCounts(target_);
+    if (captureSlot_ == static_cast<int>(&f - slots_)) finishCapture();
+  }
+
+  // Writes the captured frame, once its commands finished. False when the file failed.
+  bool finishCapture() {
+    if (captureSlot_ < 0) return true;
+    captureSlot_ = -1;
+    VkExtent2D e = captureExtent_;
+    Image img = fromTexels(static_cast<const uint32_t*>(readback_.mapped), int(e.width), int(e.height),
+                           swapchain_.bgra());
+    std::string path = capturePath_;
+    capturePath_.clear();
+    Status st = writePng(path, img);
+    if (!st) {
+      std::fprintf(stderr, "whitted: %s\n", st.error().message.c_str());
+      captureFailed_ = true;
+      return false;
+    }
+    std::fprintf(stderr, "whitted: saved %s (%ux%u)\n", path.c_str(), e.width, e.height);
+    return true;
+  }
+
+  // Rebuilds what depends on the window or render size: the render target (restarting
+  // accumulation), the texel buffers and the readback buffer. The device must be idle.
+  Status rebuild() {
+    renderer_.releaseTarget(target_);
+    for (FrameSlot& f : slots_) freeSet(f);
+    VkExtent2D e = swapchain_.extent();
+    int rw = std::max(1, static_cast<int>(std::lround(e.width * scale_)));
+    int rh = std::max(1, static_cast<int>(std::lround(e.height * scale_)));
+    target_ = RenderTarget{};
+    auto t = renderer_.createTarget(rw, rh, false, 2, static_cast<uint32_t>(rw * rh));
+    if (!t) return t.error();
+    target_ = std::move(t.value());
+    listUploaded_ = false;
+    size_t bytes = size_t(e.width) * e.height * 4;
+    for (FrameSlot& f : slots_) {
+      auto b = vk::createBuffer(ctx_, bytes, 0, vk::MemoryKind::DeviceLocal);
+      if (!b) return b.error();
+      f.texels = std::move(b.value());
+      f.presentSet = present_.makeSet(ctx_, target_.accum, f.texels);
+    }
+    auto rb = vk::createBuffer(ctx_, bytes, 0, vk::MemoryKind::HostVisible);
+    if (!rb) return rb.error();
+    readback_ = std::move(rb.value());
+    targetNew_ = true;
+    perFrame_ = std::max(kFramelessMinPixels, listSize() / 16);
+    return okStatus();
+  }
+
+  void ensureList() {
+    if (listUploaded_) return;
+    std::vector<uint32_t> list =
+        framelessOrder(target_.width, target_.height, kFramelessChunk, settings_.seed);
+    vk::uploadBytes(ctx_, target_.pixelList, list.data(), list.size() * 4);
+    listUploaded_ = true;
+    position_ = 0;
+    freshEnd_ = listSize();
+  }
+
+  // After OUT_OF_DATE, SUBOPTIMAL or a resize. False when the window closed while minimised.
+  bool recreate() {
+    int w = 0, h = 0;
+    glfwGetFramebufferSize(window_, &w, &h);
+    while ((w == 0 || h == 0) && !glfwWindowShouldClose(window_)) {
+      glfwWaitEvents();
+      lastPoll_ = Clock::now();
+      glfwGetFramebufferSize(window_, &w, &h);
+    }
+    if (glfwWindowShouldClose(window_)) return false;
+    vkDeviceWaitIdle(ctx_.device);
+    for (FrameSlot& f : slots_) waitSlot(f);
+    Status st = swapchain_.recreate({static_cast<uint32_t>(w), static_cast<uint32_t>(h)});
+    if (!st) throw std::runtime_error(st.error().message);
+    st = rebuild();
+    if (!st) throw std::runtime_error(st.error().message);
+    return true;
+  }
+
+  void restart() { restart_ = true; }
+
+  void handleInput(float dt) {
+    std::vector<int> keys;
+    keys.swap(events_.keys);
+    bool changed = false;
+    for (int key : keys) {
+      switch (key) {
+        case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window_, GLFW_TRUE); break;
+        case GLFW_KEY_1: settings_.shadows = ShadowMode::Hard, changed = true; break;
+        case GLFW_KEY_2: settings_.shadows = ShadowMode::Soft, changed = true; break;
+        case GLFW_KEY_3: settings_.shadows = ShadowMode::Area, changed = true; break;
+        case GLFW_KEY_4: settings_.ambient = AmbientMode::Constant, changed = true; break;
+        case GLFW_KEY_5: settings_.ambient = AmbientMode::Paper, changed = true; break;
+        case GLFW_KEY_6: settings_.ambient = AmbientMode::Exact, changed = true; break;
+        case GLFW_KEY_7: settings_.ambient = AmbientMode::Traced, changed = true; break;
+        case GLFW_KEY_LEFT_BRACKET:
+          settings_.maxDepth = std::max(0, settings_.maxDepth - 1), changed = true;
+          break;
+        case GLFW_KEY_RIGHT_BRACKET:
+          settings_.maxDepth = std::min(int(gpu::kMaxRayDepth), settings_.maxDepth + 1), changed = true;
+          break;
+        case GLFW_KEY_MINUS: settings_.spp = std::max(1, settings_.spp / 2), changed = true; break;
+        case GLFW_KEY_EQUAL:
+          settings_.spp = std::min(kMaxSppPerFrame, settings_.spp * 2), changed = true;
+          break;
+        case GLFW_KEY_COMMA:
+        case GLFW_KEY_PERIOD: {
+          int i = std::clamp(scaleIndex_ + (key == GLFW_KEY_PERIOD ? 1 : -1), 0, 3);
+          if (i != scaleIndex_ || std::abs(scale_ - kScales[i]) > 1e-3f) {
+            scaleIndex_ = i;
+            scale_ = kScales[i];
+            vkDeviceWaitIdle(ctx_.device);
+            for (FrameSlot& f : slots_) waitSlot(f);
+            Status st = rebuild();
+            if (!st) throw std::runtime_error(st.error().message);
+          }
+          break;
+        }
+        case GLFW_KEY_M: frameless_ = !frameless_, changed = true; break;
+        case GLFW_KEY_P:
+          if (capturePath_.empty()) capturePath_ = screenshotName();
+          break;
+        case GLFW_KEY_F: rig_.frameAll(float(target_.width) / float(target_.height)), changed = true; break;
+        case GLFW_KEY_R: rig_.camera = rig_.home, changed = true; break;
+        default: break;
+      }
+    }
+
+    // The camera: mouse drags since the last frame, scroll, the fly keys.
+    if (rig_.apply(display_.rigInput(), dt)) changed = true;
+    if (changed) restart();
+  }
+
+  // Records frame work into f.cmd: samples (or frameless pixels), the present kernel, and the
+  // copy into swapchain image `image`; with `capture`, also the copy back for a screenshot.
+  void record(FrameSlot& f, uint32_t image, bool capture) {
+    VkCommandBuffer cmd = f.cmd;
+    VK_CHECK(vkResetCommandBuffer(cmd, 0));
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    VK_CHECK(vkBeginCommandBuffer(cmd, &bi));
+    // After the previous frame's reads and writes of the shared accumulation buffer.
+    vk::computeBarrier(cmd);
+
+    uint32_t slot = slot_;
+    gpu::GpuFrame frame = renderer_.frameFor(rig_.camera, settings_, target_.width, target_.height);
+    int tiles = renderer_.tileCount(target_, settings_);
+    if (frameless_ && !scripted_) {
+      ensureList();
+      if (targetNew_) renderer_.recordClear(cmd, target_);
+      if (targetNew_ || restart_) freshEnd_ = position_ + listSize();
+      frame.spp = kProgressiveStrata;
+      frame.flags |= gpu::kFrameFlagPixelList;
+      renderer_.setFrame(target_, slot, frame);
+      for (const ListSegment& seg : framelessSegments(position_, perFrame_, listSize(), freshEnd_))
+        renderer_.recordPixelList(cmd, target_, slot, settings_, seg.offset, seg.count,
+                                  progressiveSampleIndex(seg.sampleBase), seg.fresh ? 1.0f : options_.blend);
+      position_ += std::min(perFrame_, listSize());
+    } else if (frameless_) {
+      // Scripted frameless: a deterministic pass over the whole list with centre samples.
+      ensureList();
+      renderer_.recordClear(cmd, target_);
+      frame.flags |= gpu::kFrameFlagPixelList;
+      renderer_.setFrame(target_, slot, frame);
+      for (uint32_t off = 0; off < listSize(); off += perFrame_)
+        renderer_.recordPixelList(cmd, target_, slot, settings_, off, std::min(perFrame_, listSize() - off),
+                                  0, 0.0f);
+    } else if (scripted_) {
+      // Every frame is the render `whitted render` makes of these settings.
+      renderer_.recordClear(cmd, target_);
+      renderer_.setFrame(target_, slot, frame);
+      for (int t = 0; t < tiles; ++t)
+        renderer_.recordTile(cmd, target_, slot, settings_, t, 0, static_cast<uint32_t>(settings_.spp));
+    } else {
+      if (targetNew_ || restart_) {
+        renderer_.recordClear(cmd, target_);
+        samples_ = 0;
+      }
+      // Accumulation stops at kProgressiveStrata samples: the image has converged, and the
+      // frame only presents.
+      uint32_t left = kProgressiveStrata - std::min(samples_, kProgressiveStrata);
+      uint32_t n = std::min(static_cast<uint32_t>(settings_.spp), left);
+      // The first sample after a restart goes through the pixel centre, as `render --spp 1`.
+      frame.spp = samples_ == 0 && n == 1 ? 1u : kProgressiveStrata;
+      renderer_.setFrame(target_, slot, frame);
+      for (uint32_t k = 0; k < n; ++k)
+        for (int t = 0; t < tiles; ++t)
+          renderer_.recordTile(cmd, target_, slot, settings_, t, progressiveSampleIndex(samples_ + k), 1);
+      samples_ += n;
+    }
+    targetNew_ = restart_ = false;
+
+    if (capture) captureExtent_ = swapchain_.extent();
+    present_.record(cmd, f.presentSet, f.texels, target_.width, target_.height, swapchain_, image,
+                    capture ? &readback_ : nullptr);
+    VK_CHECK(vkEndCommandBuffer(cmd));
+  }
+
+  void submit(FrameSlot& f, uint32_t image) {
+    VkFence fence = f.fence;
+    VK_CHECK(vkResetFences(ctx_.device, 1, &fence));
+    VkSemaphoreSubmitInfo wait{VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO};
+    wait.semaphore = f.acquired;
+    wait.stageMask = VK_PIPELINE_STAGE_2_COPY_BIT;  // the compute work need not wait for the image
+    VkSemaphoreSubmitInfo signal{VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO};
+    signal.semaphore = swapchain_.renderFinished(image);
+    signal.stageMask = VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT;
+    VkCommandBufferSubmitInfo cb{VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO};
+    cb.commandBuffer = f.cmd;
+    VkSubmitInfo2 si{VK_STRUCTURE_TYPE_SUBMIT_INFO_2};
+    si.waitSemaphoreInfoCount = 1;
+    si.pWaitSemaphoreInfos = &wait;
+    si.commandBufferInfoCount = 1;
+    si.pCommandBufferInfos = &cb;
+    si.signalSemaphoreInfoCount = 1;
+    si.pSignalSemaphoreInfos = &signal;
+    VK_CHECK(vkQueueSubmit2(ctx_.queue, 1, &si, f.fence));
+    f.pending = true;
+  }
+
+  void updateTitle(double frameMs, double mrays) {
+    char head[256];
+    std::snprintf(head, sizeof(head), "whitted - %s - %.1f ms, %.1f Mrays/s - %dx%d", sceneName_.c_str(),
+                  frameMs, mrays, target_.width, target_.height);
+    std::string title = head;
+    if (scale_ < 1.0f) title += " (x" + std::to_string(scale_).substr(0, 4) + ")";
+    if (frameless_) title += " - frameless " + std::to_string(perFrame_) + " px/frame";
+    else title += " - " + std::to_string(samples_) + " spp";
+    title += " - " + describe(settings_);
+    glfwSetWindowTitle(window_, title.c_str());
+  }
+
+ private:
+  vk::Context& ctx_;
+  vk::Swapchain& swapchain_;
+  Renderer& renderer_;
+  Display& display_;
+  GLFWwindow* window_;
+  InputEvents& events_;  // the display's, filled by its callbacks
+  CameraRig rig_;
+  RenderSettings settings_;
+  ViewOptions options_;
+  std::string sceneName_;
+  bool scripted_ = false;
+  bool frameless_ = false;
+  int scaleIndex_ = 3;
+  float scale_ = 1.0f;
+
+  PresentPass present_;
+  vk::CommandPool pool_;
+  FrameSlot slots_[2];
+  vk::Buffer readback_;
+  RenderTarget target_;
+
+  uint32_t slot_ = 0;
+  int frame_ = 0;
+  bool targetNew_ = true, restart_ = true;
+  uint32_t samples_ = 0;  // progressive samples per pixel so far
+  // Frameless: the running list position, the end of the first pass after the last change,
+  // and the pixels per frame.
+  bool listUploaded_ = false;
+  uint64_t position_ = 0, freshEnd_ = 0;
+  uint32_t perFrame_ = kFramelessMinPixels;
+
+  std::string capturePath_;
+  int captureSlot_ = -1;
+  bool captureFailed_ = false;
+  VkExtent2D captureExtent_{0, 0};
+  double frameMs_ = 0.0;
+  Clock::time_point frameStart_ = Clock::now();
+  bool inLoop_ = false;  // in the frame loop: waits handle window events (waitSlot)
+  Clock::time_point lastPoll_{};
+  double stallMs_ = 0.0;  // longest interval between two event polls in the frame loop
+  double waitMs_ = 0.0;   // longest wait for one frame slot
+  RayCounts rays_;
+};
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> keyBindings() {
+  std::ostringstream scales;
+  for (const float& f : kScales) scales << (&f == kScales ? "" : ", ") << f;
+  return {
+      {"left drag", "orbit around the target"},
+      {"right drag", "look around (fly)"},
+      {"W A S D, Q E",
+       "fly forward / left / back / right, down / up (Shift: 4x); speed scales with the scene's size"},
+      {"scroll", "dolly toward the target"},
+      {"F / R", "frame the whole scene / back to the scene's camera"},
+      {"1 2 3", "shadows hard / soft / area"},
+      {"4 5 6 7", "ambient constant / paper / exact / traced"},
+      {"[ ]", "max depth down / up"},
+      {"- =", "samples per pixel per frame down / up (1-" + std::to_string(kMaxSppPerFrame) + ")"},
+      {", .", "resolution scale down / up (" + scales.str() + ")"},
+      {"M", "frameless mode on / off"},
+      {"P", "screenshot (whitted-DATE-TIME.png)"},
+      {"Esc", "quit"},
+  };
+}
+
+Result<int> runWindow(vk::Context& ctx, Display& display, Renderer& renderer, const CameraRig& rig,
+                      const RenderSettings& settings, const ViewOptions& options,
+                      const std::string& sceneName) {
+  auto surface =
+      display.createWindow(ctx.instance, settings.width, settings.height, "whitted - " + sceneName);
+  if (!surface) return surface.error();
+  int fbw = 0, fbh = 0;
+  glfwGetFramebufferSize(display.window(), &fbw, &fbh);
+  vk::SwapchainOptions so;
+  so.vsync = options.vsync;
+  auto swapchain = vk::Swapchain::create(
+      ctx, *surface, {static_cast<uint32_t>(std::max(fbw, 1)), static_cast<uint32_t>(std::max(fbh, 1))}, so);
+  if (!swapchain) return Error{"view: " + swapchain.error().message};
+  Viewer viewer(ctx, **swapchain, renderer, display, rig, settings, options, sceneName);
+  Status st = viewer.init();
+  if (!st) return Error{"view: " + st.error().message};
+  return viewer.run();
+}
+
+}  // namespace whitted::viewer
