@@ -113,6 +113,11 @@ whitted_room(whitted_render ${CMAKE_SOURCE_DIR}/src/render/*.cpp)
 target_link_libraries(whitted_render ${scope} whitted_vk whitted_bvh whitted_scene whitted_ref)
 target_link_libraries(whitted_render PRIVATE OpenEXR::OpenEXR)  # writeExr (render/image.cpp)
 
+# The bench's ray lists and device runs (src/bench/; the Embree glue beside them is added to
+# whitted below when Embree is found).
+whitted_room(whitted_bench ${CMAKE_SOURCE_DIR}/src/bench/rays.cpp)
+target_link_libraries(whitted_bench ${scope} whitted_render)
+
 # The viewer: window (the only room that includes GLFW), frame loop, camera rig, present pass,
 # frameless scheduling, the frameless study.
 whitted_room(whitted_viewer ${CMAKE_SOURCE_DIR}/src/viewer/*.cpp)
@@ -121,7 +126,7 @@ target_link_libraries(whitted_viewer ${scope} whitted_render glfw)
 file(GLOB WHITTED_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(whitted ${WHITTED_APP_SOURCES})
 target_include_directories(whitted SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(whitted PRIVATE whitted_render whitted_viewer)
+target_link_libraries(whitted PRIVATE whitted_render whitted_viewer whitted_bench)
 
 # ---- Tests: CPU tests and device tests (shader harness, render tests), all through ctest.
 enable_testing()
@@ -185,8 +190,8 @@ foreach(t ${WHITTED_CLI_TESTS})
 endforeach()
 
 # ---- Benchmark: optional Embree (`whitted bench` compares against it when found; the rest of
-# the project builds without it). src/bench/ holds the Embree glue; src/app/bench*.cpp are
-# compiled into whitted by the glob above either way.
+# the project builds without it). src/bench/embree_bench.cpp is the Embree glue; the command
+# (src/app/bench.cpp) and the whitted_bench room are built either way.
 if(embree_FOUND)
   target_sources(whitted PRIVATE ${CMAKE_SOURCE_DIR}/src/bench/embree_bench.cpp)
   target_link_libraries(whitted PRIVATE embree)

@@ -2,13 +2,9 @@
 // full Whitted frame time, against Intel Embree on the same machine in the same run when Embree
 // was found at build time (src/bench/embree_bench.h).
 //
-// Ray sets are generated once on the host: primary rays from the camera exactly as render.comp
-// makes them (pixel centres), then from the primary hits of the CPU reference traversal
-// (bvh::closestHit): a hard shadow ray to the first light (where the light is on the hit's
-// side), a mirror reflection ray, a refraction ray at dielectric hits, and one cosine-
-// distributed diffuse ray. Every secondary origin goes through the offset policy
-// (ref::offsetRayOrigin). whitted traces the lists with shaders/bench_trace.comp (or the
-// experimental shaders/bench_trace_exp.comp) and Embree traces the very same lists.
+// This file is the command: its options, the loop over scenes, the JSON line and the table.
+// The ray lists are bench/rays.h, the device runs bench/gpu_trace.h (shaders/bench_trace.comp
+// or the experimental bench_trace_exp.comp); Embree traces the very same lists.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,15 +23,14 @@
 #include "app/cli.h"
 #include "app/commands.h"
 #include "bench/bench_types.h"
+#include "bench/gpu_trace.h"
+#include "bench/rays.h"
 #include "bvh/bvh.h"
-#include "ref/geometry.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "util/cancel.h"
 #include "util/parse.h"
-#include "vk/buffer.h"
-#include "vk/pipeline.h"
-#include "vk/vk_check.h"
+#include "util/stats.h"
 #ifdef WHITTED_HAVE_EMBREE
 #include "bench/embree_bench.h"
 #endif
@@ -45,40 +40,25 @@ namespace whitted::app {
 namespace {
 
 using bench::BenchRay;
+using bench::ExpKnobs;
+using bench::GpuBench;
+using bench::RaySets;
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return -1.0;
-  std::sort(v.begin(), v.end());
-  size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // ---- Options -----------------------------------------------------------------------------
 
-struct ExpKnobs {  // specialization of bench_trace_exp.comp
-  bool ordered = true;
-  bool earlyExit = true;
-  uint32_t stack = gpu::kBvhStackSize;
-  bool ssbo = false;
-};
-
-struct BenchOptions {
+// The device runs' options (runs, warmup, kernel, exp, wgX, wgY) are TraceOptions.
+struct BenchOptions : bench::TraceOptions {
   std::vector<std::string> scenes;
-  int runs = 5;
-  int warmup = 1;
   int frameRuns = -1;    // -1: as runs; 0: skip the full frame
   int frameWarmup = -1;  // -1: as warmup
   std::string json;
   bool embree = true;
   bool packets = true;
-  int threads = 0;              // Embree threads, 0 = hardware concurrency
-  std::string kernel = "prod";  // --trace-kernel prod | exp
-  ExpKnobs exp;
-  uint32_t wgX = 8, wgY = 8;
+  int threads = 0;               // Embree threads, 0 = hardware concurrency
   std::string order = "linear";  // linear | tile (Morton order inside 8x8 tiles)
   bool specialize = true;        // kFeatures of the scene (false: kFeatureAll)
 };
@@ -114,226 +94,6 @@ Status parseWorkgroup(const std::string& s, uint32_t& x, uint32_t& y) {
   x = static_cast<uint32_t>(*w), y = static_cast<uint32_t>(*h);
   return okStatus();
 }
-
-// ---- Ray generation ----------------------------------------------------------------------
-
-// Ray list positions of the image's pixels: row-major, or Morton order inside 8x8 tiles (so
-// that eight consecutive rays, one lavapipe subgroup, cover a 4x2 pixel block).
-std::vector<uint32_t> pixelOrder(int width, int height, bool tiled) {
-  std::vector<uint32_t> order;
-  order.reserve(size_t(width) * height);
-  if (!tiled) {
-    for (int i = 0; i < width * height; ++i) order.push_back(uint32_t(i));
-    return order;
-  }
-  for (int ty = 0; ty < height; ty += 8)
-    for (int tx = 0; tx < width; tx += 8)
-      for (uint32_t m = 0; m < 64; ++m) {
-        uint32_t x = (m & 1) | ((m >> 1) & 2) | ((m >> 2) & 4);
-        uint32_t y = ((m >> 1) & 1) | ((m >> 2) & 2) | ((m >> 3) & 4);
-        int px = tx + int(x), py = ty + int(y);
-        if (px < width && py < height) order.push_back(uint32_t(py * width + px));
-      }
-  return order;
-}
-
-uint32_t hash32(uint32_t x) {
-  x ^= x >> 16;
-  x *= 0x7feb352du;
-  x ^= x >> 15;
-  x *= 0x846ca68bu;
-  x ^= x >> 16;
-  return x;
-}
-
-struct RaySets {
-  std::vector<BenchRay> primary, shadow, secondary, diffuse;
-  uint64_t primaryHits = 0, refraction = 0;
-  std::vector<uint8_t> primaryRefHit;  // CPU reference hit/miss of every primary ray
-  double refMs = 0;
-};
-
-template <class F>
-void parallelFor(size_t n, const F& body) {
-  unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::thread> pool;
-  size_t chunk = (n + threads - 1) / threads;
-  for (unsigned t = 0; t < threads; ++t) {
-    size_t b = t * chunk, e = std::min(n, b + chunk);
-    if (b >= e) break;
-    pool.emplace_back([&body, b, e]() {
-      for (size_t i = b; i < e; ++i) body(i);
-    });
-  }
-  for (std::thread& t : pool) t.join();
-}
-
-RaySets makeRays(const CompiledScene& compiled, const gpu::GpuFrame& frame, int width, int height,
-                 bool tiled) {
-  RaySets sets;
-  std::vector<uint32_t> order = pixelOrder(width, height, tiled);
-  sets.primary.resize(order.size());
-  for (size_t i = 0; i < order.size(); ++i) {
-    uint32_t px = order[i] % uint32_t(width), py = order[i] / uint32_t(width);
-    // render.comp cameraRay(pixel + 0.5), operation for operation.
-    glm::vec2 pos = glm::vec2(float(px), float(py)) + 0.5f;
-    glm::vec2 ndc = 2.0f * pos / glm::vec2(float(width), float(height)) - 1.0f;
-    BenchRay& r = sets.primary[i];
-    r.origin = frame.camOrigin;
-    r.dir = glm::normalize(frame.camW + ndc.x * frame.camU - ndc.y * frame.camV);
-    r.tMin = 0.0f;
-    r.tMax = 3.0e38f;
-  }
-  const bvh::Bvh& tree = compiled.bvh;
-  std::vector<bvh::Hit> hits(sets.primary.size());
-  auto t0 = std::chrono::steady_clock::now();
-  parallelFor(sets.primary.size(), [&](size_t i) {
-    bvh::Ray ray{sets.primary[i].origin, sets.primary[i].dir};
-    hits[i] = bvh::closestHit(tree, ray, sets.primary[i].tMin, sets.primary[i].tMax);
-  });
-  sets.refMs = msSince(t0);
-  sets.primaryRefHit.resize(hits.size());
-  const float scale = frame.sceneScale;
-  const bool haveLight = !compiled.lights.empty();
-  const glm::vec3 light = haveLight ? compiled.lights[0].position : glm::vec3(0.0f);
-  for (size_t i = 0; i < hits.size(); ++i) {
-    sets.primaryRefHit[i] = hits[i].hit ? 1 : 0;
-    if (!hits[i].hit) continue;
-    ++sets.primaryHits;
-    const BenchRay& pr = sets.primary[i];
-    const gpu::GpuPrim& p = tree.prims[hits[i].prim];
-    glm::vec3 pos, ng;
-    if ((p.kindMaterial >> 24) == gpu::kPrimSphere) {
-      pos = ref::sphereHitPoint(pr.origin, pr.dir, hits[i].t, p.p0, p.p1.x);
-      ng = (pos - p.p0) / p.p1.x;
-    } else {
-      pos = ref::triangleHitPoint(p.p0, p.p1, p.p2, glm::vec2(hits[i].u, hits[i].v));
-      ng = glm::cross(p.p1 - p.p0, p.p2 - p.p0);
-    }
-    float len = glm::length(ng);
-    if (!(len > 0.0f) || !std::isfinite(len)) continue;
-    ng /= len;
-    bool front = glm::dot(ng, pr.dir) < 0.0f;
-    if (!front) ng = -ng;  // facing the incoming ray
-    if (haveLight) {
-      glm::vec3 toLight = light - pos;
-      float dist = glm::length(toLight);
-      if (dist > 0.0f && glm::dot(ng, toLight) > 0.0f) {
-        glm::vec3 l = toLight / dist;
-        sets.shadow.push_back({ref::offsetRayOrigin(pos, ng, l, scale), 0.0f, l, dist});
-      }
-    }
-    glm::vec3 refl = pr.dir - 2.0f * glm::dot(pr.dir, ng) * ng;
-    sets.secondary.push_back({ref::offsetRayOrigin(pos, ng, refl, scale), 0.0f, refl, 3.0e38f});
-    uint32_t material = p.kindMaterial & 0xffffffu;
-    if (material < compiled.materials.size() &&
-        compiled.materials[material].cls == gpu::kMaterialDielectric) {
-      float ior = compiled.materials[material].ior;
-      float eta = front ? 1.0f / ior : ior;
-      float cosi = -glm::dot(pr.dir, ng);
-      float k = 1.0f - eta * eta * (1.0f - cosi * cosi);
-      if (k >= 0.0f) {
-        glm::vec3 tdir = glm::normalize(eta * pr.dir + (eta * cosi - std::sqrt(k)) * ng);
-        sets.secondary.push_back({ref::offsetRayOrigin(pos, ng, tdir, scale), 0.0f, tdir, 3.0e38f});
-        ++sets.refraction;
-      }
-    }
-    // Cosine-distributed direction about ng (Malley's method on a hashed sample).
-    uint32_t h1 = hash32(uint32_t(i) * 2u + 0x9e3779b9u), h2 = hash32(h1 ^ 0x85ebca6bu);
-    float u1 = float(h1 >> 8) * (1.0f / 16777216.0f), u2 = float(h2 >> 8) * (1.0f / 16777216.0f);
-    float rr = std::sqrt(u1), phi = 6.28318530718f * u2;
-    glm::vec3 a = std::fabs(ng.x) > 0.9f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
-    glm::vec3 tx = glm::normalize(glm::cross(a, ng)), ty = glm::cross(ng, tx);
-    glm::vec3 d = glm::normalize(rr * std::cos(phi) * tx + rr * std::sin(phi) * ty +
-                                 std::sqrt(std::max(0.0f, 1.0f - u1)) * ng);
-    sets.diffuse.push_back({ref::offsetRayOrigin(pos, ng, d, scale), 0.0f, d, 3.0e38f});
-  }
-  return sets;
-}
-
-// ---- Device tracing ----------------------------------------------------------------------
-
-struct GpuBench {
-  vk::Context& ctx;
-  const GpuScene& scene;
-  uint32_t features;
-  const BenchOptions& opt;
-  std::vector<std::pair<std::vector<uint32_t>, std::unique_ptr<vk::ComputePipeline>>> pipelines;
-
-  vk::ComputePipeline& pipeline(bool shadow) {
-    bool exp = opt.kernel == "exp";
-    std::vector<uint32_t> spec = {features, shadow ? 1u : 0u, opt.wgX, opt.wgY};
-    if (exp) {
-      spec.insert(spec.end(), {opt.exp.ordered ? 1u : 0u, opt.exp.earlyExit ? 1u : 0u, opt.exp.stack,
-                               opt.exp.ssbo ? 1u : 0u});
-    } else {
-      // As the renderer: texel views unless the scene is too large for them.
-      spec.push_back(scene.texelAccess ? 1u : 0u);
-    }
-    for (auto& [k, p] : pipelines)
-      if (k == spec) return *p;
-    vk::PipelineDesc d;
-    d.shader = exp ? "bench_trace_exp" : "bench_trace";
-    d.bindings.assign(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
-    if (!exp) d.bindings[2] = d.bindings[3] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-    d.specialization = spec;
-    d.pushConstantBytes = 32;
-    d.maxSets = 16;
-    auto p = vk::createComputePipeline(ctx, d);
-    if (!p) throw vk::VulkanError(p.error().message, VK_ERROR_INITIALIZATION_FAILED);
-    pipelines.emplace_back(spec, std::make_unique<vk::ComputePipeline>(std::move(p.value())));
-    return *pipelines.back().second;
-  }
-
-  // Traces `rays` warmup + runs times; returns the median GPU time in ms and the hit flags.
-  // `afterRun(run)` is called after each run (the CPU tracers run there, interleaved with the
-  // device runs, so that both see the same machine load).
-  Result<double> trace(const std::vector<BenchRay>& rays, bool shadow, int rowWidth,
-                       std::vector<uint8_t>& hit, const std::function<void(int)>& afterRun) {
-    hit.assign(rays.size(), 0);
-    if (rays.empty()) return 0.0;
-    auto rayBuf = vk::createBufferWith(ctx, rays);
-    if (!rayBuf) return rayBuf.error();
-    auto hitBuf = vk::createBuffer(ctx, rays.size() * 8, 0, vk::MemoryKind::DeviceLocal);
-    if (!hitBuf) return hitBuf.error();
-    auto ts = vk::Timestamps::create(ctx, 2);
-    if (!ts) return ts.error();
-    vk::ComputePipeline& p = pipeline(shadow);
-    VkDescriptorSet set = p.makeSet(ctx, {&*rayBuf, &*hitBuf, &scene.nodes, &scene.prims});
-    struct Push {
-      uint32_t nodes[2], prims[2];
-      uint32_t count, rowWidth, pad0, pad1;
-    } push{};
-    push.nodes[0] = uint32_t(scene.nodes.address), push.nodes[1] = uint32_t(scene.nodes.address >> 32);
-    push.prims[0] = uint32_t(scene.prims.address), push.prims[1] = uint32_t(scene.prims.address >> 32);
-    push.count = uint32_t(rays.size());
-    push.rowWidth = uint32_t(rowWidth);
-    uint32_t rows = uint32_t((rays.size() + size_t(rowWidth) - 1) / size_t(rowWidth));
-    uint32_t gx = (uint32_t(rowWidth) + opt.wgX - 1) / opt.wgX, gy = (rows + opt.wgY - 1) / opt.wgY;
-    std::vector<double> ms;
-    for (int run = 0; run < opt.warmup + opt.runs; ++run) {
-      if (cancelRequested()) return Error{"bench interrupted"};
-      vk::submitAndWait(ctx, [&](VkCommandBuffer cmd) {
-        ts->reset(cmd);
-        ts->write(cmd, 0);
-        p.bind(cmd, set);
-        p.push(cmd, &push, sizeof(push));
-        vkCmdDispatch(cmd, gx, gy, 1);
-        ts->write(cmd, 1);
-        vk::computeBarrier(cmd);
-      });
-      if (run >= opt.warmup) ms.push_back(ts->elapsedNs(ctx, 0, 1) * 1e-6);
-      if (afterRun) afterRun(run);
-    }
-    std::vector<glm::vec2> out = vk::readback<glm::vec2>(ctx, *hitBuf, rays.size());
-    for (size_t i = 0; i < rays.size(); ++i) {
-      uint32_t prim;
-      std::memcpy(&prim, &out[i].y, 4);
-      hit[i] = shadow ? (out[i].x == 0.0f ? 1 : 0) : (prim != 0xffffffffu ? 1 : 0);
-    }
-    return median(ms);
-  }
-};
 
 double agreement(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, uint64_t* same = nullptr) {
   uint64_t n = 0;
@@ -386,7 +146,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   gpu::GpuFrame frame = renderer.frameFor(*camera, s, s.width, s.height);
 
   auto tRays = std::chrono::steady_clock::now();
-  RaySets sets = makeRays(*compiled, frame, s.width, s.height, opt.order == "tile");
+  RaySets sets = bench::makeRays(*compiled, frame, s.width, s.height, opt.order == "tile");
   double rayGenMs = msSince(tRays);
 
   uint32_t features = opt.specialize ? compiled->features : gpu::kFeatureAll;

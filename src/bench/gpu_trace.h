@@ -1,0 +1,125 @@
+// The device side of `whitted bench`: a ray list traced by shaders/bench_trace.comp (or the
+// experimental bench_trace_exp.comp), one pipeline per specialization (scene features, ray
+// kind, workgroup, the experimental knobs), timed by GPU timestamps over warm-up and timed
+// runs; the hit flags read back for the agreement with Embree and the CPU reference.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "bench/bench_types.h"
+#include "render/gpu_scene.h"
+#include "shared/gpu_types.h"
+#include "util/cancel.h"
+#include "util/result.h"
+#include "util/stats.h"
+#include "vk/buffer.h"
+#include "vk/pipeline.h"
+#include "vk/vk_check.h"
+
+namespace whitted::bench {
+
+struct ExpKnobs {  // specialization of bench_trace_exp.comp
+  bool ordered = true;
+  bool earlyExit = true;
+  uint32_t stack = gpu::kBvhStackSize;
+  bool ssbo = false;
+};
+
+// The options of the device runs (part of `whitted bench`'s options).
+struct TraceOptions {
+  int runs = 5;
+  int warmup = 1;
+  std::string kernel = "prod";  // --trace-kernel prod | exp
+  ExpKnobs exp;
+  uint32_t wgX = 8, wgY = 8;
+};
+
+struct GpuBench {
+  vk::Context& ctx;
+  const GpuScene& scene;
+  uint32_t features;
+  const TraceOptions& opt;
+  std::vector<std::pair<std::vector<uint32_t>, std::unique_ptr<vk::ComputePipeline>>> pipelines;
+
+  vk::ComputePipeline& pipeline(bool shadow) {
+    bool exp = opt.kernel == "exp";
+    std::vector<uint32_t> spec = {features, shadow ? 1u : 0u, opt.wgX, opt.wgY};
+    if (exp) {
+      spec.insert(spec.end(), {opt.exp.ordered ? 1u : 0u, opt.exp.earlyExit ? 1u : 0u, opt.exp.stack,
+                               opt.exp.ssbo ? 1u : 0u});
+    } else {
+      // As the renderer: texel views unless the scene is too large for them.
+      spec.push_back(scene.texelAccess ? 1u : 0u);
+    }
+    for (auto& [k, p] : pipelines)
+      if (k == spec) return *p;
+    vk::PipelineDesc d;
+    d.shader = exp ? "bench_trace_exp" : "bench_trace";
+    d.bindings.assign(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+    if (!exp) d.bindings[2] = d.bindings[3] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    d.specialization = spec;
+    d.pushConstantBytes = 32;
+    d.maxSets = 16;
+    auto p = vk::createComputePipeline(ctx, d);
+    if (!p) throw vk::VulkanError(p.error().message, VK_ERROR_INITIALIZATION_FAILED);
+    pipelines.emplace_back(spec, std::make_unique<vk::ComputePipeline>(std::move(p.value())));
+    return *pipelines.back().second;
+  }
+
+  // Traces `rays` warmup + runs times; returns the median GPU time in ms and the hit flags.
+  // `afterRun(run)` is called after each run (the CPU tracers run there, interleaved with the
+  // device runs, so that both see the same machine load).
+  Result<double> trace(const std::vector<BenchRay>& rays, bool shadow, int rowWidth,
+                       std::vector<uint8_t>& hit, const std::function<void(int)>& afterRun) {
+    hit.assign(rays.size(), 0);
+    if (rays.empty()) return 0.0;
+    auto rayBuf = vk::createBufferWith(ctx, rays);
+    if (!rayBuf) return rayBuf.error();
+    auto hitBuf = vk::createBuffer(ctx, rays.size() * 8, 0, vk::MemoryKind::DeviceLocal);
+    if (!hitBuf) return hitBuf.error();
+    auto ts = vk::Timestamps::create(ctx, 2);
+    if (!ts) return ts.error();
+    vk::ComputePipeline& p = pipeline(shadow);
+    VkDescriptorSet set = p.makeSet(ctx, {&*rayBuf, &*hitBuf, &scene.nodes, &scene.prims});
+    struct Push {
+      uint32_t nodes[2], prims[2];
+      uint32_t count, rowWidth, pad0, pad1;
+    } push{};
+    push.nodes[0] = uint32_t(scene.nodes.address), push.nodes[1] = uint32_t(scene.nodes.address >> 32);
+    push.prims[0] = uint32_t(scene.prims.address), push.prims[1] = uint32_t(scene.prims.address >> 32);
+    push.count = uint32_t(rays.size());
+    push.rowWidth = uint32_t(rowWidth);
+    uint32_t rows = uint32_t((rays.size() + size_t(rowWidth) - 1) / size_t(rowWidth));
+    uint32_t gx = (uint32_t(rowWidth) + opt.wgX - 1) / opt.wgX, gy = (rows + opt.wgY - 1) / opt.wgY;
+    std::vector<double> ms;
+    for (int run = 0; run < opt.warmup + opt.runs; ++run) {
+      if (cancelRequested()) return Error{"bench interrupted"};
+      vk::submitAndWait(ctx, [&](VkCommandBuffer cmd) {
+        ts->reset(cmd);
+        ts->write(cmd, 0);
+        p.bind(cmd, set);
+        p.push(cmd, &push, sizeof(push));
+        vkCmdDispatch(cmd, gx, gy, 1);
+        ts->write(cmd, 1);
+        vk::computeBarrier(cmd);
+      });
+      if (run >= opt.warmup) ms.push_back(ts->elapsedNs(ctx, 0, 1) * 1e-6);
+      if (afterRun) afterRun(run);
+    }
+    std::vector<glm::vec2> out = vk::readback<glm::vec2>(ctx, *hitBuf, rays.size());
+    for (size_t i = 0; i < rays.size(); ++i) {
+      uint32_t prim;
+      std::memcpy(&prim, &out[i].y, 4);
+      hit[i] = shadow ? (out[i].x == 0.0f ? 1 : 0) : (prim != 0xffffffffu ? 1 : 0);
+    }
+    return median(ms);
+  }
+};
+
+}  // namespace whitted::bench
