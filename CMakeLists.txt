@@ -118,6 +118,10 @@ target_link_libraries(whitted_render PRIVATE OpenEXR::OpenEXR)  # writeExr (rend
 whitted_room(whitted_bench ${CMAKE_SOURCE_DIR}/src/bench/rays.cpp)
 target_link_libraries(whitted_bench ${scope} whitted_render)
 
+# The trade-off study's reference cache, BVH sweep and what its sweeps share (src/tradeoff/).
+whitted_room(whitted_tradeoff ${CMAKE_SOURCE_DIR}/src/tradeoff/*.cpp)
+target_link_libraries(whitted_tradeoff ${scope} whitted_render nlohmann_json::nlohmann_json)
+
 # The viewer: window (the only room that includes GLFW), frame loop, camera rig, present pass,
 # frameless scheduling, the frameless study.
 whitted_room(whitted_viewer ${CMAKE_SOURCE_DIR}/src/viewer/*.cpp)
@@ -126,7 +130,7 @@ target_link_libraries(whitted_viewer ${scope} whitted_render glfw)
 file(GLOB WHITTED_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(whitted ${WHITTED_APP_SOURCES})
 target_include_directories(whitted SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(whitted PRIVATE whitted_render whitted_viewer whitted_bench)
+target_link_libraries(whitted PRIVATE whitted_render whitted_viewer whitted_bench whitted_tradeoff)
 
 # ---- Tests: CPU tests and device tests (shader harness, render tests), all through ctest.
 enable_testing()

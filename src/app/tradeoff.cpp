@@ -8,19 +8,14 @@
 // HDR, SSIM on the tone-mapped image. A second reference with another seed measures the noise
 // left in the reference itself. Output per scene: STEM.csv, STEM.json and STEM_reference.png.
 //
-// BVH sweep (--bvh): builder bins x leaf sizes; for each, the build time (median of
-// --build-runs builds), the SAH cost and the trace time of a primary + shadow render; a static
-// frame costs the trace, a frame that rebuilds the tree costs build + upload + trace. Output:
-// bvh_STEM.csv and bvh_STEM.json.
+// This file holds the command's options, the sweep points and the knob sweep; the reference
+// cache is src/tradeoff/cache.h, the BVH sweep (--bvh) src/tradeoff/bvh_sweep.h, and what they
+// share (timed renders, CSV and JSON numbers) src/tradeoff/sweep.h.
 #include <algorithm>
-#include <chrono>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -28,110 +23,25 @@
 #include <tuple>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "app/cli.h"
 #include "app/commands.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
+#include "tradeoff/bvh_sweep.h"
+#include "tradeoff/cache.h"
+#include "tradeoff/sweep.h"
 #include "util/cancel.h"
 #include "util/parse.h"
-#include "vk/spirv.h"
+#include "util/stats.h"
 
 namespace whitted::app {
 
 namespace {
 
 namespace fs = std::filesystem;
-
-double median(std::vector<double> v) {
-  if (v.empty()) return -1.0;
-  std::sort(v.begin(), v.end());
-  size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::string jsonStr(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\', o += c;
-    else if (static_cast<unsigned char>(c) < 0x20) o += ' ';
-    else o += c;
-  }
-  return o + "\"";
-}
-
-// A number for JSON: non-finite values (PSNR of identical images) become null.
-std::string jsonNum(double v, int precision = 6) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", precision, v);
-  return buf;
-}
-
-std::string csvNum(double v, int precision = 6) {
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  if (std::isnan(v)) return "nan";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", precision, v);
-  return buf;
-}
-
-Status writeText(const std::string& path, const std::string& text) {
-  return writeFileAtomic(path, std::vector<uint8_t>(text.begin(), text.end()));
-}
-
-Result<std::string> readBytes(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Error{path + ": cannot read"};
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
-
-// FNV-1a, 64 bit: the cache key. Not cryptographic; a collision only serves a stale image.
-struct Hasher {
-  uint64_t h = 1469598103934665603ull;
-  void bytes(const void* p, size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  }
-  template <class T>
-  void value(const T& v) {
-    bytes(&v, sizeof v);
-  }
-  void str(const std::string& s) {
-    value(s.size());
-    bytes(s.data(), s.size());
-  }
-  std::string hex() const {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-    return buf;
-  }
-};
-
-std::string referenceKey(const std::string& sceneBytes, const Camera& cam, const RenderSettings& s) {
-  Hasher k;
-  k.str("whitted-tradeoff-reference-v2");
-  k.str(sceneBytes);
-  for (const glm::vec3& v : {cam.from, cam.at, cam.up}) k.value(v.x), k.value(v.y), k.value(v.z);
-  k.value(cam.fovY);
-  k.value(s.width), k.value(s.height), k.value(s.spp), k.value(s.maxDepth), k.value(s.minWeight);
-  k.value(static_cast<uint32_t>(s.shadows)), k.value(s.lightSamples);
-  k.value(static_cast<uint32_t>(s.ambient)), k.value(s.ambientSamples);
-  k.value(s.metalSchlick), k.value(s.polishedNl), k.value(s.glassHighlightShadowed), k.value(s.seed);
-  // The scene knobs change the scene itself (the file's bytes alone do not say it).
-  if (std::string d = describe(s.scene); !d.empty()) k.str(d);
-  // The kernel itself: a changed shader must not be compared with an image of the old one.
-  if (const vk::SpirvModule* m = vk::findSpirv("render")) k.bytes(m->words, m->wordCount * 4);
-  return k.hex();
-}
-
-std::string defaultCacheDir() {
-  if (const char* d = std::getenv("WHITTED_CACHE"); d && *d) return std::string(d) + "/tradeoff";
-  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return std::string(d) + "/whitted/tradeoff";
-  if (const char* d = std::getenv("HOME"); d && *d) return std::string(d) + "/.cache/whitted/tradeoff";
-  return ".whitted-cache/tradeoff";
-}
-
-std::string stemOf(const std::string& path) { return fs::path(path).stem().string(); }
+using namespace tradeoff;
 
 // ---- The sweep points.
 
@@ -210,131 +120,22 @@ std::vector<Point> sweepPoints(const RenderSettings& base) {
   return pts;
 }
 
-// ---- A scene on the device, compiled once per material variant (metal schlick changes the
-// material table) or per BVH setting.
-
-struct Loaded {
-  CompiledScene compiled;
-  GpuScene gpu;
-  std::unique_ptr<Renderer> renderer;
-};
-
-Result<std::unique_ptr<Loaded>> compileAndUpload(vk::Context& ctx, const Scene& scene,
-                                                 const RenderSettings& s) {
-  auto compiled = compileScene(scene, s);
-  if (!compiled) return compiled.error();
-  auto l = std::make_unique<Loaded>();
-  l->compiled = std::move(compiled.value());
-  auto g = uploadScene(ctx, l->compiled);
-  if (!g) return g.error();
-  l->gpu = std::move(g.value());
-  l->renderer = std::make_unique<Renderer>(ctx, l->compiled, l->gpu);
-  return l;
-}
-
-// Every sample starts with exactly one camera ray: a primary-ray count below width * height *
-// spp means samples were lost on the device (their zero radiance still counted in the average).
-uint64_t expectedPrimary(const RenderSettings& s) { return uint64_t(s.width) * s.height * s.spp; }
-
-struct Timed {
-  RenderOutput last;
-  double gpuMs = -1, gpuMin = -1, gpuMax = -1, wallMs = -1;
-};
-
-// Warm-up renders (pipeline compilation, caches), then `runs` timed renders; the images are
-// identical (fixed seed), the last one is kept.
-Result<Timed> timedRender(Renderer& r, const Camera& cam, const RenderSettings& s, int warmup, int runs) {
-  for (int i = 0; i < warmup; ++i) {
-    auto o = r.render(cam, s, false);
-    if (!o) return o.error();
-  }
-  Timed t;
-  std::vector<double> gpu, wall;
-  for (int i = 0; i < std::max(1, runs); ++i) {
-    auto o = r.render(cam, s, false);
-    if (!o) return o.error();
-    gpu.push_back(o->gpuMs > 0 ? o->gpuMs : o->wallMs);
-    wall.push_back(o->wallMs);
-    t.last = std::move(o.value());
-  }
-  t.gpuMs = median(gpu);
-  t.gpuMin = *std::min_element(gpu.begin(), gpu.end());
-  t.gpuMax = *std::max_element(gpu.begin(), gpu.end());
-  t.wallMs = median(wall);
-  return t;
-}
-
-struct CachedImage {
-  Image image;
-  bool fromCache = false;
-  double renderMs = -1;  // when rendered now
-  std::string path;
-};
-
-// The image of `s`, from the cache when there, else rendered and stored.
-Result<CachedImage> cachedRender(Renderer& r, const std::string& cacheDir, const std::string& sceneBytes,
-                                 const Camera& cam, const RenderSettings& s, const std::string& what) {
-  CachedImage c;
-  c.path = cacheDir + "/" + referenceKey(sceneBytes, cam, s) + ".pfm";
-  if (fs::exists(c.path)) {
-    auto img = readPfm(c.path);
-    if (img && img->width == s.width && img->height == s.height && img->channels == 3) {
-      c.image = std::move(img.value());
-      c.fromCache = true;
-      std::fprintf(stderr, "whitted: tradeoff: %s from the cache (%s)\n", what.c_str(), c.path.c_str());
-      return c;
-    }
-  }
-  std::fprintf(stderr, "whitted: tradeoff: rendering %s (%s, seed %u) ...\n", what.c_str(),
-               describe(s).c_str(), s.seed);
-  auto o = r.render(cam, s, false);
-  if (!o) return o.error();
-  if (o->rays.primary != expectedPrimary(s))
-    return Error{what + ": " + std::to_string(o->rays.primary) + " camera rays of " +
-                 std::to_string(expectedPrimary(s)) + " were traced: samples were lost on the device"};
-  c.image = std::move(o->color);
-  c.renderMs = o->gpuMs > 0 ? o->gpuMs : o->wallMs;
-  glm::ivec2 bad = findNonFinite(c.image);
-  if (bad.x >= 0)
-    return Error{what + ": non-finite value at pixel (" + std::to_string(bad.x) + ", " +
-                 std::to_string(bad.y) + ")"};
-  std::error_code ec;
-  fs::create_directories(cacheDir, ec);
-  Status st = writePfm(c.path, c.image);
-  if (!st)
-    std::fprintf(stderr, "whitted: tradeoff: cannot cache %s: %s\n", what.c_str(),
-                 st.error().message.c_str());
-  std::fprintf(stderr, "whitted: tradeoff: %s took %.0f ms\n", what.c_str(), c.renderMs);
-  return c;
-}
-
-struct Options {
-  std::vector<std::string> scenes;
-  std::string out = "tradeoff-out";
-  std::string cache;
-  int runs = 3, warmup = 1, buildRuns = 3;
-  int refSpp = -1, refLight = -1, refAmbient = -1, refDepth = -1;
-  float refMinWeight = -1.0f;
-  int refSeed = 1000;
-  bool refCheck = true, bvh = false, images = false;
-  std::string only;
-  std::vector<int> bins = {4, 8, 16, 32, 64}, leaves = {1, 2, 4, 8, 16};
-};
-
-std::string settingsJson(const RenderSettings& s) {
-  std::ostringstream o;
-  o << "{\"spp\": " << s.spp << ", \"shadows\": \"" << toString(s.shadows)
-    << "\", \"light_samples\": " << s.lightSamples << ", \"ambient\": \"" << toString(s.ambient)
-    << "\", \"ambient_samples\": " << s.ambientSamples << ", \"max_depth\": " << s.maxDepth
-    << ", \"min_weight\": " << jsonNum(s.minWeight)
-    << ", \"specialize\": " << (s.specialize ? "true" : "false") << ", \"metal\": \""
-    << (s.metalSchlick ? "schlick" : "paper") << "\", \"seed\": " << s.seed << "}";
-  return o.str();
+nlohmann::ordered_json settingsJson(const RenderSettings& s) {
+  return {{"spp", s.spp},
+          {"shadows", toString(s.shadows)},
+          {"light_samples", s.lightSamples},
+          {"ambient", toString(s.ambient)},
+          {"ambient_samples", s.ambientSamples},
+          {"max_depth", s.maxDepth},
+          {"min_weight", jsonNum(s.minWeight)},
+          {"specialize", s.specialize},
+          {"metal", s.metalSchlick ? "schlick" : "paper"},
+          {"seed", s.seed}};
 }
 
 // ---- The knob sweep of one scene.
 
-int sweepScene(vk::Context& ctx, const Options& opt, const RenderSettings& userBase,
+int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSettings& userBase,
                const std::string& path) {
   auto bytes = readBytes(path);
   if (!bytes) return std::fprintf(stderr, "whitted: %s\n", bytes.error().message.c_str()), 1;
@@ -480,150 +281,50 @@ int sweepScene(vk::Context& ctx, const Options& opt, const RenderSettings& userB
         << csvNum(r.e.rmse) << ',' << csvNum(r.e.psnr) << ',' << csvNum(r.ssim) << ',' << csvNum(r.e.maxAbs)
         << ',' << (r.pareto ? 1 : 0) << ',' << r.lost << '\n';
   }
-  std::ostringstream js;
-  js << "{\n  \"scene\": " << jsonStr(path) << ",\n  \"stem\": " << jsonStr(stem)
-     << ",\n  \"device\": " << jsonStr(ctx.deviceName()) << ",\n  \"width\": " << base.width
-     << ", \"height\": " << base.height << ", \"runs\": " << opt.runs << ", \"warmup\": " << opt.warmup
-     << ",\n  \"time\": \"median of the GPU timestamps around all dispatches of a render, ms\""
-     << ",\n  \"reference\": {\"settings\": " << settingsJson(ref)
-     << ", \"describe\": " << jsonStr(describe(ref)) << ", \"cache\": " << jsonStr(refImg->path)
-     << ", \"from_cache\": " << (refImg->fromCache ? "true" : "false")
-     << ", \"render_ms\": " << jsonNum(refImg->renderMs);
+  nlohmann::ordered_json js = jsonHeader(ctx, path, base.width, base.height, opt.runs);
+  js["warmup"] = opt.warmup;
+  js["time"] = "median of the GPU timestamps around all dispatches of a render, ms";
+  nlohmann::ordered_json& reference = js["reference"];
+  reference["settings"] = settingsJson(ref);
+  reference["describe"] = describe(ref);
+  reference["cache"] = refImg->path;
+  reference["from_cache"] = refImg->fromCache;
+  reference["render_ms"] = jsonNum(refImg->renderMs);
   if (opt.refCheck)
-    js << ",\n    \"seed_check\": {\"rmse\": " << jsonNum(check.rmse) << ", \"psnr\": " << jsonNum(check.psnr)
-       << ", \"ssim\": " << jsonNum(checkSsim) << ", \"noise_rmse\": " << jsonNum(check.rmse / std::sqrt(2.0))
-       << ", \"note\": \"rmse between two seeds of the reference; one reference's own noise is "
-          "rmse/sqrt(2)\"}";
-  js << "},\n  \"specialize_ab\": {\"pairs\": " << abPairs << ", \"on_ms\": " << jsonNum(abOn)
-     << ", \"off_ms\": " << jsonNum(abOff) << ", \"off_over_on\": " << jsonNum(abOn > 0 ? abOff / abOn : -1.0)
-     << ", \"features\": " << (*first)->compiled.features << "}";
-  js << ",\n  \"points\": [\n";
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = rows[i];
-    js << "    {\"name\": " << jsonStr(r.p.name) << ", \"group\": " << jsonStr(r.p.group)
-       << ", \"settings\": " << settingsJson(r.p.s) << ", \"gpu_ms\": " << jsonNum(r.t.gpuMs)
-       << ", \"gpu_ms_min\": " << jsonNum(r.t.gpuMin) << ", \"gpu_ms_max\": " << jsonNum(r.t.gpuMax)
-       << ", \"wall_ms\": " << jsonNum(r.t.wallMs) << ", \"rays\": " << r.t.last.rays.total()
-       << ", \"rmse\": " << jsonNum(r.e.rmse) << ", \"psnr\": " << jsonNum(r.e.psnr)
-       << ", \"ssim\": " << jsonNum(r.ssim) << ", \"max_abs\": " << jsonNum(r.e.maxAbs)
-       << ", \"pareto\": " << (r.pareto ? "true" : "false") << ", \"lost_samples\": " << r.lost << "}"
-       << (i + 1 < rows.size() ? "," : "") << "\n";
-  }
-  js << "  ]\n}\n";
+    reference["seed_check"] = {
+        {"rmse", jsonNum(check.rmse)},
+        {"psnr", jsonNum(check.psnr)},
+        {"ssim", jsonNum(checkSsim)},
+        {"noise_rmse", jsonNum(check.rmse / std::sqrt(2.0))},
+        {"note", "rmse between two seeds of the reference; one reference's own noise is rmse/sqrt(2)"}};
+  js["specialize_ab"] = {{"pairs", abPairs},
+                         {"on_ms", jsonNum(abOn)},
+                         {"off_ms", jsonNum(abOff)},
+                         {"off_over_on", jsonNum(abOn > 0 ? abOff / abOn : -1.0)},
+                         {"features", (*first)->compiled.features}};
+  js["points"] = nlohmann::ordered_json::array();
+  for (const Row& r : rows)
+    js["points"].push_back({{"name", r.p.name},
+                            {"group", r.p.group},
+                            {"settings", settingsJson(r.p.s)},
+                            {"gpu_ms", jsonNum(r.t.gpuMs)},
+                            {"gpu_ms_min", jsonNum(r.t.gpuMin)},
+                            {"gpu_ms_max", jsonNum(r.t.gpuMax)},
+                            {"wall_ms", jsonNum(r.t.wallMs)},
+                            {"rays", r.t.last.rays.total()},
+                            {"rmse", jsonNum(r.e.rmse)},
+                            {"psnr", jsonNum(r.e.psnr)},
+                            {"ssim", jsonNum(r.ssim)},
+                            {"max_abs", jsonNum(r.e.maxAbs)},
+                            {"pareto", r.pareto},
+                            {"lost_samples", r.lost}});
   for (auto [file, text] : {std::pair{opt.out + "/" + stem + ".csv", csv.str()},
-                            std::pair{opt.out + "/" + stem + ".json", js.str()}}) {
+                            std::pair{opt.out + "/" + stem + ".json", jsonText(js)}}) {
     Status st = writeText(file, text);
     if (!st) return std::fprintf(stderr, "whitted: %s\n", st.error().message.c_str()), 1;
   }
   std::fprintf(stderr, "whitted: tradeoff: %s: wrote %s/%s.{csv,json}; reference noise rmse %.5f\n",
                stem.c_str(), opt.out.c_str(), stem.c_str(), check.rmse / std::sqrt(2.0));
-  return 0;
-}
-
-// ---- The BVH sweep of one scene.
-
-int bvhScene(vk::Context& ctx, const Options& opt, const RenderSettings& userBase, const std::string& path) {
-  auto scene = loadSceneFor(path, userBase);
-  if (!scene) return std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str()), 1;
-  RenderSettings s = userBase;
-  glm::ivec2 size = resolveSize(*scene, s);
-  s.width = size.x, s.height = size.y;
-  // A primary + shadow render: camera rays and one hard shadow ray per light, no secondary rays.
-  s.spp = 1;
-  s.maxDepth = 0;
-  s.shadows = ShadowMode::Hard;
-  s.ambient = AmbientMode::Constant;
-
-  struct Row {
-    int bins, leaf;
-    double buildMs, uploadMs, traceMs, traceMin, traceMax, sah;
-    uint32_t nodes, depth;
-    uint64_t rays;
-    double rmseVsFirst;
-  };
-  std::vector<Row> rows;
-  Image firstImage;
-  Camera cam;
-  const std::string stem = stemOf(path);
-  for (int bins : opt.bins)
-    for (int leaf : opt.leaves) {
-      if (cancelRequested()) return 130;
-      RenderSettings b = s;
-      b.bvhBins = bins;
-      b.bvhLeafSize = leaf;
-      std::vector<double> builds;
-      for (int i = 0; i < std::max(1, opt.buildRuns) - 1; ++i) {
-        auto c = compileScene(*scene, b);
-        if (!c) return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), c.error().message.c_str()), 1;
-        builds.push_back(c->buildMs);
-      }
-      auto l = compileAndUpload(ctx, *scene, b);
-      if (!l) return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), l.error().message.c_str()), 1;
-      builds.push_back((*l)->compiled.buildMs);
-      if (rows.empty()) {
-        auto c = resolveCamera(*scene, (*l)->compiled, b);
-        if (!c) return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), c.error().message.c_str()), 1;
-        cam = *c;
-      }
-      auto t = timedRender(*(*l)->renderer, cam, b, opt.warmup, opt.runs);
-      if (!t) return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), t.error().message.c_str()), 1;
-      const bvh::BvhStats& st = (*l)->compiled.bvh.stats;
-      Row r{bins,
-            leaf,
-            median(builds),
-            (*l)->gpu.uploadMs,
-            t->gpuMs,
-            t->gpuMin,
-            t->gpuMax,
-            st.sahCost,
-            static_cast<uint32_t>((*l)->compiled.bvh.nodes.size()),
-            st.depth,
-            t->last.rays.total(),
-            0.0};
-      if (rows.empty()) firstImage = t->last.color;
-      r.rmseVsFirst = compareImages(t->last.color, firstImage).rmse;
-      std::fprintf(
-          stderr,
-          "whitted: tradeoff: bvh %-12s bins %2d leaf %2d  build %8.2f ms  trace %8.2f ms  sah %8.2f  "
-          "nodes %u\n",
-          stem.c_str(), bins, leaf, r.buildMs, r.traceMs, r.sah, r.nodes);
-      rows.push_back(r);
-    }
-  std::ostringstream csv, js;
-  csv << "bins,leaf,build_ms,upload_ms,trace_ms,trace_ms_min,trace_ms_max,static_frame_ms,rebuild_frame_ms,"
-         "sah_cost,nodes,depth,rays,mrays_per_s,rmse_vs_first\n";
-  js << "{\n  \"scene\": " << jsonStr(path) << ",\n  \"stem\": " << jsonStr(stem)
-     << ",\n  \"device\": " << jsonStr(ctx.deviceName()) << ",\n  \"width\": " << s.width
-     << ", \"height\": " << s.height << ", \"runs\": " << opt.runs << ", \"build_runs\": " << opt.buildRuns
-     << ", \"primitives\": " << (scene->triangleCount() + scene->spheres.size())
-     << ",\n  \"render\": \"spp 1, primary + one hard shadow ray per light (max depth 0)\""
-     << ",\n  \"rows\": [\n";
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = rows[i];
-    double mrays = r.traceMs > 0 ? double(r.rays) / (r.traceMs * 1e3) : 0.0;
-    double rebuild = r.buildMs + r.uploadMs + r.traceMs;
-    csv << r.bins << ',' << r.leaf << ',' << csvNum(r.buildMs) << ',' << csvNum(r.uploadMs) << ','
-        << csvNum(r.traceMs) << ',' << csvNum(r.traceMin) << ',' << csvNum(r.traceMax) << ','
-        << csvNum(r.traceMs) << ',' << csvNum(rebuild) << ',' << csvNum(r.sah) << ',' << r.nodes << ','
-        << r.depth << ',' << r.rays << ',' << csvNum(mrays) << ',' << csvNum(r.rmseVsFirst) << '\n';
-    js << "    {\"bins\": " << r.bins << ", \"leaf\": " << r.leaf << ", \"build_ms\": " << jsonNum(r.buildMs)
-       << ", \"upload_ms\": " << jsonNum(r.uploadMs) << ", \"trace_ms\": " << jsonNum(r.traceMs)
-       << ", \"trace_ms_min\": " << jsonNum(r.traceMin) << ", \"trace_ms_max\": " << jsonNum(r.traceMax)
-       << ", \"static_frame_ms\": " << jsonNum(r.traceMs) << ", \"rebuild_frame_ms\": " << jsonNum(rebuild)
-       << ", \"sah_cost\": " << jsonNum(r.sah) << ", \"nodes\": " << r.nodes << ", \"depth\": " << r.depth
-       << ", \"rays\": " << r.rays << ", \"mrays_per_s\": " << jsonNum(mrays)
-       << ", \"rmse_vs_first\": " << jsonNum(r.rmseVsFirst) << "}" << (i + 1 < rows.size() ? "," : "")
-       << "\n";
-  }
-  js << "  ]\n}\n";
-  std::error_code ec;
-  fs::create_directories(opt.out, ec);
-  for (auto [file, text] : {std::pair{opt.out + "/bvh_" + stem + ".csv", csv.str()},
-                            std::pair{opt.out + "/bvh_" + stem + ".json", js.str()}}) {
-    Status st = writeText(file, text);
-    if (!st) return std::fprintf(stderr, "whitted: %s\n", st.error().message.c_str()), 1;
-  }
-  std::fprintf(stderr, "whitted: tradeoff: wrote %s/bvh_%s.{csv,json}\n", opt.out.c_str(), stem.c_str());
   return 0;
 }
 
@@ -652,12 +353,12 @@ std::string listText(const std::vector<int>& v) {
 }
 
 struct TradeoffArgs {
-  Options opt;
+  TradeoffOptions opt;
   CommonOptions o;
 };
 
 int tradeoff(TradeoffArgs& args) {
-  const Options& opt = args.opt;
+  const TradeoffOptions& opt = args.opt;
   CommonOptions& o = args.o;
   if (o.settings.width == 0 && o.settings.height == 0) o.settings.width = 160, o.settings.height = 120;
 
@@ -668,7 +369,7 @@ int tradeoff(TradeoffArgs& args) {
   }
   std::fprintf(stderr, "whitted: tradeoff on %s\n", (*ctx)->deviceName().c_str());
   for (const std::string& scene : opt.scenes) {
-    int r = opt.bvh ? bvhScene(**ctx, opt, o.settings, scene) : sweepScene(**ctx, opt, o.settings, scene);
+    int r = opt.bvh ? bvhSweep(**ctx, opt, o.settings, scene) : sweepScene(**ctx, opt, o.settings, scene);
     if (r) return r;
   }
   if ((*ctx)->validationEnabled && (*ctx)->validationMessages.load() > 0) {
@@ -687,7 +388,7 @@ void addTradeoffCommand(CLI::App& app, Run& run) {
   CLI::App* cmd = addCommand(app, "tradeoff", "speed against accuracy of every knob, against a reference",
                              run, [a] { return tradeoff(*a); });
   addSceneArgs(*cmd, a->opt.scenes);
-  Options& opt = a->opt;
+  TradeoffOptions& opt = a->opt;
   const RenderSettings ref = referenceSettings(RenderSettings{});
   const char* group = "Sweep";
   addFile(*cmd, "--out", opt.out, "DIR", "output directory (default tradeoff-out)").group(group);
