@@ -1,5 +1,6 @@
-// Types shared by `whitted bench` (src/app/bench.cpp) and its optional Embree glue
-// (src/bench/embree_bench.cpp). A ray of the benchmark's ray lists, laid out as BenchRay of
+// Types shared by `whitted bench` (src/app/bench.cpp), its ray lists and device runs
+// (src/bench/rays.h, gpu_trace.h) and its optional Embree glue (src/bench/embree_bench.cpp).
+// A ray of the benchmark's ray lists, laid out as BenchRay of
 // shaders/bench_trace.comp (32 bytes, std430).
 #pragma once
 
