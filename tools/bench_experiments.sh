@@ -12,19 +12,14 @@ scene_root="$(scenes_dir "$root")" || exit 1
 spd="$scene_root/spd"
 scenes=("$spd/balls_s4.nff" "$spd/teapot_s12.nff")
 configs=(
-  "--trace-kernel prod"
-  "--trace-kernel exp"
-  "--exp ordered=0"
-  "--exp early-exit=0"
-  "--exp stack=24"
-  "--exp ssbo=1"
-  "--trace-kernel prod --workgroup 64x1"
-  "--trace-kernel prod --workgroup 32x2"
-  "--trace-kernel prod --workgroup 16x4"
-  "--trace-kernel prod --workgroup 8x1"
-  "--trace-kernel prod --workgroup 64x1 --order tile"
-  "--trace-kernel prod --workgroup 8x8 --order tile"
-  "--trace-kernel prod --no-specialize"
+  ""
+  "--workgroup 64x1"
+  "--workgroup 32x2"
+  "--workgroup 16x4"
+  "--workgroup 8x1"
+  "--workgroup 64x1 --order tile"
+  "--workgroup 8x8 --order tile"
+  "--no-specialize"
 )
 : >"$out"
 for c in "${configs[@]}"; do

@@ -1,19 +1,18 @@
-// BVH traversal: closest hit and shadow queries over the flattened two-box BVH of
-// shaders/shared/gpu_types.h (GpuBvhNode contract) and the leaf-ordered GpuPrim array, both
-// reached through buffer references. The CPU reference is src/bvh/traverse.cpp (the same loop
-// over the same arrays); tests/shader/test_geom_traverse.cpp compares the two.
+// BVH traversal: closest hit and shadow queries over the four-wide BVH of
+// shaders/shared/gpu_types.h (GpuWideNode contract) and the leaf-ordered GpuPrim array, both
+// reached through texel buffers or buffer references. The CPU reference is src/bvh/traverse.cpp
+// (the same loop over the same arrays); tests/shader/test_geom_traverse.cpp compares the two.
 //
 // The including shader enables GL_EXT_buffer_reference and GL_EXT_buffer_reference_uvec2.
 // Specialization constant 0 is the scene's feature mask (kFeature*): a scene without spheres
 // compiles no sphere code, one without triangles no triangle code.
 //
-// One loop serves all queries (stack-based, after Aila and Laine 2009, "Understanding the
-// Efficiency of Ray Traversal on GPUs"): both child boxes of a node are tested, the nearer
-// child hit is taken and the other pushed, leaf or not; a leaf's primitives are then tested one
-// per iteration, so an iteration holds at most one node visit and one primitive test (see the
-// loop for why that matters on lavapipe). At most one entry is pushed per level below the
-// root, so the stack never holds more than the tree depth; the builder keeps the depth
-// <= kBvhStackSize - 2 (BvhBuildOptions::maxDepth), so kBvhStackSize entries never overflow.
+// One stack-based loop serves all queries. A node visit tests its four boxes as vector
+// operations (the boxes are stored by plane) and sorts the children hit by entry distance; a
+// leaf's primitives are tested one per iteration. Every iteration does at most one node visit
+// and one primitive test (see the loop for why that matters on lavapipe). A visit pushes at
+// most 3 children, so the stack holds at most 3 entries per level, within kBvhStackSize for
+// trees of depth kBvhMaxDepth / 2 (gpu_types.h; the builder keeps to it).
 #ifndef WHITTED_TRAVERSE_GLSL
 #define WHITTED_TRAVERSE_GLSL
 
@@ -23,7 +22,7 @@
 layout(constant_id = 0) const uint kFeatures = kFeatureAll;
 
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer NodeBuffer {
-  GpuBvhNode nodes[];
+  GpuWideNode nodes[];
 };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer PrimBuffer {
   GpuPrim prims[];
@@ -39,20 +38,17 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Pr
 #ifdef WHITTED_SCENE_TEXEL_BINDING
 #include "lib/scene_texels.glsl"
 // (if/else rather than ?: : glslang emits an invalid OpSelect between two struct types.)
-GpuBvhNode loadNode(NodeBuffer nodes, uint i) {
+GpuWideNode loadNode(NodeBuffer nodes, uint i) {
   if (kSceneTexel) {
-    int b = int(i) * 4;
-    uvec4 t0 = texelFetch(texSceneNodes, b), t1 = texelFetch(texSceneNodes, b + 1);
-    uvec4 t2 = texelFetch(texSceneNodes, b + 2), t3 = texelFetch(texSceneNodes, b + 3);
-    GpuBvhNode n;
-    n.aMin = uintBitsToFloat(t0.xyz);
-    n.aIndex = t0.w;
-    n.aMax = uintBitsToFloat(t1.xyz);
-    n.aCount = t1.w;
-    n.bMin = uintBitsToFloat(t2.xyz);
-    n.bIndex = t2.w;
-    n.bMax = uintBitsToFloat(t3.xyz);
-    n.bCount = t3.w;
+    int b = int(i) * 7;
+    GpuWideNode n;
+    n.loX = uintBitsToFloat(texelFetch(texSceneNodes, b));
+    n.loY = uintBitsToFloat(texelFetch(texSceneNodes, b + 1));
+    n.loZ = uintBitsToFloat(texelFetch(texSceneNodes, b + 2));
+    n.hiX = uintBitsToFloat(texelFetch(texSceneNodes, b + 3));
+    n.hiY = uintBitsToFloat(texelFetch(texSceneNodes, b + 4));
+    n.hiZ = uintBitsToFloat(texelFetch(texSceneNodes, b + 5));
+    n.child = texelFetch(texSceneNodes, b + 6);
     return n;
   }
   return nodes.nodes[i];
@@ -74,7 +70,7 @@ GpuPrim loadPrim(PrimBuffer prims, uint i) {
   return prims.prims[i];
 }
 #else
-GpuBvhNode loadNode(NodeBuffer nodes, uint i) { return nodes.nodes[i]; }
+GpuWideNode loadNode(NodeBuffer nodes, uint i) { return nodes.nodes[i]; }
 GpuPrim loadPrim(PrimBuffer prims, uint i) { return prims.prims[i]; }
 #endif
 
@@ -99,13 +95,6 @@ const uint kTraceClosest = 0u;
 const uint kTraceShadowHard = 1u;
 const uint kTraceShadowSoft = 2u;
 
-// Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
-// (tMin, tBest) and `hit` records it. Hard shadow: returns 0 at the first hit in (tMin, tMax),
-// else 1. Soft shadow: boxes enlarged by `pad` (the light radius, the largest penumbra
-// half-width b = rL t / dL of docs/MODEL.md), s = min over occluders of their terms, 0 at once on
-// an opaque hit. Returns s for shadow queries, 1 or 0 (found) for closest.
-// `steps` grows by the loop iterations the query ran (node visits plus primitive tests): the
-// kernels charge them against the driver's loop budget (../shared/docs/LAVAPIPE.md).
 // The soft-shadow enlargement of a box. An occluder inside the box darkens the ray only where
 // the ray passes within the penumbra half-width b(t) = rL t / dL of it (docs/MODEL.md; t is where
 // the width is taken: the sphere's centre, the triangle's plane crossing). A ray point within
@@ -113,30 +102,64 @@ const uint kTraceShadowSoft = 2u;
 // diagonal, so t <= tFar dL / (dL - rL) and b(t) <= rL tFar / (dL - rL): a pad of that much
 // finds every such occluder. Near the shading point it is far below the light radius rL, the
 // pad at the light.
-float penumbraPad(RayInfo ray, vec3 bmin, vec3 bmax, float rL, float dL) {
-  vec3 c = 0.5 * (bmin + bmax);
-  float tFar = dot(c - ray.origin, ray.dir) + 0.5 * length(bmax - bmin);
+// (Component k: child k of the node.)
+vec4 penumbraPad4(RayInfo ray, GpuWideNode n, float rL, float dL) {
+  vec4 ex = n.hiX - n.loX, ey = n.hiY - n.loY, ez = n.hiZ - n.loZ;
+  vec4 cx = 0.5 * (n.loX + n.hiX), cy = 0.5 * (n.loY + n.hiY), cz = 0.5 * (n.loZ + n.hiZ);
+  vec4 tFar = (cx - ray.origin.x) * ray.dir.x + (cy - ray.origin.y) * ray.dir.y + (cz - ray.origin.z) * ray.dir.z +
+              0.5 * sqrt(ex * ex + ey * ey + ez * ez);
   float reach = dL - rL;
-  return reach > 0.0 ? rL * clamp(tFar / reach, 0.0, 1.0) * 1.0001 : rL;
+  return reach > 0.0 ? rL * clamp(tFar / reach, 0.0, 1.0) * 1.0001 : vec4(rL);
 }
 
-// The leaf range [first, first + count) of child `side` (0 a, 1 b) of node `node`: two texels
-// of the node record when the nodes are texels.
-uvec2 leafRange(NodeBuffer nodes, uint node, uint side) {
-#ifdef WHITTED_SCENE_TEXEL_BINDING
-  if (kSceneTexel) {
-    int b = int(node) * 4 + int(side) * 2;
-    return uvec2(texelFetch(texSceneNodes, b).w, texelFetch(texSceneNodes, b + 1).w);
-  }
-#endif
-  GpuBvhNode n = loadNode(nodes, node);
-  return side == 0u ? uvec2(n.aIndex, n.aCount) : uvec2(n.bIndex, n.bCount);
+// The slab test of intersectAabb on the four boxes [lo - pad, hi + pad] of a node, operation
+// for operation (so each component agrees with the one-box test and the CPU reference).
+// Returns each box's entry distance, or kMissed() (+inf) where the ray misses it.
+float kMissed() { return uintBitsToFloat(0x7f800000u); }
+vec4 intersectBoxes4(RayInfo ray, GpuWideNode n, vec4 pad, float tMin, float tMax) {
+  bvec3 pos = greaterThanEqual(ray.invDir, vec3(0.0));
+  vec4 nearX = pos.x ? n.loX - pad : n.hiX + pad, farX = pos.x ? n.hiX + pad : n.loX - pad;
+  vec4 nearY = pos.y ? n.loY - pad : n.hiY + pad, farY = pos.y ? n.hiY + pad : n.loY - pad;
+  vec4 nearZ = pos.z ? n.loZ - pad : n.hiZ + pad, farZ = pos.z ? n.hiZ + pad : n.loZ - pad;
+  precise vec4 tnx = (nearX - ray.origin.x) * ray.invDir.x - ray.slabBias.x;
+  precise vec4 tny = (nearY - ray.origin.y) * ray.invDir.y - ray.slabBias.y;
+  precise vec4 tnz = (nearZ - ray.origin.z) * ray.invDir.z - ray.slabBias.z;
+  precise vec4 tfx = (farX - ray.origin.x) * ray.invDir.x + ray.slabBias.x;
+  precise vec4 tfy = (farY - ray.origin.y) * ray.invDir.y + ray.slabBias.y;
+  precise vec4 tfz = (farZ - ray.origin.z) * ray.invDir.z + ray.slabBias.z;
+  vec4 tn = max(max(tnx, tny), max(tnz, vec4(tMin)));
+  precise vec4 tf = min(min(tfx, tfy), tfz) * kSlabPad;
+  tf = min(tf, vec4(tMax));
+  return mix(vec4(kMissed()), tn, lessThanEqual(tn, tf));
 }
 
-// A stack entry is an interior node's index, or (bit 31 set) a leaf child waiting to be
-// tested: (parent node << 1) | side, whose range leafRange reads again when it is popped.
-const uint kStackLeaf = 0x80000000u;
+// One comparator of the sorting network: the nearer of children i and j first.
+void orderPair(inout float ti, inout float tj, inout uint ci, inout uint cj) {
+  bool swap = tj < ti;
+  float t = ti;
+  uint c = ci;
+  ti = swap ? tj : ti;
+  tj = swap ? t : tj;
+  ci = swap ? cj : ci;
+  cj = swap ? c : cj;
+}
 
+const uint kNoNode = 0xffffffffu;
+
+// The primitive range [first, first + count) of a leaf child reference (GpuWideNode).
+uvec2 leafSpan(uint child) {
+  uint first = child & kWideFirstMask;
+  return uvec2(first, first + ((child >> kWideCountShift) & 63u) + 1u);
+}
+
+// Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
+// (tMin, tBest) and `hit` records it. Hard shadow: returns 0 at the first hit in (tMin, tMax),
+// else 1. Soft shadow: boxes enlarged by `pad` (the light radius, the largest penumbra
+// half-width b = rL t / dL of docs/MODEL.md), s = min over occluders of their terms, 0 at once on
+// an opaque hit. Returns s for shadow queries, 1 or 0 (found) for closest.
+// `steps` grows by the loop iterations the query ran (each at most one node visit and one
+// primitive test): the
+// kernels charge them against the driver's loop budget (../shared/docs/LAVAPIPE.md).
 float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, float tMax,
                   uint mode, float rL, inout HitInfo hit, inout uint steps) {
   if (!ray.valid) return mode == kTraceClosest ? 0.0 : 1.0;
@@ -147,42 +170,61 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   bool found = false;
   uint stack[kBvhStackSize];
   uint sp = 0u;
+  // Two slots: the interior node to visit next (kNoNode: none) and the leaf being tested, one
+  // primitive per iteration ([cur, end)).
   uint node = 0u;
-  // The leaf being tested, one primitive per iteration: [cur, end).
   uint cur = 0u, end = 0u;
   // One loop, and every iteration does at most one node visit and one primitive test: a
-  // driver that runs both sides of a branch (lavapipe) pays one of each per iteration, where
-  // loops over the leaves inside the node loop cost their body at least once per node visit
-  // even when no lane was at a leaf. A lane visits a node when it has no leaf to test.
+  // driver that runs both sides of a branch (lavapipe) pays for both in every iteration
+  // whatever the lanes need, where loops over the leaves inside the node loop would cost their
+  // body at least once per node visit even when no lane was at a leaf. A node is visited when
+  // no leaf is being tested, and the leaf it finds is tested from the same iteration on.
+  // (Visiting the next node while a leaf is tested, both slots busy, measured no faster.)
   for (;;) {
     steps += 1u;
-    bool inLeaf = cur < end;
-    bool pop = false;
-    if (!inLeaf) {
-      GpuBvhNode n = loadNode(nodes, node);
-      float an, af, bn, bf;
-      float padA = soft ? penumbraPad(ray, n.aMin, n.aMax, rL, tMax) : 0.0;
-      float padB = soft ? penumbraPad(ray, n.bMin, n.bMax, rL, tMax) : 0.0;
-      bool hitA = intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
-      bool hitB = intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
-      // The nearer child hit goes on now, the other waits on the stack (a leaf by reference).
-      bool takeA = hitA && (!hitB || an <= bn);
-      uint index = takeA ? n.aIndex : n.bIndex;
-      uint count = takeA ? n.aCount : n.bCount;
-      if (hitA && hitB) {
-        uint otherCount = takeA ? n.bCount : n.aCount;
-        uint otherIndex = takeA ? n.bIndex : n.aIndex;
-        stack[sp++] = otherCount > 0u ? (kStackLeaf | (node << 1u) | (takeA ? 1u : 0u)) : otherIndex;
+    if (node != kNoNode && cur >= end) {
+      GpuWideNode n = loadNode(nodes, node);
+      vec4 pad = soft ? penumbraPad4(ray, n, rL, tMax) : vec4(0.0);
+      vec4 tn = intersectBoxes4(ray, n, pad, tMin, tBest);
+      // The children hit, nearest first (the five comparators of a four-input sorting
+      // network; equal distances keep the node's order).
+      float t0 = tn.x, t1 = tn.y, t2 = tn.z, t3 = tn.w;
+      uint c0 = n.child.x, c1 = n.child.y, c2 = n.child.z, c3 = n.child.w;
+      orderPair(t0, t1, c0, c1);
+      orderPair(t2, t3, c2, c3);
+      orderPair(t0, t2, c0, c2);
+      orderPair(t1, t3, c1, c3);
+      orderPair(t1, t2, c1, c2);
+      // Nearest first, each child hit takes a free slot of its kind (interior -> node, leaf
+      // -> the leaf slot); the others wait on the stack, nearer above farther.
+      node = kNoNode;
+      bool leafFree = true;
+      bvec4 push = bvec4(false);
+#define WHITTED_TAKE_CHILD(T, C, K)                                  \
+      if (T < kMissed()) {                                              \
+        bool leaf = (C & kWideLeaf) != 0u;                            \
+        if (!leaf && node == kNoNode) {                               \
+          node = C;                                                   \
+        } else if (leaf && leafFree) {                                \
+          uvec2 span = leafSpan(C);                                   \
+          cur = span.x;                                               \
+          end = span.y;                                               \
+          leafFree = false;                                           \
+        } else {                                                      \
+          push[K] = true;                                             \
+        }                                                             \
       }
-      if (!(hitA || hitB)) {
-        pop = true;
-      } else if (count > 0u) {
-        cur = index;
-        end = index + count;
-      } else {
-        node = index;
-      }
-    } else {
+      WHITTED_TAKE_CHILD(t0, c0, 0)
+      WHITTED_TAKE_CHILD(t1, c1, 1)
+      WHITTED_TAKE_CHILD(t2, c2, 2)
+      WHITTED_TAKE_CHILD(t3, c3, 3)
+#undef WHITTED_TAKE_CHILD
+      if (push.w) stack[sp++] = c3;
+      if (push.z) stack[sp++] = c2;
+      if (push.y) stack[sp++] = c1;
+      if (push.x) stack[sp++] = c0;
+    }
+    if (cur < end) {
       uint i = cur++;
       GpuPrim p = loadPrim(prims, i);
       bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
@@ -244,19 +286,23 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
         }
       }
       if (s == 0.0) return 0.0;
-      pop = cur >= end;
     }
-    if (pop) {
-      if (sp == 0u) break;
-      uint e = stack[--sp];
-      if (e >= kStackLeaf) {
-        uvec2 range = leafRange(nodes, (e & ~kStackLeaf) >> 1u, e & 1u);
-        cur = range.x;
-        end = range.x + range.y;
-      } else {
+    // Refill an empty slot from the top of the stack when the top fits it.
+    bool leafFree = cur >= end;
+    if ((node == kNoNode || leafFree) && sp > 0u) {
+      uint e = stack[sp - 1u];
+      bool leaf = (e & kWideLeaf) != 0u;
+      if (leaf && leafFree) {
+        uvec2 span = leafSpan(e);
+        cur = span.x;
+        end = span.y;
+        sp -= 1u;
+      } else if (!leaf && node == kNoNode) {
         node = e;
+        sp -= 1u;
       }
     }
+    if (node == kNoNode && cur >= end) break;
   }
   return shadow ? s : (found ? 1.0 : 0.0);
 }

@@ -31,7 +31,7 @@ GPU_CONST uint kBindingPixelList = 4;  // storage uint[] pixels of frameless upd
 // seven consecutive bindings from kBindingScene in the order below; each is also reached by
 // the address in GpuFrame when the scene is too large for texel views.
 GPU_CONST uint kBindingScene = 5;
-GPU_CONST uint kSceneNodes = 0;      // GpuBvhNode, 4 texels each
+GPU_CONST uint kSceneNodes = 0;      // GpuWideNode, 7 texels each
 GPU_CONST uint kScenePrims = 1;      // GpuPrim, 3 texels each
 GPU_CONST uint kSceneShading = 2;    // GpuTriShading, 4 texels each (and GpuTriExtra, 8)
 GPU_CONST uint kSceneMaterials = 3;  // GpuMaterial, 5 texels each, then GpuPbrMaterial records
@@ -64,9 +64,14 @@ GPU_CONST uint kStatTruncated = 6;
 GPU_CONST uint kStatPending = 8;
 GPU_CONST uint kStatCount = 16;
 
-// ---- Traversal stack depth. The builder guarantees tree depth < kBvhStackSize, so the fixed
-// stack of the device traversal can never overflow.
-GPU_CONST uint kBvhStackSize = 48;
+// ---- Tree depth and traversal stack. The binary builder keeps every leaf at depth <=
+// kBvhMaxDepth (the root's children at 1); the four-wide tree collapsed from it descends at
+// least two binary levels per level, so its leaves are at depth <= kBvhMaxDepth / 2 and its
+// interior nodes at depth < kBvhMaxDepth / 2 (the root at 0). The device traversal
+// (lib/traverse.glsl) pushes at most 3 children per visit and its stack holds the entries of
+// at most one visit per depth: 3 * kBvhMaxDepth / 2 <= kBvhStackSize, so it never overflows.
+GPU_CONST uint kBvhMaxDepth = 46;
+GPU_CONST uint kBvhStackSize = 72;
 // Whitted ray tree: pending rays on the explicit stack and media a ray can be nested inside.
 GPU_CONST uint kMaxRayDepth = 16;
 GPU_CONST uint kMaxMedia = 4;
@@ -111,7 +116,8 @@ GPU_CONST uint kFeatureSpotLights = 1u << 12;    // a spot light's cone falloff
 GPU_CONST uint kFeatureBlend = 1u << 13;         // partly transparent surfaces: a straight-through child
 GPU_CONST uint kFeatureAll = 0x3fffu;
 
-// Flattened BVH node, 64 bytes, two child boxes per node (Aila and Laine 2009). Contract:
+// The binary builder's flattened node (src/bvh: the tree the SAH is measured on, collapsed
+// into GpuWideNode for the device), 64 bytes, two child boxes per node. Contract:
 // node 0 is the root. Child c (a or b) is a leaf when its count > 0: primitives
 // [index, index + count) of the leaf-ordered primitive array; otherwise it is the interior node
 // `index`. An empty child has count > 0 and an inverted box (min > max) so it is never entered.
@@ -124,6 +130,25 @@ struct GpuBvhNode {
   uint bIndex;
   vec3 bMax;
   uint bCount;
+};
+
+// The node the device traverses: four children, 112 bytes (7 texels), boxes stored by plane
+// (component k of each vector belongs to child k) so that one node's four slab tests are
+// vector operations. child[k]: an interior child's node index (bit 31 clear), or a leaf
+// kWideLeaf | (count - 1) << kWideCountShift | first over primitives [first, first + count)
+// of the leaf-ordered array. An unused child is a one-primitive leaf at 0 with an inverted box
+// (lo > hi), which no ray enters. Node 0 is the root; nodes are numbered depth-first.
+GPU_CONST uint kWideLeaf = 0x80000000u;
+GPU_CONST uint kWideCountShift = 25u;  // counts 1 .. 64 (the largest --bvh-leaf)
+GPU_CONST uint kWideFirstMask = (1u << 25) - 1u;  // primitives below 2^25 (33,554,432)
+struct GpuWideNode {
+  vec4 loX;
+  vec4 loY;
+  vec4 loZ;
+  vec4 hiX;
+  vec4 hiY;
+  vec4 hiZ;
+  uvec4 child;
 };
 
 // One primitive, 48 bytes, in BVH leaf order.

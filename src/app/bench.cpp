@@ -3,8 +3,8 @@
 // was found at build time (src/bench/embree_bench.h).
 //
 // This file is the command: its options, the loop over scenes, the JSON line and the table.
-// The ray lists are bench/rays.h, the device runs bench/gpu_trace.h (shaders/bench_trace.comp
-// or the experimental bench_trace_exp.comp); Embree traces the very same lists.
+// The ray lists are bench/rays.h, the device runs bench/gpu_trace.h (shaders/bench_trace.comp);
+// Embree traces the very same lists.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -40,7 +40,6 @@ namespace whitted::app {
 namespace {
 
 using bench::BenchRay;
-using bench::ExpKnobs;
 using bench::GpuBench;
 using bench::RaySets;
 
@@ -50,7 +49,7 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 // ---- Options -----------------------------------------------------------------------------
 
-// The device runs' options (runs, warmup, kernel, exp, wgX, wgY) are TraceOptions.
+// The device runs' options (runs, warmup, wgX, wgY) are TraceOptions.
 struct BenchOptions : bench::TraceOptions {
   std::vector<std::string> scenes;
   int frameRuns = -1;    // -1: as runs; 0: skip the full frame
@@ -62,28 +61,6 @@ struct BenchOptions : bench::TraceOptions {
   std::string order = "linear";  // linear | tile (Morton order inside 8x8 tiles)
   bool specialize = true;        // kFeatures of the scene (false: kFeatureAll)
 };
-
-// Parses "key=value,..." into the experimental kernel's knobs.
-Status parseExp(const std::string& s, ExpKnobs& k) {
-  const Error bad{"--exp: expected ordered=0|1,early-exit=0|1,stack=N,ssbo=0|1, got '" + s + "'"};
-  size_t pos = 0;
-  while (pos < s.size()) {
-    size_t comma = s.find(',', pos);
-    std::string item = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
-    pos = comma == std::string::npos ? s.size() : comma + 1;
-    size_t eq = item.find('=');
-    if (eq == std::string::npos) return bad;
-    std::string key = item.substr(0, eq);
-    auto v = parseInteger("--exp", item.substr(eq + 1), key == "stack" ? 2 : 0, 1024);
-    if (!v) return bad;
-    if (key == "ordered") k.ordered = *v != 0;
-    else if (key == "early-exit") k.earlyExit = *v != 0;
-    else if (key == "stack") k.stack = static_cast<uint32_t>(*v);
-    else if (key == "ssbo") k.ssbo = *v != 0;
-    else return bad;
-  }
-  return okStatus();
-}
 
 // --workgroup WxH.
 Status parseWorkgroup(const std::string& s, uint32_t& x, uint32_t& y) {
@@ -259,7 +236,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   }
 
   const bvh::BvhStats& st = compiled->bvh.stats;
-  size_t nodeBytes = compiled->bvh.nodes.size() * sizeof(gpu::GpuBvhNode);
+  size_t nodeBytes = st.nodeBytes;
   size_t primBytes = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
   std::string name =
       path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
@@ -276,20 +253,15 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   j["build_ms"] = compiled->buildMs;
   j["sah_cost"] = st.sahCost;
   j["depth"] = st.depth;
-  j["nodes"] = compiled->bvh.nodes.size();
+  j["wide_depth"] = st.wideDepth;
+  j["nodes"] = compiled->bvh.wide.size();
   j["node_bytes"] = nodeBytes;
   j["prim_bytes"] = primBytes;
   j["features"] = features;
   j["runs"] = opt.runs;
   j["warmup"] = opt.warmup;
-  j["kernel"] = opt.kernel;
   j["workgroup"] = std::to_string(opt.wgX) + "x" + std::to_string(opt.wgY);
   j["order"] = opt.order;
-  if (opt.kernel == "exp")  // flags as 0/1, as the recorded experiments have them
-    j["exp"] = {{"ordered", int(opt.exp.ordered)},
-                {"early_exit", int(opt.exp.earlyExit)},
-                {"stack", opt.exp.stack},
-                {"ssbo", int(opt.exp.ssbo)}};
   j["raygen_ms"] = rayGenMs;
   j["refraction_rays"] = sets.refraction;
   for (const KindResult& k : kinds) {
@@ -381,10 +353,8 @@ int bench(const BenchArgs& args) {
     std::fprintf(stderr, "whitted: %s\n", ctx.error().message.c_str());
     return 1;
   }
-  std::fprintf(table,
-               "whitted bench: %s, %d run(s) after %d warm-up, kernel %s, workgroup %ux%u, order %s%s\n",
-               (*ctx)->deviceName().c_str(), opt.runs, opt.warmup, opt.kernel.c_str(), opt.wgX, opt.wgY,
-               opt.order.c_str(),
+  std::fprintf(table, "whitted bench: %s, %d run(s) after %d warm-up, workgroup %ux%u, order %s%s\n",
+               (*ctx)->deviceName().c_str(), opt.runs, opt.warmup, opt.wgX, opt.wgY, opt.order.c_str(),
 #ifdef WHITTED_HAVE_EMBREE
                opt.embree ? ", against Embree" : ", Embree off"
 #else
@@ -430,17 +400,6 @@ void addBenchCommand(CLI::App& app, Run& run) {
   addInt(*cmd, "--threads", opt.threads, 0, 1000, "Embree threads", "0: all cores").group(group);
   addFile(*cmd, "--json", opt.json, "FILE|-",
           "also write one JSON line per scene (-: stdout, the table to stderr)")
-      .group(group);
-  addChoice(*cmd, "--trace-kernel", opt.kernel, "prod|exp",
-            "the traversal kernel: bench_trace.comp (prod) or the experimental bench_trace_exp.comp")
-      .group(group);
-  addParsed(
-      *cmd, "--exp", "ordered=0|1,early-exit=0|1,stack=N,ssbo=0|1",
-      [&opt](const std::string& v) {
-        opt.kernel = "exp";
-        return parseExp(v, opt.exp);
-      },
-      "the experimental kernel's specialization (implies --trace-kernel exp)")
       .group(group);
   addParsed(
       *cmd, "--workgroup", "WxH",

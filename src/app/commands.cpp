@@ -94,10 +94,11 @@ int info(const CommonOptions& o) {
   j["lights"] = scene->lights.size();
   j["load_ms"] = loadMs;
   j["build_ms"] = compiled->buildMs;
-  j["nodes"] = compiled->bvh.nodes.size();
+  j["nodes"] = compiled->bvh.wide.size();
   j["depth"] = st.depth;
+  j["wide_depth"] = st.wideDepth;
   j["sah_cost"] = st.sahCost;
-  j["node_bytes"] = compiled->bvh.nodes.size() * sizeof(gpu::GpuBvhNode);
+  j["node_bytes"] = st.nodeBytes;
   j["prim_bytes"] = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
   j["device_bytes"] = compiled->deviceBytes();
   j["features"] = compiled->features;

@@ -1,7 +1,6 @@
-// The device side of `whitted bench`: a ray list traced by shaders/bench_trace.comp (or the
-// experimental bench_trace_exp.comp), one pipeline per specialization (scene features, ray
-// kind, workgroup, the experimental knobs), timed by GPU timestamps over warm-up and timed
-// runs; the hit flags read back for the agreement with Embree and the CPU reference.
+// The device side of `whitted bench`: a ray list traced by shaders/bench_trace.comp, one
+// pipeline per specialization (scene features, ray kind, workgroup, texel access), timed by GPU timestamps
+// over warm-up and timed runs; the hit flags read back for the agreement with Embree and the CPU reference.
 #pragma once
 
 #include <cstdint>
@@ -24,19 +23,10 @@
 
 namespace whitted::bench {
 
-struct ExpKnobs {  // specialization of bench_trace_exp.comp
-  bool ordered = true;
-  bool earlyExit = true;
-  uint32_t stack = gpu::kBvhStackSize;
-  bool ssbo = false;
-};
-
 // The options of the device runs (part of `whitted bench`'s options).
 struct TraceOptions {
   int runs = 5;
   int warmup = 1;
-  std::string kernel = "prod";  // --trace-kernel prod | exp
-  ExpKnobs exp;
   uint32_t wgX = 8, wgY = 8;
 };
 
@@ -48,21 +38,14 @@ struct GpuBench {
   std::vector<std::pair<std::vector<uint32_t>, std::unique_ptr<vk::ComputePipeline>>> pipelines;
 
   vk::ComputePipeline& pipeline(bool shadow) {
-    bool exp = opt.kernel == "exp";
-    std::vector<uint32_t> spec = {features, shadow ? 1u : 0u, opt.wgX, opt.wgY};
-    if (exp) {
-      spec.insert(spec.end(), {opt.exp.ordered ? 1u : 0u, opt.exp.earlyExit ? 1u : 0u, opt.exp.stack,
-                               opt.exp.ssbo ? 1u : 0u});
-    } else {
-      // As the renderer: texel views unless the scene is too large for them.
-      spec.push_back(scene.texelAccess ? 1u : 0u);
-    }
+    // As the renderer: texel views unless the scene is too large for them.
+    std::vector<uint32_t> spec = {features, shadow ? 1u : 0u, opt.wgX, opt.wgY, scene.texelAccess ? 1u : 0u};
     for (auto& [k, p] : pipelines)
       if (k == spec) return *p;
     vk::PipelineDesc d;
-    d.shader = exp ? "bench_trace_exp" : "bench_trace";
+    d.shader = "bench_trace";
     d.bindings.assign(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
-    if (!exp) d.bindings[2] = d.bindings[3] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    d.bindings[2] = d.bindings[3] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
     d.specialization = spec;
     d.pushConstantBytes = 32;
     d.maxSets = 16;

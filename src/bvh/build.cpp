@@ -292,7 +292,9 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   bvh.prims.resize(prims.size());
   for (size_t i = 0; i < refs.size(); ++i) bvh.prims[i] = prims[refs[i].prim];
   bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
-  bvh.stats.nodeBytes = bvh.nodes.size() * sizeof(gpu::GpuBvhNode);
+  bvh.wide = collapseWide(bvh.nodes, &bvh.stats.wideDepth);
+  bvh.stats.wideNodeCount = static_cast<uint32_t>(bvh.wide.size());
+  bvh.stats.nodeBytes = bvh.wide.size() * sizeof(gpu::GpuWideNode);
   bvh.stats.primBytes = bvh.prims.size() * sizeof(gpu::GpuPrim);
   bvh.stats.sahCost = sahCost(bvh, options);
   bvh.stats.buildMs =

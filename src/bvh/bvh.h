@@ -1,6 +1,7 @@
 // The BVH: binned SAH build, flattening into the 64-byte two-child nodes of
-// shaders/shared/gpu_types.h (GpuBvhNode contract), statistics, and the CPU reference traversal
-// over the very arrays the device reads (shaders/lib/traverse.glsl is the same loop).
+// shaders/shared/gpu_types.h (GpuBvhNode contract), the collapse into the four-wide nodes the
+// device traverses (GpuWideNode), statistics, and the CPU reference traversal over the very
+// arrays the device reads (shaders/lib/traverse.glsl is the same loop).
 //
 // Flattened layout (the contract of gpu_types.h, made concrete): node 0 is the root; nodes are
 // numbered depth-first, child a's subtree before child b's. A child with count > 0 is a leaf
@@ -27,29 +28,31 @@ struct BvhBuildOptions {
   int maxLeafSize = 4;
   float traversalCost = 1.0f;     // SAH cost of visiting a node, relative to ...
   float intersectionCost = 1.0f;  // ... intersecting one primitive
-  // Deepest leaf, counting the root's children as depth 1. The traversal pushes only interior
-  // children, at most one per level below the root, so it needs at most maxDepth - 1 stack
-  // entries; kBvhStackSize - 2 leaves one spare. Near the bound the builder switches to
-  // median splits (each halves the count), so the bound holds for up to
+  // Deepest leaf, counting the root's children as depth 1. At most gpu::kBvhMaxDepth: the
+  // device's traversal stack is sized for it (gpu_types.h). Near the bound the builder
+  // switches to median splits (each halves the count), so the bound holds for up to
   // maxLeafSize * 2^(maxDepth - 1) primitives (~2.8e14 with the defaults).
-  uint32_t maxDepth = gpu::kBvhStackSize - 2;
+  uint32_t maxDepth = gpu::kBvhMaxDepth;
 };
 
 struct BvhStats {
   uint32_t nodeCount = 0;
   uint32_t leafCount = 0;
   uint32_t depth = 0;               // deepest leaf (root's children: 1)
+  uint32_t wideNodeCount = 0;       // four-wide nodes (Bvh::wide)
+  uint32_t wideDepth = 0;           // deepest leaf of the four-wide tree
   std::vector<uint32_t> leafSizes;  // leafSizes[k]: number of leaves with k primitives
   double sahCost = 0.0;             // see sahCost()
   double buildMs = 0.0;
-  uint64_t nodeBytes = 0;
+  uint64_t nodeBytes = 0;  // of the four-wide nodes, what the device holds
   uint64_t primBytes = 0;
   uint32_t droppedTriangles = 0;  // zero-area triangles left out (primsFromScene)
   uint32_t medianSplits = 0;      // splits that fell back to the median
 };
 
 struct Bvh {
-  std::vector<gpu::GpuBvhNode> nodes;
+  std::vector<gpu::GpuBvhNode> nodes;       // the binary tree (SAH, statistics)
+  std::vector<gpu::GpuWideNode> wide;       // the same tree, four-wide: what the device traverses
   std::vector<gpu::GpuPrim> prims;          // leaf order
   std::vector<gpu::GpuTriShading> shading;  // indexed by GpuPrim::id of triangles
   // The object of each primitive (leaf order), filled by buildSceneBvh: mesh m is object m,
@@ -78,6 +81,12 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options = {
 
 // primsFromScene + buildBvh, with shading and droppedTriangles filled in.
 Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options = {});
+
+// The four-wide tree of a flattened binary tree (src/bvh/wide.cpp); *depth (optional) gets
+// its deepest leaf. Throws std::length_error for a leaf beyond the node's encoding (more than
+// 64 primitives, or primitives at 2^25 and above: buildBvh's callers refuse such scenes first).
+std::vector<gpu::GpuWideNode> collapseWide(const std::vector<gpu::GpuBvhNode>& binary,
+                                           uint32_t* depth = nullptr);
 
 // SAH cost of a flattened tree: sum over interior nodes of area/rootArea * traversalCost plus
 // sum over leaves of area/rootArea * count * intersectionCost (root area: union of the root's
@@ -108,9 +117,9 @@ Hit closestHit(const Bvh& bvh, const Ray& ray, float tMin, float tMax);
 // terms, nodes enlarged by lightRadius.
 float shadowQuery(const Bvh& bvh, glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft);
 // The same queries over the arrays only (what the device gets).
-Hit closestHit(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
+Hit closestHit(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
                const Ray& ray, float tMin, float tMax);
-float shadowQuery(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
+float shadowQuery(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
                   glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft);
 
 // Brute force over every primitive, for tests (the same intersection functions; ties between

@@ -1,6 +1,9 @@
 // CPU reference traversal: the loop of shaders/lib/traverse.glsl, statement for statement, over
 // the same flattened arrays, with the reference intersection functions of src/ref/geometry.cpp.
 #include <algorithm>
+#include <limits>
+#include <stdexcept>
+#include <utility>
 
 #include "bvh/bvh.h"
 #include "ref/geometry.h"
@@ -14,7 +17,7 @@ enum class Mode { Closest, ShadowHard, ShadowSoft };
 bool isSphere(const gpu::GpuPrim& p) { return (p.kindMaterial >> 24) == gpu::kPrimSphere; }
 
 // See traverseBvh in traverse.glsl.
-float traverse(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
+float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
                const ref::RayInfo& ray, float tMin, float tMax, Mode mode, float rL, Hit& hit) {
   if (!ray.valid || nodes.empty()) return mode == Mode::Closest ? 0.0f : 1.0f;
   bool shadow = mode != Mode::Closest;
@@ -27,40 +30,65 @@ float traverse(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu:
     float reach = tMax - rL;
     return glm::vec3(reach > 0.0f ? rL * std::clamp(tFar / reach, 0.0f, 1.0f) * 1.0001f : rL);
   };
+  constexpr uint32_t kNoNode = 0xffffffffu;
+  constexpr float kMissed = std::numeric_limits<float>::infinity();
   float tBest = tMax;
   float s = 1.0f;
   bool found = false;
-  // A stack entry is an interior node, or (kStackLeaf) a leaf child (parent << 1 | side).
-  constexpr uint32_t kStackLeaf = 0x80000000u;
   uint32_t stack[gpu::kBvhStackSize];
   uint32_t sp = 0;
   uint32_t node = 0;
   uint32_t cur = 0, end = 0;  // the leaf being tested, one primitive per iteration
   for (;;) {
-    bool pop = false;
-    if (cur >= end) {
-      const gpu::GpuBvhNode& n = nodes[node];
-      float an, af, bn, bf;
-      glm::vec3 padA = padFor(n.aMin, n.aMax), padB = padFor(n.bMin, n.bMax);
-      bool hitA = ref::intersectAabb(ray, n.aMin - padA, n.aMax + padA, tMin, tBest, an, af);
-      bool hitB = ref::intersectAabb(ray, n.bMin - padB, n.bMax + padB, tMin, tBest, bn, bf);
-      bool takeA = hitA && (!hitB || an <= bn);
-      uint32_t index = takeA ? n.aIndex : n.bIndex;
-      uint32_t count = takeA ? n.aCount : n.bCount;
-      if (hitA && hitB) {
-        uint32_t otherCount = takeA ? n.bCount : n.aCount;
-        uint32_t otherIndex = takeA ? n.bIndex : n.aIndex;
-        stack[sp++] = otherCount > 0 ? (kStackLeaf | (node << 1) | (takeA ? 1u : 0u)) : otherIndex;
+    if (node != kNoNode && cur >= end) {
+      const gpu::GpuWideNode& n = nodes[node];
+      float tn[4];
+      uint32_t child[4];
+      for (int k = 0; k < 4; ++k) {
+        glm::vec3 lo(n.loX[k], n.loY[k], n.loZ[k]), hi(n.hiX[k], n.hiY[k], n.hiZ[k]);
+        glm::vec3 pad = padFor(lo, hi);
+        float a, b;
+        bool h = ref::intersectAabb(ray, lo - pad, hi + pad, tMin, tBest, a, b);
+        tn[k] = h ? a : kMissed;
+        child[k] = n.child[k];
       }
-      if (!(hitA || hitB)) {
-        pop = true;
-      } else if (count > 0) {
-        cur = index;
-        end = index + count;
-      } else {
-        node = index;
+      // The children hit, nearest first (the five comparators of a four-input sorting network;
+      // equal distances keep the node's order).
+      auto order = [&](int i, int j) {
+        if (tn[j] < tn[i]) {
+          std::swap(tn[i], tn[j]);
+          std::swap(child[i], child[j]);
+        }
+      };
+      order(0, 1);
+      order(2, 3);
+      order(0, 2);
+      order(1, 3);
+      order(1, 2);
+      node = kNoNode;
+      bool leafFree = true;
+      bool push[4];
+      for (int k = 0; k < 4; ++k) {
+        push[k] = false;
+        if (!(tn[k] < kMissed)) continue;
+        bool leaf = (child[k] & gpu::kWideLeaf) != 0;
+        if (!leaf && node == kNoNode) {
+          node = child[k];
+        } else if (leaf && leafFree) {
+          cur = child[k] & gpu::kWideFirstMask;
+          end = cur + ((child[k] >> gpu::kWideCountShift) & 63u) + 1u;
+          leafFree = false;
+        } else {
+          push[k] = true;
+        }
       }
-    } else {
+      // (The device has no such check: gpu_types.h's depth bound makes it unnecessary, and
+      // this one makes the tests of deep trees prove it.)
+      if (sp + 3 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
+      for (int k = 3; k >= 0; --k)
+        if (push[k]) stack[sp++] = child[k];
+    }
+    if (cur < end) {
       uint32_t i = cur++;
       const gpu::GpuPrim& p = prims[i];
       if (isSphere(p)) {
@@ -96,27 +124,29 @@ float traverse(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu:
         }
       }
       if (s == 0.0f) return 0.0f;
-      pop = cur >= end;
     }
-    if (pop) {
-      if (sp == 0) break;
-      uint32_t e = stack[--sp];
-      if (e >= kStackLeaf) {
-        const gpu::GpuBvhNode& parent = nodes[(e & ~kStackLeaf) >> 1];
-        bool sideB = (e & 1u) != 0;
-        cur = sideB ? parent.bIndex : parent.aIndex;
-        end = cur + (sideB ? parent.bCount : parent.aCount);
-      } else {
+    // Refill an empty slot from the top of the stack when the top fits it.
+    bool leafFree = cur >= end;
+    if ((node == kNoNode || leafFree) && sp > 0) {
+      uint32_t e = stack[sp - 1];
+      bool leaf = (e & gpu::kWideLeaf) != 0;
+      if (leaf && leafFree) {
+        cur = e & gpu::kWideFirstMask;
+        end = cur + ((e >> gpu::kWideCountShift) & 63u) + 1u;
+        --sp;
+      } else if (!leaf && node == kNoNode) {
         node = e;
+        --sp;
       }
     }
+    if (node == kNoNode && cur >= end) break;
   }
   return shadow ? s : (found ? 1.0f : 0.0f);
 }
 
 }  // namespace
 
-Hit closestHit(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
+Hit closestHit(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
                const Ray& ray, float tMin, float tMax) {
   Hit hit;
   hit.t = tMax;
@@ -125,7 +155,7 @@ Hit closestHit(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu:
   return hit;
 }
 
-float shadowQuery(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
+float shadowQuery(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
                   glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft) {
   Hit unused;
   return traverse(nodes, prims, ref::makeRay(origin, dir), 0.0f, dist,
@@ -133,11 +163,11 @@ float shadowQuery(const std::vector<gpu::GpuBvhNode>& nodes, const std::vector<g
 }
 
 Hit closestHit(const Bvh& bvh, const Ray& ray, float tMin, float tMax) {
-  return closestHit(bvh.nodes, bvh.prims, ray, tMin, tMax);
+  return closestHit(bvh.wide, bvh.prims, ray, tMin, tMax);
 }
 
 float shadowQuery(const Bvh& bvh, glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft) {
-  return shadowQuery(bvh.nodes, bvh.prims, origin, dir, dist, lightRadius, soft);
+  return shadowQuery(bvh.wide, bvh.prims, origin, dir, dist, lightRadius, soft);
 }
 
 Hit closestHitBruteForce(const std::vector<gpu::GpuPrim>& prims, const Ray& ray, float tMin, float tMax) {

@@ -216,7 +216,7 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
 }
 
 size_t CompiledScene::deviceBytes() const {
-  return bvh.nodes.size() * sizeof(gpu::GpuBvhNode) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
+  return bvh.wide.size() * sizeof(gpu::GpuWideNode) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
          bvh.shading.size() * sizeof(gpu::GpuTriShading) + materials.size() * sizeof(gpu::GpuMaterial) +
          pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial) + lights.size() * sizeof(gpu::GpuLight) +
          textures.size() * sizeof(gpu::GpuTexture) + texels.size() * 4;
@@ -269,6 +269,11 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
       scenePtr = &moved;
     }
     const Scene& scene = *scenePtr;
+    size_t primitives = scene.triangleCount() + scene.spheres.size();
+    if (primitives > size_t(gpu::kWideFirstMask) + 1)
+      return Error{world.source + ": " + std::to_string(primitives) +
+                   " primitives, more than the BVH addresses (" + std::to_string(gpu::kWideFirstMask + 1) +
+                   ")"};
     bvh::BvhBuildOptions o;
     o.bins = settings.bvhBins;
     o.maxLeafSize = settings.bvhLeafSize;
@@ -425,7 +430,7 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
   };
   constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_UINT;
   const Item items[] = {
-      {&g.nodes, c.bvh.nodes.data(), c.bvh.nodes.size() * sizeof(gpu::GpuBvhNode), kRecord},
+      {&g.nodes, c.bvh.wide.data(), c.bvh.wide.size() * sizeof(gpu::GpuWideNode), kRecord},
       {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord},
       {&g.shading, c.bvh.shading.data(), c.bvh.shading.size() * sizeof(gpu::GpuTriShading), kRecord},
       {&g.materials, materialBytes.data(), materialBytes.size(), kRecord},

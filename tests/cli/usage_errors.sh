@@ -46,10 +46,9 @@ expect 2 "\-\-frames" view "$scene" --frames 1.5
 expect 2 "\-\-vsync" view "$scene" --vsync maybe
 expect 2 "\-\-scale" view "$scene" --scale 2
 expect 2 "\-\-runs" bench "$scene" --runs 0
-expect 2 "\-\-trace-kernel" bench "$scene" --trace-kernel fast
 expect 2 "\-\-kernel: expected mega or wavefront" bench "$scene" --kernel prod
 expect 2 "\-\-workgroup" bench "$scene" --workgroup 64x64
-expect 2 "\-\-exp" bench "$scene" --exp stack=1
+expect 2 "unknown option --trace-kernel" bench "$scene" --trace-kernel prod
 expect 2 "\-\-bins" tradeoff "$scene" --bvh --bins 2,0
 expect 2 "\-\-ref-min-weight" tradeoff "$scene" --ref-min-weight 2
 expect 2 "unknown command 'frobnicate'" frobnicate

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "bvh/bvh.h"
@@ -94,6 +95,66 @@ bool boxContains(vec3 lo, vec3 hi, vec3 l, vec3 h) {
   return lo.x <= l.x && lo.y <= l.y && lo.z <= l.z && hi.x >= h.x && hi.y >= h.y && hi.z >= h.z;
 }
 
+// Walks the four-wide tree checking the GpuWideNode contract: the binary tree's leaves, each
+// once, under boxes that contain them, children after their parent, and a depth within what
+// the device's stack is sized for.
+void checkWideTree(const bvh::Bvh& b, uint32_t binaryDepth, uint32_t binaryLeaves) {
+  ASSERT_FALSE(b.wide.empty());
+  std::vector<int> seenPrim(b.prims.size(), 0), seenNode(b.wide.size(), 0);
+  struct Item {
+    uint32_t node, depth;
+  };
+  std::vector<Item> todo{{0, 0}};
+  seenNode[0] = 1;
+  uint32_t maxDepth = 0, leaves = 0;
+  while (!todo.empty()) {
+    Item it = todo.back();
+    todo.pop_back();
+    const gpu::GpuWideNode& n = b.wide[it.node];
+    for (int c = 0; c < 4; ++c) {
+      vec3 lo(n.loX[c], n.loY[c], n.loZ[c]), hi(n.hiX[c], n.hiY[c], n.hiZ[c]);
+      uint32_t child = n.child[c];
+      if (!(lo.x <= hi.x)) {
+        EXPECT_TRUE(lo.x > hi.x && lo.y > hi.y && lo.z > hi.z);
+        EXPECT_EQ(child, gpu::kWideLeaf) << "an empty child is a one-primitive leaf at 0";
+        continue;
+      }
+      uint32_t depth = it.depth + 1;
+      if (child & gpu::kWideLeaf) {
+        ++leaves;
+        maxDepth = std::max(maxDepth, depth);
+        uint32_t first = child & gpu::kWideFirstMask, count = ((child >> gpu::kWideCountShift) & 63u) + 1u;
+        ASSERT_LE(size_t(first) + count, b.prims.size());
+        for (uint32_t k = first; k < first + count; ++k) {
+          ++seenPrim[k];
+          vec3 l, h;
+          bvh::primBounds(b.prims[k], l, h);
+          EXPECT_TRUE(boxContains(lo, hi, l, h)) << "prim " << k << " outside its wide leaf box";
+        }
+      } else {
+        ASSERT_LT(child, b.wide.size());
+        ASSERT_GT(child, it.node) << "children follow their parent (depth-first)";
+        ASSERT_EQ(seenNode[child], 0) << "wide node reached twice";
+        seenNode[child] = 1;
+        const gpu::GpuWideNode& k = b.wide[child];
+        for (int g = 0; g < 4; ++g) {
+          vec3 gl(k.loX[g], k.loY[g], k.loZ[g]), gh(k.hiX[g], k.hiY[g], k.hiZ[g]);
+          if (gl.x <= gh.x) {
+            EXPECT_TRUE(boxContains(lo, hi, gl, gh));
+          }
+        }
+        todo.push_back({child, depth});
+      }
+    }
+  }
+  for (size_t i = 0; i < seenPrim.size(); ++i) ASSERT_EQ(seenPrim[i], 1) << "prim " << i;
+  for (size_t i = 0; i < seenNode.size(); ++i) ASSERT_EQ(seenNode[i], 1) << "unreachable wide node " << i;
+  EXPECT_EQ(leaves, binaryLeaves) << "the collapse keeps the binary leaves";
+  EXPECT_EQ(b.stats.wideDepth, maxDepth);
+  EXPECT_LE(maxDepth, (binaryDepth + 1) / 2) << "each wide level descends two binary levels";
+  EXPECT_LE(3 * maxDepth, gpu::kBvhStackSize) << "the device stack could overflow";
+}
+
 // Walks the flattened tree checking the contract; returns the number of primitive references.
 void checkTree(const bvh::Bvh& b, const bvh::BvhBuildOptions& opt, size_t inputCount,
                bool leavesMayExceed = false) {
@@ -162,11 +223,13 @@ void checkTree(const bvh::Bvh& b, const bvh::BvhBuildOptions& opt, size_t inputC
   }
   for (int o : orig) ASSERT_EQ(o, 1);
   EXPECT_LE(maxDepth, opt.maxDepth);
-  EXPECT_LE(maxDepth, gpu::kBvhStackSize - 1) << "the device stack could overflow";
+  EXPECT_LE(maxDepth, gpu::kBvhMaxDepth);
   EXPECT_EQ(b.stats.depth, maxDepth);
   EXPECT_EQ(b.stats.leafCount, leaves);
   EXPECT_EQ(b.stats.nodeCount, b.nodes.size());
-  EXPECT_EQ(b.stats.nodeBytes, b.nodes.size() * 64u);
+  EXPECT_EQ(b.stats.wideNodeCount, b.wide.size());
+  EXPECT_EQ(b.stats.nodeBytes, b.wide.size() * 112u);
+  checkWideTree(b, maxDepth, leaves);
   EXPECT_EQ(b.stats.primBytes, b.prims.size() * 48u);
   hist.resize(std::max(hist.size(), b.stats.leafSizes.size()), 0);
   std::vector<uint32_t> statHist = b.stats.leafSizes;
@@ -255,12 +318,17 @@ TEST(Bvh, OptionsAreHonoured) {
     bvh::Bvh b = bvh::buildBvh(prims, opt);
     checkTree(b, opt, prims.size());
   }
-  // A depth bound that forces leaves above maxLeafSize: still every primitive once.
+  // A depth bound that forces leaves above maxLeafSize (but within the 64 a wide node's leaf
+  // holds): still every primitive once.
   bvh::BvhBuildOptions tight;
-  tight.maxDepth = 6;
+  tight.maxDepth = 8;
   bvh::Bvh b = bvh::buildBvh(prims, tight);
   checkTree(b, tight, prims.size(), true);
   compareWithBruteForce(b, prims, 10.0f, 300, 7);
+  // Tighter still, leaves beyond 64 primitives: the collapse refuses them (compileScene refuses
+  // every scene that could need them first).
+  tight.maxDepth = 5;
+  EXPECT_THROW(bvh::buildBvh(prims, tight), std::length_error);
 }
 
 // A distribution on which greedy SAH peels off one primitive per level (sizes growing
@@ -403,7 +471,7 @@ TEST(Bvh, MillionTriangleMeshBuildsAndTraces) {
   bvh::Bvh b = bvh::buildBvh(mesh, {});
   std::printf("bvh: %zu-triangle mesh: %.0f ms, %u nodes, depth %u, SAH %.1f\n", mesh.size(), b.stats.buildMs,
               b.stats.nodeCount, b.stats.depth, b.stats.sahCost);
-  EXPECT_LE(b.stats.depth, gpu::kBvhStackSize - 2);
+  EXPECT_LE(b.stats.depth, gpu::kBvhMaxDepth);
   Rng rng(11);
   for (int i = 0; i < 200; ++i) {
     bvh::Ray r{rng.inBox(20.0f), vec3(0.0f)};
@@ -425,7 +493,7 @@ TEST(BvhSlow, FiveMillionTrianglesBuild) {
   std::printf("bvh: 5M-triangle soup: %.0f ms, %u nodes, depth %u, SAH %.1f\n", ms, b5.stats.nodeCount,
               b5.stats.depth, b5.stats.sahCost);
   EXPECT_EQ(b5.prims.size(), 5000000u);
-  EXPECT_LE(b5.stats.depth, gpu::kBvhStackSize - 2);
+  EXPECT_LE(b5.stats.depth, gpu::kBvhMaxDepth);
   EXPECT_LT(ms, 120000.0);
 }
 

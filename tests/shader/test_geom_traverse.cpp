@@ -92,7 +92,7 @@ std::vector<gpu::GpuPrim> makeScene(Rng& rng) {
 TEST_F(ShaderTraverse, DeviceTraversalMatchesCpuReference) {
   Rng rng(31337);
   bvh::Bvh b = bvh::buildBvh(makeScene(rng), {});
-  auto nodes = whitted::test::uploadForTest(b.nodes);
+  auto nodes = whitted::test::uploadForTest(b.wide);
   auto prims = whitted::test::uploadForTest(b.prims);
   whitted::test::HarnessPush push;
   push.extra[0] = nodes.address;
@@ -143,7 +143,7 @@ TEST_F(ShaderTraverse, EmptyTreeAndRootLeaf) {
       p.push_back(prim(gpu::kPrimTriangle, vec3(-1, -1, -float(k)), vec3(1, -1, -float(k)),
                        vec3(0, 1, -float(k)), static_cast<uint32_t>(k)));
     bvh::Bvh b = bvh::buildBvh(p, {});
-    auto nodes = whitted::test::uploadForTest(b.nodes);
+    auto nodes = whitted::test::uploadForTest(b.wide);
     auto prims = whitted::test::uploadForTest(b.prims.empty() ? std::vector<gpu::GpuPrim>(1) : b.prims);
     whitted::test::HarnessPush push;
     push.extra[0] = nodes.address;
