@@ -186,15 +186,19 @@ gtest_discover_tests(test_gpu DISCOVERY_TIMEOUT 60 TEST_FILTER "${WHITTED_GPU_RE
                      PROPERTIES LABELS repeat)
 endif()
 
-# The sanitizer build compiles the tests' own translation units, tinygltf's implementation and
-# the CLI11 unit without optimisation: they hold test logic, a parser run on small files and
-# option parsing, not the work (the libraries keep -O1), and -O0 compiles them in a third to
-# three quarters of the time (tinygltf 48 -> 17 s), the sanitizer build being the longest step
-# of tools/test.sh. ASan and UBSan check -O0 code as they check -O1 code.
+# The tests' own translation units hold test logic, not the work (the libraries they call keep
+# the build type's optimisation), so they are compiled at a lower level: -O1 in optimised builds
+# (13 -> 8 s for test_robust_scale.cpp), -O0 in the sanitizer build, which also compiles
+# tinygltf's implementation (a parser run on small files) and the CLI11 unit that way (tinygltf
+# 48 -> 17 s): the builds are the longest steps of tools/test.sh after the sanitizer's tests.
+# ASan and UBSan check -O0 code as they check -O1 code.
 if(WHITTED_SANITIZE)
   set_source_files_properties(${WHITTED_CPU_TESTS} ${WHITTED_SHADER_TESTS} ${WHITTED_GPU_TESTS}
                               ${CMAKE_SOURCE_DIR}/src/thirdparty/tinygltf_impl.cpp
                               ${CMAKE_SOURCE_DIR}/src/app/cli.cpp PROPERTIES COMPILE_OPTIONS -O0)
+elseif(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)$")
+  set_source_files_properties(${WHITTED_CPU_TESTS} ${WHITTED_SHADER_TESTS} ${WHITTED_GPU_TESTS}
+                              PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 
 file(GLOB WHITTED_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)

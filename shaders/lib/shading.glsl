@@ -63,18 +63,25 @@ float coupledMatte(float cosTheta) { return 1.0 - pow5(1.0 - clampCosine(cosThet
 // materials). The polished matte term carries no (21/20)(1-R0) factor and, as in rtrt, no n.l
 // unless kMaterialFlagPolishedNl (docs/MODEL.md). A glTF metal or dielectric adds its rough
 // remainder s kd le (n.l).
+// The highlight is evaluated once for the three classes that have one: a driver that runs every
+// branch (lavapipe) would otherwise pay its pow and half vector once per class the scene has.
 vec3 shadeDirect(uint cls, GpuMaterial m, vec3 kd, vec3 n, vec3 v, vec3 l, vec3 le, float s) {
   vec3 c = vec3(0.0);
+  bool metal = shadeClass(cls, kMaterialMetal, kFeatureMetal);
+  bool dielectric = shadeClass(cls, kMaterialDielectric, kFeatureDielectric);
+  bool polished = shadeClass(cls, kMaterialPolished, kFeaturePolished);
+  float highlight = 0.0;
+  if (metal || dielectric || polished) highlight = m.highlight * phongHighlight(n, v, l, m.phong);
   if (shadeClass(cls, kMaterialDiffuse, kFeatureDiffuse)) {
     c = s * kd * le * clampCosine(dot(n, l));
-  } else if (shadeClass(cls, kMaterialMetal, kFeatureMetal)) {
-    c = s * m.ks * le * (m.highlight * phongHighlight(n, v, l, m.phong));
-  } else if (shadeClass(cls, kMaterialDielectric, kFeatureDielectric)) {
-    c = s * le * (m.highlight * phongHighlight(n, v, l, m.phong));
-  } else if (shadeClass(cls, kMaterialPolished, kFeaturePolished)) {
+  } else if (metal) {
+    c = s * m.ks * le * highlight;
+  } else if (dielectric) {
+    c = s * le * highlight;
+  } else if (polished) {
     float matte = coupledMatte(dot(n, v)) * coupledMatte(dot(n, l));
     if ((m.flags & kMaterialFlagPolishedNl) != 0u) matte *= clampCosine(dot(n, l));
-    c = s * le * (kd * matte + m.highlight * phongHighlight(n, v, l, m.phong));
+    c = s * le * (kd * matte + highlight);
   }
   if (shadeRemainder(cls)) c += s * kd * le * clampCosine(dot(n, l));
   return finiteOrZero(c);

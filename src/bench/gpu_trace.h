@@ -13,6 +13,7 @@
 
 #include "bench/bench_types.h"
 #include "render/gpu_scene.h"
+#include "render/passes.h"
 #include "shared/gpu_types.h"
 #include "util/cancel.h"
 #include "util/result.h"
@@ -86,9 +87,7 @@ struct GpuBench {
       vk::submitAndWait(ctx, [&](VkCommandBuffer cmd) {
         ts->reset(cmd);
         ts->write(cmd, 0);
-        p.bind(cmd, set);
-        p.push(cmd, &push, sizeof(push));
-        vkCmdDispatch(cmd, gx, gy, 1);
+        recordDispatch(cmd, p, set, push, glm::uvec3(gx, gy, 1));
         ts->write(cmd, 1);
         vk::computeBarrier(cmd);
       });

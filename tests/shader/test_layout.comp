@@ -6,7 +6,7 @@
 #include "shared/gpu_types.h"
 
 struct LayoutIn {
-  GpuBvhNode node;
+  GpuWideNode node;
   GpuPrim prim;
   GpuMaterial material;
   GpuLight light;
@@ -29,10 +29,10 @@ void put(vec4 v) { put(v.xyz); put(v.w); }
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= harness.count) return;
-  o = i * 144u;
+  o = i * 156u;
   LayoutIn v = inputs[i];
-  put(v.node.aMin); put(v.node.aIndex); put(v.node.aMax); put(v.node.aCount);
-  put(v.node.bMin); put(v.node.bIndex); put(v.node.bMax); put(v.node.bCount);
+  put(v.node.loX); put(v.node.loY); put(v.node.loZ); put(v.node.hiX); put(v.node.hiY);
+  put(v.node.hiZ); put(v.node.child);
   put(v.prim.p0); put(v.prim.kindMaterial); put(v.prim.p1); put(v.prim.id);
   put(v.prim.p2); put(v.prim.original);
   put(v.material.kd); put(v.material.cls); put(v.material.ks); put(v.material.phong);

@@ -8,7 +8,7 @@
 namespace {
 
 struct LayoutIn {
-  gpu::GpuBvhNode node;
+  gpu::GpuWideNode node;
   gpu::GpuPrim prim;
   gpu::GpuMaterial material;
   gpu::GpuLight light;
@@ -17,7 +17,7 @@ struct LayoutIn {
 };
 constexpr size_t kInWords = sizeof(LayoutIn) / 4;
 constexpr size_t kFrameWords = sizeof(gpu::GpuFrame) / 4;
-constexpr size_t kOutWords = 144;
+constexpr size_t kOutWords = 156;
 static_assert(kInWords + kFrameWords == kOutWords);
 
 struct LayoutOut {
