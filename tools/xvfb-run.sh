@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs a command with DISPLAY set to a private Xvfb server (for the viewer's tests and figures):
 #   tools/xvfb-run.sh [--size WxHxD] COMMAND [ARGS...]
-# Picks the first free display number from 99 up, waits for the server to accept connections,
-# and stops the server when the command ends (also on errors and signals). Exits with the
+# The server picks a free display number (-displayfd) and reports it once it accepts
+# connections; the server is stopped when the command ends (also on errors and signals). Exits with the
 # command's status, or 77 when no server could be started (tests treat it as "skipped").
 set -u
 size="1024x768x24"
@@ -18,22 +18,20 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 log="$(mktemp)"
-started=0
-for n in $(seq 99 160); do
-  [ -e "/tmp/.X$n-lock" ] || [ -e "/tmp/.X11-unix/X$n" ] && continue
-  Xvfb ":$n" -screen 0 "$size" -nolisten tcp >"$log" 2>&1 &
-  pid=$!
-  for _ in $(seq 1 100); do
-    if [ -e "/tmp/.X11-unix/X$n" ]; then started=1; break; fi
-    kill -0 "$pid" 2>/dev/null || break
-    sleep 0.05
-  done
-  if [ "$started" -eq 1 ]; then break; fi
-  kill "$pid" 2>/dev/null; wait "$pid" 2>/dev/null; pid=""  # lost a race for :$n, try the next
+dfile="$(mktemp)"
+# -displayfd: the server picks a free display number itself and writes it once it accepts
+# connections, so two scripts starting at once cannot take each other's server for their own.
+Xvfb -displayfd 3 -screen 0 "$size" -nolisten tcp 3>"$dfile" >"$log" 2>&1 &
+pid=$!
+n=""
+for _ in $(seq 1 200); do
+  if [ -s "$dfile" ]; then n="$(tr -dc '0-9' <"$dfile")"; break; fi
+  kill -0 "$pid" 2>/dev/null || break
+  sleep 0.05
 done
-if [ "$started" -ne 1 ]; then
-  echo "xvfb-run.sh: could not start Xvfb: $(tail -n 3 "$log")" >&2; rm -f "$log"; exit 77
+if [ -z "$n" ]; then
+  echo "xvfb-run.sh: could not start Xvfb: $(tail -n 3 "$log")" >&2; rm -f "$log" "$dfile"; exit 77
 fi
-rm -f "$log"
+rm -f "$log" "$dfile"
 export DISPLAY=":$n"
 "$@"
