@@ -134,13 +134,28 @@ target_link_libraries(whitted PRIVATE whitted_render whitted_viewer whitted_benc
 
 # ---- Tests: CPU tests and device tests (shader harness, render tests), all through ctest.
 enable_testing()
-include(GoogleTest)
+# ctest runs each gtest suite in one process (tools/gtest_suites.py lists the cases after the
+# build and writes one add_test per suite, named SUITE.*): a device test's process costs 0.7 s on
+# lavapipe, 1.2 s under ASan, before its first case runs. A failing entry's output names the case.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+function(whitted_suite_tests target label)
+  cmake_parse_arguments(arg "" "FILTER;SUFFIX" "" ${ARGN})
+  set(out "${CMAKE_CURRENT_BINARY_DIR}/${target}_${label}_suites.cmake")
+  add_custom_command(TARGET ${target} POST_BUILD
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/gtest_suites.py $<TARGET_FILE:${target}> ${label}
+            ${out} "${arg_FILTER}" "${arg_SUFFIX}"
+    VERBATIM)
+  set(wrapper "${CMAKE_CURRENT_BINARY_DIR}/${target}_${label}_include.cmake")
+  file(WRITE ${wrapper} "if(EXISTS \"${out}\")\n  include(\"${out}\")\nelse()\n"
+       "  add_test(${target}_${label}_NOT_BUILT ${target}_${label}_NOT_BUILT)\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${wrapper})
+endfunction()
 file(GLOB WHITTED_CPU_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cpu/*.cpp)
 add_executable(test_cpu ${WHITTED_CPU_TESTS} ${CMAKE_SOURCE_DIR}/src/viewer/frameless.cpp)
 target_link_libraries(test_cpu PRIVATE whitted_render GTest::gtest_main OpenEXR::OpenEXR)
 target_compile_definitions(test_cpu PRIVATE WHITTED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-# BvhSlow.* (the 5M-triangle build) is not discovered: it is one entry labelled `slow`, below.
-gtest_discover_tests(test_cpu DISCOVERY_TIMEOUT 60 TEST_FILTER "-BvhSlow.*" PROPERTIES LABELS cpu)
+# BvhSlow.* (the 5M-triangle build) is not listed: it is one entry labelled `slow`, below.
+whitted_suite_tests(test_cpu cpu FILTER "-BvhSlow.*")
 add_test(NAME BvhSlow.FiveMillionTrianglesBuild COMMAND test_cpu --gtest_filter=BvhSlow.FiveMillionTrianglesBuild)
 # It must have run and passed (a filter that matches nothing would pass with no test).
 set_tests_properties(BvhSlow.FiveMillionTrianglesBuild PROPERTIES LABELS "cpu;slow" TIMEOUT 600
@@ -153,7 +168,7 @@ add_executable(test_shaders ${WHITTED_SHADER_TESTS} ${CMAKE_SOURCE_DIR}/tests/gp
 target_include_directories(test_shaders PRIVATE ${CMAKE_SOURCE_DIR}/tests/gpu)
 target_link_libraries(test_shaders PRIVATE whitted_vk whitted_ref whitted_bvh GTest::gtest)
 target_compile_definitions(test_shaders PRIVATE WHITTED_SHADER_TESTS_HAVE_BVH)
-gtest_discover_tests(test_shaders DISCOVERY_TIMEOUT 60 PROPERTIES LABELS shaders)
+whitted_suite_tests(test_shaders shaders)
 
 # Device tests of the renderer: layout, traversal against the CPU, analytic pixels, goldens.
 file(GLOB WHITTED_GPU_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/gpu/*.cpp)
@@ -180,10 +195,8 @@ foreach(i 0 1 2 3 4 5 6)
   list(APPEND WHITTED_GPU_REPEATS Scenes/RenderWavefrontScenes.MatchesTheMegakernel/${i})
 endforeach()
 string(JOIN ":" WHITTED_GPU_REPEATS_FILTER ${WHITTED_GPU_REPEATS})
-gtest_discover_tests(test_gpu DISCOVERY_TIMEOUT 60 TEST_FILTER "-${WHITTED_GPU_REPEATS_FILTER}"
-                     PROPERTIES LABELS gpu)
-gtest_discover_tests(test_gpu DISCOVERY_TIMEOUT 60 TEST_FILTER "${WHITTED_GPU_REPEATS_FILTER}"
-                     PROPERTIES LABELS repeat)
+whitted_suite_tests(test_gpu gpu FILTER "-${WHITTED_GPU_REPEATS_FILTER}")
+whitted_suite_tests(test_gpu repeat FILTER "${WHITTED_GPU_REPEATS_FILTER}" SUFFIX ".repeat")
 endif()
 
 # The tests' own translation units hold test logic, not the work (the libraries they call keep
