@@ -44,8 +44,6 @@ def main():
             suites[suite].append(suite + line.split("#")[0].strip())
     lines = []
     for s in order:
-        if not suites[s]:
-            continue
         name = s + "*" + suffix
         cases = ":".join(suites[s])
         lines.append(f"add_test({cmake_quote(name)} {cmake_quote(binary)} {cmake_quote('--gtest_filter=' + cases)} --gtest_also_run_disabled_tests)")

@@ -149,7 +149,7 @@ const uint kNoNode = 0xffffffffu;
 // The primitive range [first, first + count) of a leaf child reference (GpuWideNode).
 uvec2 leafSpan(uint child) {
   uint first = child & kWideFirstMask;
-  return uvec2(first, first + ((child >> kWideCountShift) & 63u) + 1u);
+  return uvec2(first, first + ((child >> kWideCountShift) & kWideCountMask) + 1u);
 }
 
 // Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
@@ -158,8 +158,8 @@ uvec2 leafSpan(uint child) {
 // half-width b = rL t / dL of docs/MODEL.md), s = min over occluders of their terms, 0 at once on
 // an opaque hit. Returns s for shadow queries, 1 or 0 (found) for closest.
 // `steps` grows by the loop iterations the query ran (each at most one node visit and one
-// primitive test): the
-// kernels charge them against the driver's loop budget (../shared/docs/LAVAPIPE.md).
+// primitive test): the kernels charge them against the driver's loop budget
+// (../shared/docs/LAVAPIPE.md).
 float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, float tMax,
                   uint mode, float rL, inout HitInfo hit, inout uint steps) {
   if (!ray.valid) return mode == kTraceClosest ? 0.0 : 1.0;

@@ -140,6 +140,7 @@ struct GpuBvhNode {
 // (lo > hi), which no ray enters. Node 0 is the root; nodes are numbered depth-first.
 GPU_CONST uint kWideLeaf = 0x80000000u;
 GPU_CONST uint kWideCountShift = 25u;  // counts 1 .. 64 (the largest --bvh-leaf)
+GPU_CONST uint kWideCountMask = 63u;   // of (count - 1), after the shift
 GPU_CONST uint kWideFirstMask = (1u << 25) - 1u;  // primitives below 2^25 (33,554,432)
 struct GpuWideNode {
   vec4 loX;

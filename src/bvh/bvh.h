@@ -88,6 +88,13 @@ Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options = {});
 std::vector<gpu::GpuWideNode> collapseWide(const std::vector<gpu::GpuBvhNode>& binary,
                                            uint32_t* depth = nullptr);
 
+// The primitive range [first, end) of a leaf child reference of a GpuWideNode (leafSpan of
+// traverse.glsl).
+inline glm::uvec2 wideLeafSpan(uint32_t child) {
+  uint32_t first = child & gpu::kWideFirstMask;
+  return glm::uvec2(first, first + ((child >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1u);
+}
+
 // SAH cost of a flattened tree: sum over interior nodes of area/rootArea * traversalCost plus
 // sum over leaves of area/rootArea * count * intersectionCost (root area: union of the root's
 // child boxes; the root node counts 1 * traversalCost).

@@ -75,8 +75,9 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
         if (!leaf && node == kNoNode) {
           node = child[k];
         } else if (leaf && leafFree) {
-          cur = child[k] & gpu::kWideFirstMask;
-          end = cur + ((child[k] >> gpu::kWideCountShift) & 63u) + 1u;
+          glm::uvec2 span = wideLeafSpan(child[k]);
+          cur = span.x;
+          end = span.y;
           leafFree = false;
         } else {
           push[k] = true;
@@ -131,8 +132,9 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
       uint32_t e = stack[sp - 1];
       bool leaf = (e & gpu::kWideLeaf) != 0;
       if (leaf && leafFree) {
-        cur = e & gpu::kWideFirstMask;
-        end = cur + ((e >> gpu::kWideCountShift) & 63u) + 1u;
+        glm::uvec2 span = wideLeafSpan(e);
+        cur = span.x;
+        end = span.y;
         --sp;
       } else if (!leaf && node == kNoNode) {
         node = e;

@@ -77,7 +77,8 @@ class Collapser {
         if (kids[k].interior()) {
           child = emit(kids[k].index, level + 1);
         } else {
-          if (kids[k].count > 64 || kids[k].index + kids[k].count - 1 > gpu::kWideFirstMask)
+          if (kids[k].count - 1 > gpu::kWideCountMask ||
+              kids[k].index + kids[k].count - 1 > gpu::kWideFirstMask)
             throw std::length_error("BVH leaf beyond the wide node's range (" +
                                     std::to_string(kids[k].count) + " primitives at " +
                                     std::to_string(kids[k].index) + ")");

@@ -123,9 +123,9 @@ void checkWideTree(const bvh::Bvh& b, uint32_t binaryDepth, uint32_t binaryLeave
       if (child & gpu::kWideLeaf) {
         ++leaves;
         maxDepth = std::max(maxDepth, depth);
-        uint32_t first = child & gpu::kWideFirstMask, count = ((child >> gpu::kWideCountShift) & 63u) + 1u;
-        ASSERT_LE(size_t(first) + count, b.prims.size());
-        for (uint32_t k = first; k < first + count; ++k) {
+        glm::uvec2 span = bvh::wideLeafSpan(child);
+        ASSERT_LE(size_t(span.y), b.prims.size());
+        for (uint32_t k = span.x; k < span.y; ++k) {
           ++seenPrim[k];
           vec3 l, h;
           bvh::primBounds(b.prims[k], l, h);
