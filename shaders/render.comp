@@ -9,10 +9,15 @@
 //
 // Bounded work: every loop iteration is charged (traversal steps and primitive tests, light
 // loops) against frame.loopBudget. Before an iteration could take an invocation past it, the
-// sample is suspended: its whole state (result so far, current ray, shading progress and the
-// stacked rays) goes to a continuation record, and a resume dispatch (push.resume) picks it
-// up where it stopped. The split does not change the result: the same rays are traced with
-// the same random numbers in the same order. loopBudgetExhausted() counts the invocations a
+// sample is suspended into a continuation record, and a resume dispatch (push.resume) picks it
+// up. The resume variant and a fresh variant specialised with kSaveState store the whole state
+// (result so far, current ray, shading progress and the stacked rays) and go on where it
+// stopped; the plain fresh variant stores one word of restart record instead, and the resume
+// dispatch renders that sample again from its camera ray (its ray counts are dropped here).
+// On lavapipe every store of the full record costs a loop over the lanes whether or not any
+// lane suspends (a tenth of the default scene's frame), so the host compiles kSaveState only
+// once a render has suspended (Renderer::keyFor). Neither split changes the result: the same
+// rays are traced with the same random numbers in the same order. loopBudgetExhausted() counts the invocations a
 // driver's loop limit cut anyway (kStatTruncated), so a truncation is reported, never silent.
 //
 // Specialised (constant_id 0-3) to the scene's features, the shadow and ambient modes and the
@@ -44,6 +49,8 @@ layout(constant_id = 2) const uint kAmbientMode = kAmbientPaper;
 // continuation records; on lavapipe that code cost a fifth of every new sample's time when it
 // was merely skipped at run time (965 against 770 ms for scenes/default.json at 1280x720).
 layout(constant_id = 4) const bool kResume = false;
+// Fresh variant: suspend a sample with its whole state (true) or as a restart record (false).
+layout(constant_id = 5) const bool kSaveState = false;
 
 // 8 x 8: lavapipe vectorises along local x in 8 lanes; 64 invocations suit real GPUs too.
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -81,6 +88,7 @@ uint gTop;
 const uint kPhaseTrace = 0u;    // next query: the closest hit of `task`
 const uint kPhaseAmbient = 1u;  // next query: ambient sample `sampleIndex` of the hit
 const uint kPhaseLight = 2u;    // next query: shadow ray `sampleIndex` towards light `light`
+const uint kPhaseRestart = 3u;  // a restart record: the sample begins again at its camera ray
 
 struct Sample {
   vec3 result;     // radiance of the sample so far
@@ -134,18 +142,21 @@ RayTask loadTask(uint at) {
 // reflection and refraction, or a partly transparent surface's reflection and the ray through.
 bool twoChildren() { return hasFeature(kFeatureDielectric) || hasFeature(kFeatureBlend); }
 
-// The record of a suspended sample: the target index (pixel or list entry) it adds to, the
-// random-number key, the state and the stack.
+// The record of a suspended sample. Word 0 is the whole of a restart record: the target index
+// (pixel or list entry) it adds to, the phase, the sample index and the pixel (16 bits per
+// axis); the state and the stack follow.
+uvec4 recordKey(uint target, uint phase) { return uvec4(target, phase, gSample, gPixel.x | (gPixel.y << 16u)); }
+
 void storeSample(uint base, uint target, Sample st) {
-  cont[base] = vec4(st.result, uintBitsToFloat(target));
+  cont[base] = uintBitsToFloat(recordKey(target, st.phase));
+  cont[base + 1u] = vec4(st.result, uintBitsToFloat(gTop));
   // A pending visibility query takes its random numbers again from its slot (hitDraw), so
   // the split changes no random number.
-  cont[base + 1u] = vec4(st.color, uintBitsToFloat(gDraw));
-  cont[base + 2u] = vec4(st.weight, uintBitsToFloat(st.phase));
-  cont[base + 3u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
-  cont[base + 4u] = vec4(st.visible, uintBitsToFloat(st.light), uintBitsToFloat(st.sampleIndex), uintBitsToFloat(gTop));
-  cont[base + 5u] = vec4(st.ambientSum, uintBitsToFloat(gSample));
-  cont[base + 6u] = vec4(uintBitsToFloat(gPixel.x), uintBitsToFloat(gPixel.y), uintBitsToFloat(st.hitDraw), 0.0);
+  cont[base + 2u] = vec4(st.color, uintBitsToFloat(gDraw));
+  cont[base + 3u] = vec4(st.weight, uintBitsToFloat(st.hitDraw));
+  cont[base + 4u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
+  cont[base + 5u] = vec4(st.visible, uintBitsToFloat(st.light), uintBitsToFloat(st.sampleIndex), 0.0);
+  cont[base + 6u] = vec4(st.ambientSum, 0.0);
   storeTask(base + 7u, st.task);  // vec4 7..10; the stack follows at kContHeaderVec4
 }
 
@@ -398,6 +409,28 @@ void addToTarget(uint target, bool listMode, vec3 radiance) {
   }
 }
 
+// A new sample of gPixel (gSample set): the camera ray through its jittered position.
+Sample newSample() {
+  gDraw = 0u;
+  vec2 offset = frame.spp == 1u ? vec2(0.5) : stratifiedOffset(gSample, frame.spp, nextRandom2());
+  Sample st;
+  st.result = vec3(0.0);
+  st.color = vec3(0.0);
+  st.weight = vec3(1.0);
+  st.ambientSum = vec3(0.0);
+  st.phase = kPhaseTrace;
+  st.light = 0u;
+  st.sampleIndex = 0u;
+  st.visible = 0.0;
+  st.hitDraw = 0u;
+  st.hit.t = 0.0;
+  st.hit.prim = 0xffffffffu;
+  st.hit.u = 0.0;
+  st.hit.v = 0.0;
+  st.task = cameraTask(cameraRay(vec2(gPixel) + offset));
+  return st;
+}
+
 void main() {
   for (uint i = 0u; i < kStatCount; ++i) gRays[i] = 0u;
   bindScene();
@@ -413,27 +446,30 @@ void main() {
     uint bank = push.resume - 1u;
     onImage = slot < min(stats[kStatPending + bank], frame.contCapacity);
     uint base = recordBase(bank, onImage ? slot : 0u);
-    if (onImage) {
-      vec4 h0 = cont[base], h1 = cont[base + 1u], h2 = cont[base + 2u], h3 = cont[base + 3u];
+    uvec4 key = onImage ? floatBitsToUint(cont[base]) : uvec4(0u);
+    target = key.x;
+    gSample = key.z;
+    gPixel = uvec2(key.w & 0xffffu, key.w >> 16u);
+    if (key.y == kPhaseRestart) {
+      st = newSample();
+    } else if (onImage) {
+      vec4 h1 = cont[base + 1u], h2 = cont[base + 2u], h3 = cont[base + 3u];
       vec4 h4 = cont[base + 4u], h5 = cont[base + 5u], h6 = cont[base + 6u];
-      st.result = h0.xyz;
-      target = floatBitsToUint(h0.w);
-      st.color = h1.xyz;
-      gDraw = floatBitsToUint(h1.w);
-      st.weight = h2.xyz;
-      st.phase = floatBitsToUint(h2.w);
-      st.hit.t = h3.x;
-      st.hit.prim = floatBitsToUint(h3.y);
-      st.hit.u = h3.z;
-      st.hit.v = h3.w;
-      st.visible = h4.x;
-      st.light = floatBitsToUint(h4.y);
-      st.sampleIndex = floatBitsToUint(h4.z);
-      gTop = floatBitsToUint(h4.w);
-      st.ambientSum = h5.xyz;
-      gSample = floatBitsToUint(h5.w);
-      gPixel = uvec2(floatBitsToUint(h6.x), floatBitsToUint(h6.y));
-      st.hitDraw = floatBitsToUint(h6.z);
+      st.phase = key.y;
+      st.result = h1.xyz;
+      gTop = floatBitsToUint(h1.w);
+      st.color = h2.xyz;
+      gDraw = floatBitsToUint(h2.w);
+      st.weight = h3.xyz;
+      st.hitDraw = floatBitsToUint(h3.w);
+      st.hit.t = h4.x;
+      st.hit.prim = floatBitsToUint(h4.y);
+      st.hit.u = h4.z;
+      st.hit.v = h4.w;
+      st.visible = h5.x;
+      st.light = floatBitsToUint(h5.y);
+      st.sampleIndex = floatBitsToUint(h5.z);
+      st.ambientSum = h6.xyz;
       st.task = loadTask(base + 7u);
       if (twoChildren())
         for (uint k = 0u; k < gTop; ++k) gStack[k] = loadTask(base + kContHeaderVec4 + 4u * k);
@@ -453,22 +489,7 @@ void main() {
     target = pixel.y * frame.width + pixel.x;
     gPixel = pixel;
     gSample = push.sampleBase;
-    gDraw = 0u;
-    vec2 offset = frame.spp == 1u ? vec2(0.5) : stratifiedOffset(gSample, frame.spp, nextRandom2());
-    st.result = vec3(0.0);
-    st.color = vec3(0.0);
-    st.weight = vec3(1.0);
-    st.ambientSum = vec3(0.0);
-    st.phase = kPhaseTrace;
-    st.light = 0u;
-    st.sampleIndex = 0u;
-    st.visible = 0.0;
-    st.hitDraw = 0u;
-    st.hit.t = 0.0;
-    st.hit.prim = 0xffffffffu;
-    st.hit.u = 0.0;
-    st.hit.v = 0.0;
-    st.task = cameraTask(cameraRay(vec2(pixel) + offset));
+    st = newSample();
 
     if (onImage && (frame.flags & kFrameFlagWriteAov) != 0u && push.sampleBase == 0u) {
       // AOVs of the pixel-centre ray, whatever the spp.
@@ -487,18 +508,26 @@ void main() {
   bool complete = true;
   if (onImage) complete = runSample(st);
   if (onImage && complete) addToTarget(target, listMode, st.result);
+  bool restart = !kResume && !kSaveState;
   if (onImage && !complete) {
     // Suspend into the other bank (a fresh dispatch writes bank 0).
     uint bank = kResume && push.resume == 1u ? 1u : 0u;
     uint index = atomicAdd(stats[kStatPending + bank], 1u);
     if (index < frame.contCapacity) {
       uint base = recordBase(bank, index);
-      storeSample(base, target, st);
-      if (twoChildren())
-        for (uint k = 0u; k < gTop; ++k) storeTask(base + kContHeaderVec4 + 4u * k, gStack[k]);
+      if (restart) {
+        cont[base] = uintBitsToFloat(recordKey(target, kPhaseRestart));
+      } else {
+        storeSample(base, target, st);
+        if (twoChildren())
+          for (uint k = 0u; k < gTop; ++k) storeTask(base + kContHeaderVec4 + 4u * k, gStack[k]);
+      }
     } else {
       gRays[kStatTruncated] += 1u;  // no record left: the sample is lost, and counted
     }
+    // A restarted sample counts its rays when it runs again.
+    if (restart)
+      for (uint i = 0u; i <= kStatOther; ++i) gRays[i] = 0u;
   }
   if (onImage && loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
   for (uint i = 0u; i < kStatPending; ++i) {

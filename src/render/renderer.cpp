@@ -36,6 +36,14 @@ KernelKey Renderer::keyFor(const RenderSettings& s) const {
   k.features = s.specialize ? compiled_.features : gpu::kFeatureAll;
   k.shadowMode = static_cast<uint32_t>(s.shadows);
   k.ambientMode = static_cast<uint32_t>(s.ambient);
+  k.saveState = resumeSeen_;
+  return k;
+}
+
+KernelKey Renderer::resumeKeyFor(const RenderSettings& s) const {
+  KernelKey k = keyFor(s);
+  k.resume = true;
+  k.saveState = true;  // the resume variant always stores the whole state
   return k;
 }
 
@@ -49,8 +57,9 @@ vk::PipelineDesc Renderer::descFor(const KernelKey& key) const {
   for (uint32_t i = 0; i < gpu::kSceneArrayCount; ++i)
     d.bindings[gpu::kBindingScene + i] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
   // The scene arrays through their texel views unless one is too large for a view.
-  d.specialization = {key.features, key.shadowMode, key.ambientMode, scene_.texelAccess ? 1u : 0u,
-                      key.resume ? 1u : 0u};
+  d.specialization = {key.features,         key.shadowMode,
+                      key.ambientMode,      scene_.texelAccess ? 1u : 0u,
+                      key.resume ? 1u : 0u, key.saveState ? 1u : 0u};
   d.pushConstantBytes = sizeof(gpu::GpuRenderPush);
   d.maxSets = 256;
   return d;
@@ -73,9 +82,7 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
 }
 
 bool Renderer::kernelsReady(const RenderSettings& s) {
-  KernelKey fresh = keyFor(s), resume = fresh;
-  resume.resume = true;
-  const KernelKey keys[2] = {fresh, resume};
+  const KernelKey keys[2] = {keyFor(s), resumeKeyFor(s)};
   int needed = resumeSeen_ ? 2 : 1;  // recordTile adds resume rounds once a sample suspended
   for (int i = 0; i < needed; ++i) {
     if (cached(keys[i])) continue;
@@ -227,9 +234,7 @@ void Renderer::recordArgs(VkCommandBuffer cmd, RenderTarget& t, uint32_t mode, u
 void Renderer::recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
                             uint32_t bank, float blend) {
   recordArgs(cmd, t, 0, bank);
-  KernelKey key = keyFor(s);
-  key.resume = true;
-  vk::ComputePipeline* p = pipelineFor(key);
+  vk::ComputePipeline* p = pipelineFor(resumeKeyFor(s));
   p->bind(cmd, setFor(t, p, slot));
   gpu::GpuRenderPush push{};
   push.resume = bank + 1;
@@ -369,7 +374,8 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
         recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1, 0);
       });
       auto* counters = static_cast<uint32_t*>(target->stats.mapped);
-      uint32_t bank = 0;  // the new samples suspended into bank 0
+      uint32_t bank = 0;                                        // the new samples suspended into bank 0
+      if (counters[gpu::kStatPending] > 0) resumeSeen_ = true;  // later tiles save whole states
       while (counters[gpu::kStatPending + bank] > 0) {
         if (cancelRequested()) {
           releaseTarget(*target);

@@ -44,6 +44,9 @@ struct KernelKey {
   uint32_t shadowMode = gpu::kShadowSoft;
   uint32_t ambientMode = gpu::kAmbientPaper;
   bool resume = false;  // render.comp's resume variant (kResume)
+  // The fresh variant suspends samples with their whole state (kSaveState), once this renderer
+  // has seen one suspend; until then as restart records (a cheaper kernel on lavapipe).
+  bool saveState = false;
   bool operator==(const KernelKey&) const = default;
 };
 
@@ -113,6 +116,7 @@ class Renderer {
   RayCounts takeRayCounts(RenderTarget& target) const;
 
   KernelKey keyFor(const RenderSettings& s) const;
+  KernelKey resumeKeyFor(const RenderSettings& s) const;  // of the resume variant
   vk::ComputePipeline* pipelineFor(const KernelKey& key);
   // Whether recording the settings' frame (recordTile, recordPixelList) needs no pipeline to
   // be created. If one is missing, its creation starts on a worker thread (one at a time) and
@@ -145,7 +149,8 @@ class Renderer {
   KernelKey pendingKey_;
   std::future<Result<vk::ComputePipeline>> pending_;
   std::unique_ptr<vk::ComputePipeline> args_;
-  mutable bool resumeSeen_ = false;  // a sample was left suspended (takeRayCounts saw it)
+  // A sample suspended (render() saw a record pending, or takeRayCounts one left suspended).
+  mutable bool resumeSeen_ = false;
   std::vector<std::pair<KernelKey, std::unique_ptr<WavefrontKernels>>> wavefront_;
 };
 

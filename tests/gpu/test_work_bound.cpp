@@ -107,6 +107,35 @@ TEST_F(WorkBound, TheSplitDoesNotChangeTheImage) {
   EXPECT_EQ(diff, 0u);
 }
 
+// A fresh dispatch suspends a sample as a restart record until its renderer has seen one
+// suspend, then with its whole state (Renderer::keyFor, kSaveState): the first render of a
+// renderer takes the first path, the second the other. Same rays, same counts, same bits.
+TEST_F(WorkBound, RestartRecordsAndWholeStatesGiveTheSameImage) {
+  RenderSettings rs = deepTrees();
+  rs.width = 24;
+  rs.height = 18;
+  rs.shadows = whitted::ShadowMode::Area;
+  rs.lightSamples = 2;
+  rs.maxDepth = 10;
+  rs.loopBudget = 200;
+  Bench b("scenes/deep_glass.json", rs);
+  RenderOutput restarted = b.render(rs);
+  RenderOutput saved = b.render(rs);
+  EXPECT_GT(restarted.resumeSubmissions, 0u);
+  EXPECT_GT(saved.resumeSubmissions, 0u);
+  EXPECT_EQ(restarted.rays.truncated + saved.rays.truncated, 0u);
+  EXPECT_EQ(restarted.rays.primary, uint64_t(rs.width) * rs.height);
+  EXPECT_EQ(restarted.rays.primary, saved.rays.primary);
+  EXPECT_EQ(restarted.rays.shadow, saved.rays.shadow);
+  EXPECT_EQ(restarted.rays.reflection, saved.rays.reflection);
+  EXPECT_EQ(restarted.rays.refraction, saved.rays.refraction);
+  ASSERT_EQ(restarted.color.pixels.size(), saved.color.pixels.size());
+  size_t diff = 0;
+  for (size_t i = 0; i < saved.color.pixels.size(); ++i)
+    diff += restarted.color.pixels[i] != saved.color.pixels[i];
+  EXPECT_EQ(diff, 0u);
+}
+
 // Area-light samples at the knob's maximum: before the budget, 4096 samples rendered 8 % darker
 // than 256 on lavapipe. Now the mean agrees to the noise and every sample is traced.
 TEST_F(WorkBound, AreaLightSamplesAtTheMaximumKeepTheMean) {
