@@ -12,7 +12,7 @@
 #extension GL_EXT_buffer_reference_uvec2 : require
 
 #include "shared/gpu_types.h"
-// The renderer's traversal exactly: nodes and primitives as uniform texel buffers 2 and 3
+// The renderer's traversal exactly: nodes and primitives as storage texel buffers 2 and 3
 // when they fit a texel view (constant 4), by address otherwise.
 #define WHITTED_SCENE_TEXEL_BINDING 2
 #define WHITTED_SCENE_TEXEL_CONSTANT_ID 4

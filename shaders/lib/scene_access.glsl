@@ -28,9 +28,9 @@ GpuMaterial loadMaterial(MaterialBuffer materials, uint i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
   if (kSceneTexel) {
     int b = int(i) * 5;
-    uvec4 t0 = texelFetch(texSceneMaterials, b), t1 = texelFetch(texSceneMaterials, b + 1);
-    uvec4 t2 = texelFetch(texSceneMaterials, b + 2), t3 = texelFetch(texSceneMaterials, b + 3);
-    uvec4 t4 = texelFetch(texSceneMaterials, b + 4);
+    uvec4 t0 = sceneFetch(texSceneMaterials, b), t1 = sceneFetch(texSceneMaterials, b + 1);
+    uvec4 t2 = sceneFetch(texSceneMaterials, b + 2), t3 = sceneFetch(texSceneMaterials, b + 3);
+    uvec4 t4 = sceneFetch(texSceneMaterials, b + 4);
     GpuMaterial m;
     m.kd = uintBitsToFloat(t0.xyz);
     m.cls = t0.w;
@@ -56,8 +56,8 @@ GpuLight loadLight(LightBuffer lights, uint i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
   if (kSceneTexel) {
     int b = int(i) * 3;
-    uvec4 t0 = texelFetch(texSceneLights, b), t1 = texelFetch(texSceneLights, b + 1);
-    uvec4 t2 = texelFetch(texSceneLights, b + 2);
+    uvec4 t0 = sceneFetch(texSceneLights, b), t1 = sceneFetch(texSceneLights, b + 1);
+    uvec4 t2 = sceneFetch(texSceneLights, b + 2);
     GpuLight l;
     l.position = uintBitsToFloat(t0.xyz);
     l.radius = uintBitsToFloat(t0.w);
@@ -76,10 +76,10 @@ GpuTriShading loadShading(ShadingBuffer shading, uint i) {
   if (kSceneTexel) {
     int b = int(i) * 4;
     GpuTriShading a;
-    a.n0u0 = uintBitsToFloat(texelFetch(texSceneShading, b));
-    a.n1v0 = uintBitsToFloat(texelFetch(texSceneShading, b + 1));
-    a.n2u1 = uintBitsToFloat(texelFetch(texSceneShading, b + 2));
-    a.v1u2v2 = uintBitsToFloat(texelFetch(texSceneShading, b + 3));
+    a.n0u0 = uintBitsToFloat(sceneFetch(texSceneShading, b));
+    a.n1v0 = uintBitsToFloat(sceneFetch(texSceneShading, b + 1));
+    a.n2u1 = uintBitsToFloat(sceneFetch(texSceneShading, b + 2));
+    a.v1u2v2 = uintBitsToFloat(sceneFetch(texSceneShading, b + 3));
     return a;
   }
 #endif
@@ -89,13 +89,13 @@ GpuTriShading loadShading(ShadingBuffer shading, uint i) {
 // Word `k` (16 bytes) of the material array and of the shading array.
 uvec4 loadMaterialWord(MaterialBuffer materials, uint k) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
-  if (kSceneTexel) return texelFetch(texSceneMaterials, int(k));
+  if (kSceneTexel) return sceneFetch(texSceneMaterials, int(k));
 #endif
   return WordBuffer(uvec2(materials)).words[k];
 }
 uvec4 loadShadingWord(ShadingBuffer shading, uint k) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
-  if (kSceneTexel) return texelFetch(texSceneShading, int(k));
+  if (kSceneTexel) return sceneFetch(texSceneShading, int(k));
 #endif
   return WordBuffer(uvec2(shading)).words[k];
 }
@@ -103,7 +103,7 @@ uvec4 loadShadingWord(ShadingBuffer shading, uint k) {
 GpuTexture loadTexture(TextureBuffer textures, int i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
   if (kSceneTexel) {
-    uvec4 t = texelFetch(texSceneTextures, i);
+    uvec4 t = sceneFetch(texSceneTextures, i);
     GpuTexture g;
     g.offset = t.x;
     g.width = t.y;
@@ -117,7 +117,7 @@ GpuTexture loadTexture(TextureBuffer textures, int i) {
 
 uint loadTexel(TexelBuffer texels, uint i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
-  if (kSceneTexel) return texelFetch(texSceneTexels, int(i)).x;
+  if (kSceneTexel) return sceneFetch(texSceneTexels, int(i)).x;
 #endif
   return texels.texels[i];
 }
@@ -125,7 +125,7 @@ uint loadTexel(TexelBuffer texels, uint i) {
 // The object primitive i belongs to (gpu_types.h, kSceneObjects).
 uint loadObject(ObjectBuffer objects, uint i) {
 #ifdef WHITTED_SCENE_TEXEL_BINDING
-  if (kSceneTexel) return texelFetch(texSceneObjects, int(i)).x;
+  if (kSceneTexel) return sceneFetch(texSceneObjects, int(i)).x;
 #endif
   return objects.objects[i];
 }

@@ -1,18 +1,26 @@
-// The scene arrays as uniform texel buffers: bindings WHITTED_SCENE_TEXEL_BINDING + kScene*
-// (shared/gpu_types.h) and the specialization constant that selects them over the buffer
-// references (lib/traverse.glsl explains the choice). Included by traverse.glsl and
-// scene_access.glsl when the kernel defines WHITTED_SCENE_TEXEL_BINDING.
+// The scene arrays as read-only storage texel buffers (RGBA32UI records, R32UI words): bindings
+// WHITTED_SCENE_TEXEL_BINDING + kScene* (shared/gpu_types.h), read with sceneFetch, and the
+// specialization constant that selects them over the buffer references (lib/traverse.glsl
+// explains the choice). Included by traverse.glsl and scene_access.glsl when the kernel defines
+// WHITTED_SCENE_TEXEL_BINDING.
+//
+// Storage rather than uniform texel buffers: lavapipe 22.3 compiles each texelFetch of a
+// uniform texel buffer into a call of a fetch function, imageLoad inline; the same data and the
+// same images, with the traversal kernels 6-13 % faster on most bench scenes and every full
+// frame of the bench faster (docs/bench/optimizations.md). Both kinds are read-only views of the
+// same buffers on a GPU.
 #ifndef WHITTED_LIB_SCENE_TEXELS_GLSL
 #define WHITTED_LIB_SCENE_TEXELS_GLSL
 
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 0) uniform usamplerBuffer texSceneNodes;
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 1) uniform usamplerBuffer texScenePrims;
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 2) uniform usamplerBuffer texSceneShading;
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 3) uniform usamplerBuffer texSceneMaterials;
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 4) uniform usamplerBuffer texSceneLights;
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 5) uniform usamplerBuffer texSceneTextures;
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 6) uniform usamplerBuffer texSceneTexels;
-layout(binding = WHITTED_SCENE_TEXEL_BINDING + 7) uniform usamplerBuffer texSceneObjects;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 0, rgba32ui) readonly uniform uimageBuffer texSceneNodes;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 1, rgba32ui) readonly uniform uimageBuffer texScenePrims;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 2, rgba32ui) readonly uniform uimageBuffer texSceneShading;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 3, rgba32ui) readonly uniform uimageBuffer texSceneMaterials;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 4, rgba32ui) readonly uniform uimageBuffer texSceneLights;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 5, rgba32ui) readonly uniform uimageBuffer texSceneTextures;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 6, r32ui) readonly uniform uimageBuffer texSceneTexels;
+layout(binding = WHITTED_SCENE_TEXEL_BINDING + 7, r32ui) readonly uniform uimageBuffer texSceneObjects;
+#define sceneFetch(view, i) imageLoad(view, i)
 #ifndef WHITTED_SCENE_TEXEL_CONSTANT_ID
 #define WHITTED_SCENE_TEXEL_CONSTANT_ID 3
 #endif

@@ -30,10 +30,11 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Pr
 
 // Where the traversal reads nodes and primitives. By default through the buffer references
 // (any size). A kernel that defines WHITTED_SCENE_TEXEL_BINDING N before including this file
-// also binds the scene arrays as uniform texel buffers N .. N + kSceneArrayCount - 1
-// (gpu_types.h, kScene*) and reads those while the specialization constant kSceneTexel
-// (constant_id WHITTED_SCENE_TEXEL_CONSTANT_ID, default 3) is true: on lavapipe a per-lane
-// texelFetch costs about a ninth of a storage-buffer load (../shared/docs/LAVAPIPE.md).
+// also binds the scene arrays as read-only storage texel buffers N .. N + kSceneArrayCount - 1
+// (gpu_types.h, kScene*; lib/scene_texels.glsl) and reads those while the specialization
+// constant kSceneTexel (constant_id WHITTED_SCENE_TEXEL_CONSTANT_ID, default 3) is true: on
+// lavapipe a per-lane texel load costs about a ninth of a storage-buffer load
+// (../shared/docs/LAVAPIPE.md).
 // The host sets it false when an array is larger than a texel view may address.
 #ifdef WHITTED_SCENE_TEXEL_BINDING
 #include "lib/scene_texels.glsl"
@@ -42,13 +43,13 @@ GpuWideNode loadNode(NodeBuffer nodes, uint i) {
   if (kSceneTexel) {
     int b = int(i) * 7;
     GpuWideNode n;
-    n.loX = uintBitsToFloat(texelFetch(texSceneNodes, b));
-    n.loY = uintBitsToFloat(texelFetch(texSceneNodes, b + 1));
-    n.loZ = uintBitsToFloat(texelFetch(texSceneNodes, b + 2));
-    n.hiX = uintBitsToFloat(texelFetch(texSceneNodes, b + 3));
-    n.hiY = uintBitsToFloat(texelFetch(texSceneNodes, b + 4));
-    n.hiZ = uintBitsToFloat(texelFetch(texSceneNodes, b + 5));
-    n.child = texelFetch(texSceneNodes, b + 6);
+    n.loX = uintBitsToFloat(sceneFetch(texSceneNodes, b));
+    n.loY = uintBitsToFloat(sceneFetch(texSceneNodes, b + 1));
+    n.loZ = uintBitsToFloat(sceneFetch(texSceneNodes, b + 2));
+    n.hiX = uintBitsToFloat(sceneFetch(texSceneNodes, b + 3));
+    n.hiY = uintBitsToFloat(sceneFetch(texSceneNodes, b + 4));
+    n.hiZ = uintBitsToFloat(sceneFetch(texSceneNodes, b + 5));
+    n.child = sceneFetch(texSceneNodes, b + 6);
     return n;
   }
   return nodes.nodes[i];
@@ -56,8 +57,8 @@ GpuWideNode loadNode(NodeBuffer nodes, uint i) {
 GpuPrim loadPrim(PrimBuffer prims, uint i) {
   if (kSceneTexel) {
     int b = int(i) * 3;
-    uvec4 t0 = texelFetch(texScenePrims, b), t1 = texelFetch(texScenePrims, b + 1);
-    uvec4 t2 = texelFetch(texScenePrims, b + 2);
+    uvec4 t0 = sceneFetch(texScenePrims, b), t1 = sceneFetch(texScenePrims, b + 1);
+    uvec4 t2 = sceneFetch(texScenePrims, b + 2);
     GpuPrim p;
     p.p0 = uintBitsToFloat(t0.xyz);
     p.kindMaterial = t0.w;

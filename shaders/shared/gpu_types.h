@@ -27,7 +27,7 @@ GPU_CONST uint kBindingAccum = 1;      // storage vec4[] HDR accumulation, width
 GPU_CONST uint kBindingAov = 2;        // storage vec4[] AOVs: xyz normal, w depth, width*height
 GPU_CONST uint kBindingStats = 3;      // storage uint[] ray counters (kStat*)
 GPU_CONST uint kBindingPixelList = 4;  // storage uint[] pixels of frameless updates (x | y << 16)
-// The scene arrays as uniform texel buffers (16-byte records as RGBA32UI, texels as R32UI),
+// The scene arrays as read-only storage texel buffers (16-byte records as RGBA32UI, texels as R32UI),
 // seven consecutive bindings from kBindingScene in the order below; each is also reached by
 // the address in GpuFrame when the scene is too large for texel views.
 GPU_CONST uint kBindingScene = 5;

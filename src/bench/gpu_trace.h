@@ -46,7 +46,7 @@ struct GpuBench {
     vk::PipelineDesc d;
     d.shader = "bench_trace";
     d.bindings.assign(4, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
-    d.bindings[2] = d.bindings[3] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    d.bindings[2] = d.bindings[3] = vk::kSceneArrayDescriptor;
     d.specialization = spec;
     d.pushConstantBytes = 32;
     d.maxSets = 16;

@@ -441,10 +441,10 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
   };
   // WHITTED_SCENE_ACCESS=address forces the address path (for measurements and its tests).
   const char* access = std::getenv("WHITTED_SCENE_ACCESS");
-  g.texelAccess = vk::supportsUniformTexelFormat(ctx, kRecord) &&
-                  vk::supportsUniformTexelFormat(ctx, kWord) && !(access && std::string(access) == "address");
+  g.texelAccess = vk::supportsSceneTexelFormat(ctx, kRecord) && vk::supportsSceneTexelFormat(ctx, kWord) &&
+                  !(access && std::string(access) == "address");
   for (const Item& it : items) {
-    auto b = vk::createBuffer(ctx, it.bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+    auto b = vk::createBuffer(ctx, it.bytes, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                               vk::MemoryKind::DeviceLocal);
     if (!b) return b.error();
     vk::uploadBytes(ctx, *b, it.data, it.bytes);

@@ -59,9 +59,9 @@ Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& set
 // their crossings along a ray (closed meshes; docs/MODEL.md, "Media").
 std::vector<uint32_t> mediaAt(const CompiledScene& compiled, glm::vec3 point);
 
-// The scene arrays on the device. Each has a texel view (uniform texel buffer, bindings
+// The scene arrays on the device. Each has a texel view (storage texel buffer, bindings
 // kBindingSceneNodes.. of gpu_types.h) and a device address. Kernels read the views: on
-// lavapipe a per-lane texelFetch is about 9x cheaper than a storage-buffer load
+// lavapipe a per-lane texel load is about 9x cheaper than a storage-buffer load
 // (../shared/docs/LAVAPIPE.md). `texelAccess` is false when some array exceeds
 // maxTexelBufferElements or the formats lack texel-buffer support; kernels are then
 // specialised to read every array through its address.

@@ -55,7 +55,7 @@ vk::PipelineDesc Renderer::descFor(const KernelKey& key) const {
   d.bindings.assign(gpu::kBindingContinuations + 1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
   d.bindings[gpu::kBindingFrame] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
   for (uint32_t i = 0; i < gpu::kSceneArrayCount; ++i)
-    d.bindings[gpu::kBindingScene + i] = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    d.bindings[gpu::kBindingScene + i] = vk::kSceneArrayDescriptor;
   // The scene arrays through their texel views unless one is too large for a view.
   d.specialization = {key.features,         key.shadowMode,
                       key.ambientMode,      scene_.texelAccess ? 1u : 0u,

@@ -41,7 +41,7 @@ WavefrontKernels& Renderer::wavefrontKernels(const KernelKey& key) {
     d.shader = "wavefront_kernels";
     // Frame, accumulation, AOVs, counters, control, queue, hits, radiance; then the seven
     // scene arrays as texel views (wavefront_kernels.comp, WHITTED_SCENE_TEXEL_BINDING 8).
-    d.bindings.assign(8 + gpu::kSceneArrayCount, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER);
+    d.bindings.assign(8 + gpu::kSceneArrayCount, vk::kSceneArrayDescriptor);
     for (uint32_t i = 0; i < 8; ++i) d.bindings[i] = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     d.bindings[gpu::kBindingFrame] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
     // Only the shade kernel depends on the shadow and ambient modes.

@@ -73,10 +73,10 @@ bool createTexelView(Context& ctx, Buffer& buffer, VkFormat format, uint32_t tex
   return bytes == buffer.size;
 }
 
-bool supportsUniformTexelFormat(Context& ctx, VkFormat format) {
+bool supportsSceneTexelFormat(Context& ctx, VkFormat format) {
   VkFormatProperties props;
   vkGetPhysicalDeviceFormatProperties(ctx.physical, format, &props);
-  return (props.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT) != 0;
+  return (props.bufferFeatures & VK_FORMAT_FEATURE_STORAGE_TEXEL_BUFFER_BIT) != 0;
 }
 
 VkCommandBuffer beginOneTime(Context& ctx) {

@@ -26,7 +26,7 @@ struct Buffer {
   VkDeviceSize size = 0;
   VkDeviceAddress address = 0;
   void* mapped = nullptr;  // non-null when the memory is host visible
-  // A texel view of the buffer (createTexelView), bound to UNIFORM_TEXEL_BUFFER descriptors.
+  // A texel view of the buffer (createTexelView), bound to kSceneArrayDescriptor descriptors.
   BufferView view;
   VkDeviceSize viewBytes = 0;  // bytes the view covers (the whole buffer unless clipped)
 
@@ -40,10 +40,13 @@ Result<Buffer> createBuffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags 
 // Creates the buffer's texel view of `format` (texelBytes per texel) over at most
 // maxTexelBufferElements texels. Returns whether the view covers the whole buffer: a larger
 // array is clipped, and kernels must then read it through its device address instead. The
-// buffer needs VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT.
+// buffer needs VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT.
 bool createTexelView(Context& ctx, Buffer& buffer, VkFormat format, uint32_t texelBytes);
-// Whether the device can read `format` through uniform texel buffers.
-bool supportsUniformTexelFormat(Context& ctx, VkFormat format);
+// The descriptor type of the scene arrays' texel views (shaders/lib/scene_texels.glsl: read-only
+// storage texel buffers, whose loads lavapipe compiles inline).
+inline constexpr VkDescriptorType kSceneArrayDescriptor = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
+// Whether the device can read `format` through kSceneArrayDescriptor views.
+bool supportsSceneTexelFormat(Context& ctx, VkFormat format);
 
 // Copies bytes into a buffer at an offset: directly when it is mapped, through a staging
 // buffer otherwise.

@@ -106,7 +106,7 @@ VkDescriptorSet ComputePipeline::makeSet(Context& ctx, const std::vector<const B
     writes[i].dstBinding = i;
     writes[i].descriptorCount = 1;
     writes[i].descriptorType = desc.bindings[i];
-    if (desc.bindings[i] == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) {
+    if (desc.bindings[i] == VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER) {
       views[i] = buffers[i]->view;  // createTexelView made it (clipped for huge arrays)
       writes[i].pTexelBufferView = &views[i];
       continue;
