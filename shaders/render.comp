@@ -16,9 +16,10 @@
 // dispatch renders that sample again from its camera ray (its ray counts are dropped here).
 // On lavapipe every store of the full record costs a loop over the lanes whether or not any
 // lane suspends (a tenth of the default scene's frame), so the host compiles kSaveState only
-// once a render has suspended (Renderer::keyFor). Neither split changes the result: the same
-// rays are traced with the same random numbers in the same order. loopBudgetExhausted() counts the invocations a
-// driver's loop limit cut anyway (kStatTruncated), so a truncation is reported, never silent.
+// once a render has suspended (Renderer::freshKeyFor). Neither split changes the result: the
+// same rays are traced with the same random numbers in the same order. loopBudgetExhausted()
+// counts the invocations a driver's loop limit cut anyway (kStatTruncated), so a truncation is
+// reported, never silent.
 //
 // Specialised (constant_id 0-3) to the scene's features, the shadow and ambient modes and the
 // scene arrays' access path, so a scene of diffuse triangles compiles no dielectric, sphere or

@@ -36,6 +36,11 @@ KernelKey Renderer::keyFor(const RenderSettings& s) const {
   k.features = s.specialize ? compiled_.features : gpu::kFeatureAll;
   k.shadowMode = static_cast<uint32_t>(s.shadows);
   k.ambientMode = static_cast<uint32_t>(s.ambient);
+  return k;
+}
+
+KernelKey Renderer::freshKeyFor(const RenderSettings& s) const {
+  KernelKey k = keyFor(s);
   k.saveState = resumeSeen_;
   return k;
 }
@@ -82,7 +87,7 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
 }
 
 bool Renderer::kernelsReady(const RenderSettings& s) {
-  const KernelKey keys[2] = {keyFor(s), resumeKeyFor(s)};
+  const KernelKey keys[2] = {freshKeyFor(s), resumeKeyFor(s)};
   int needed = resumeSeen_ ? 2 : 1;  // recordTile adds resume rounds once a sample suspended
   for (int i = 0; i < needed; ++i) {
     if (cached(keys[i])) continue;
@@ -263,7 +268,7 @@ int Renderer::tileCount(const RenderTarget& t, const RenderSettings& s) const {
 
 void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
                           int tileIndex, uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds) {
-  vk::ComputePipeline* p = pipelineFor(keyFor(s));
+  vk::ComputePipeline* p = pipelineFor(freshKeyFor(s));
   p->bind(cmd, setFor(t, p, slot));
   const uint32_t local = 8;  // render.comp: local_size 8 x 8
   int tile = s.tileSize;
@@ -291,7 +296,7 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
 
 void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
                                uint32_t offset, uint32_t count, uint32_t sampleBase, float blend) {
-  vk::ComputePipeline* p = pipelineFor(keyFor(s));
+  vk::ComputePipeline* p = pipelineFor(freshKeyFor(s));
   uint32_t rounds = resumeSeen_ ? kResumeRounds : 0;
   recordArgs(cmd, t, 1, 0);
   p->bind(cmd, setFor(t, p, slot));
@@ -343,7 +348,7 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
   // dispatched first keeps that out of gpuMs (it stays in wallMs); the clear of the first
   // timed submission discards its samples.
   vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
-    vk::ComputePipeline* p = pipelineFor(keyFor(s));
+    vk::ComputePipeline* p = pipelineFor(freshKeyFor(s));
     p->bind(cmd, setFor(*target, p, 0));
     gpu::GpuRenderPush push{};
     p->push(cmd, &push, sizeof(push));

@@ -115,8 +115,12 @@ class Renderer {
   // Reads the ray counters and zeroes them (after the GPU finished the work counted).
   RayCounts takeRayCounts(RenderTarget& target) const;
 
+  // The kernel key of the settings (features, shadow and ambient modes), and the megakernel's
+  // keys: its fresh variant (saveState once this renderer has seen a sample suspend) and its
+  // resume variant.
   KernelKey keyFor(const RenderSettings& s) const;
-  KernelKey resumeKeyFor(const RenderSettings& s) const;  // of the resume variant
+  KernelKey freshKeyFor(const RenderSettings& s) const;
+  KernelKey resumeKeyFor(const RenderSettings& s) const;
   vk::ComputePipeline* pipelineFor(const KernelKey& key);
   // Whether recording the settings' frame (recordTile, recordPixelList) needs no pipeline to
   // be created. If one is missing, its creation starts on a worker thread (one at a time) and

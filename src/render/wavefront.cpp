@@ -117,7 +117,6 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
   if (!passStats) return passStats.error();
 
   KernelKey key = renderer.keyFor(s);
-  key.saveState = false;  // a megakernel choice: the wavefront keeps no continuations
   WavefrontKernels& kernels = renderer.wavefrontKernels(key);
   // The shade stage runs once per chunk of each hit's sample slots (bounded work per invocation).
   uint32_t slotCount = std::max(1u, hitSampleSlots(key, frame));
