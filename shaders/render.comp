@@ -29,6 +29,7 @@
 #extension GL_EXT_buffer_reference_uvec2 : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 #extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_EXT_control_flow_attributes : require
 
 #include "shared/gpu_types.h"
 #define WHITTED_SCENE_TEXEL_BINDING 5  // kBindingScene
@@ -52,11 +53,24 @@ layout(constant_id = 2) const uint kAmbientMode = kAmbientPaper;
 layout(constant_id = 4) const bool kResume = false;
 // Fresh variant: suspend a sample with its whole state (true) or as a restart record (false).
 layout(constant_id = 5) const bool kSaveState = false;
+// The AOV pass: the depth and normal of each pixel's centre ray, nothing else (dispatched
+// before a tile's first sample when AOVs are asked for). In the sample kernel this code ran
+// masked in every invocation whether AOVs were asked for or not: an eighth of its machine code.
+layout(constant_id = 6) const bool kAovPass = false;
+// Entries of the ray stack (the host's Renderer::stackEntriesFor): at least the depth limit,
+// since the stacked rays have distinct depths 1 .. maxDepth (see gStack).
+layout(constant_id = 7) const uint kStackSize = kMaxRayDepth;
 
 // 8 x 8: lavapipe vectorises along local x in 8 lanes; 64 invocations suit real GPUs too.
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std140, binding = kBindingFrame) uniform FrameBlock { GpuFrame frame; };
+// The frame's parameters in a read-only storage buffer rather than a uniform buffer: lavapipe
+// 22.3 inlines uniform-buffer values that decide branches and loops into a copy of the shader,
+// re-optimised at every pipeline bind, whenever that halves the shader (it did once the AOV code
+// left this kernel: every tile then cost a NIR optimisation, 2.0-2.4 s frames instead of 0.5 s;
+// docs/bench/optimizations.md). Storage-buffer values are never inlined. Every lane reads the
+// same words, and a GPU caches them alike.
+layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frame; };
 layout(std430, binding = kBindingAccum) buffer Accum { vec4 accum[]; };
 layout(std430, binding = kBindingAov) buffer Aov { vec4 aov[]; };
 layout(std430, binding = kBindingStats) buffer Stats { uint stats[]; };
@@ -78,11 +92,30 @@ vec2 nextRandom2() {
 #include "lib/whitted_shade.glsl"
 
 // The walk continues with one child in registers; only the second child of a dielectric hit
-// waits on the stack, at most one per level, so kMaxRayDepth entries always suffice. A scene
-// without dielectrics never touches the stack.
-const uint kStackSize = kMaxRayDepth;
+// waits on the stack. A ray is stacked at a hit of depth d < maxDepth with depth d + 1, and
+// while it waits only deeper rays are stacked above it: the stacked depths rise strictly from
+// 1 to at most maxDepth, so kStackSize >= maxDepth entries always suffice. A scene without
+// dielectrics never touches the stack.
+// The stack is indexed with constants only (pushTask, popTask): an index that differs per lane
+// makes the array a memory scatter and gather on lavapipe, 16 words per ray, about 2,000
+// instructions of machine code for a push and a pop whatever kStackSize; selects on registers
+// cost about 140 per entry.
 RayTask gStack[kStackSize];
 uint gTop;
+
+void pushTask(RayTask t) {
+  [[unroll]] for (uint k = 0u; k < kStackSize; ++k)
+    if (k == gTop) gStack[k] = t;
+  gTop += 1u;
+}
+
+RayTask popTask() {
+  gTop -= 1u;
+  RayTask t = gStack[0];
+  [[unroll]] for (uint k = 1u; k < kStackSize; ++k)
+    if (k == gTop) t = gStack[k];
+  return t;
+}
 
 // ---- The state of one sample ----------------------------------------------------------
 
@@ -237,13 +270,13 @@ bool finishHit(inout Sample st, bool spawn) {
     }
     if (twoChildren() && haveRefr) {
       // The reflected ray waits; follow the refracted (or straight-through) one.
-      if (haveNext && gTop < kStackSize) gStack[gTop++] = next;
+      if (haveNext && gTop < kStackSize) pushTask(next);
       next = refr;
       haveNext = true;
     }
   }
   if (!haveNext && twoChildren() && gTop > 0u) {
-    next = gStack[--gTop];
+    next = popTask();
     haveNext = true;
   }
   st.task = next;
@@ -432,9 +465,32 @@ Sample newSample() {
   return st;
 }
 
+// The AOV pass over a tile: depth and shading normal of each pixel's centre ray, whatever the
+// spp.
+void aovPass() {
+  uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
+  bool onImage = gl_GlobalInvocationID.x < frame.tileWidth && gl_GlobalInvocationID.y < frame.tileHeight &&
+                 pixel.x < frame.width && pixel.y < frame.height;
+  if (!onImage) return;
+  uint target = pixel.y * frame.width + pixel.x;
+  vec3 d = cameraRay(vec2(pixel) + 0.5);
+  HitInfo hit;
+  if (traceClosest(gNodes, gPrims, frame.camOrigin, d, 0.0, 3.0e38, hit)) {
+    SurfaceHit s = surfaceAt(frame.camOrigin, d, hit);
+    vec3 n = s.front ? s.ns : -s.ns;  // the surface's own shading normal
+    aov[target] = vec4(n, hit.t);
+  } else {
+    aov[target] = vec4(0.0, 0.0, 0.0, infinity());
+  }
+}
+
 void main() {
   for (uint i = 0u; i < kStatCount; ++i) gRays[i] = 0u;
   bindScene();
+  if (kAovPass) {
+    aovPass();
+    return;
+  }
   bool listMode = (frame.flags & kFrameFlagPixelList) != 0u;
   bool onImage;
   uint target = 0u;  // accumulation index of the pixel
@@ -472,8 +528,10 @@ void main() {
       st.sampleIndex = floatBitsToUint(h5.z);
       st.ambientSum = h6.xyz;
       st.task = loadTask(base + 7u);
-      if (twoChildren())
-        for (uint k = 0u; k < gTop; ++k) gStack[k] = loadTask(base + kContHeaderVec4 + 4u * k);
+      if (twoChildren()) {
+        [[unroll]] for (uint k = 0u; k < kStackSize; ++k)
+          if (k < gTop) gStack[k] = loadTask(base + kContHeaderVec4 + 4u * k);
+      }
     }
   } else {
     uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
@@ -491,19 +549,6 @@ void main() {
     gPixel = pixel;
     gSample = push.sampleBase;
     st = newSample();
-
-    if (onImage && (frame.flags & kFrameFlagWriteAov) != 0u && push.sampleBase == 0u) {
-      // AOVs of the pixel-centre ray, whatever the spp.
-      vec3 d = cameraRay(vec2(pixel) + 0.5);
-      HitInfo hit;
-      if (traceClosest(gNodes, gPrims, frame.camOrigin, d, 0.0, 3.0e38, hit)) {
-        SurfaceHit s = surfaceAt(frame.camOrigin, d, hit);
-        vec3 n = s.front ? s.ns : -s.ns;  // the surface's own shading normal
-        aov[target] = vec4(n, hit.t);
-      } else {
-        aov[target] = vec4(0.0, 0.0, 0.0, infinity());
-      }
-    }
   }
 
   bool complete = true;
@@ -520,8 +565,10 @@ void main() {
         cont[base] = uintBitsToFloat(recordKey(target, kPhaseRestart));
       } else {
         storeSample(base, target, st);
-        if (twoChildren())
-          for (uint k = 0u; k < gTop; ++k) storeTask(base + kContHeaderVec4 + 4u * k, gStack[k]);
+        if (twoChildren()) {
+          [[unroll]] for (uint k = 0u; k < kStackSize; ++k)
+            if (k < gTop) storeTask(base + kContHeaderVec4 + 4u * k, gStack[k]);
+        }
       }
     } else {
       gRays[kStatTruncated] += 1u;  // no record left: the sample is lost, and counted

@@ -37,7 +37,8 @@ layout(constant_id = 3) const uint kStage = kWaveStageTrace;
 
 layout(local_size_x = 64) in;
 
-layout(std140, binding = kBindingFrame) uniform FrameBlock { GpuFrame frame; };
+// A read-only storage buffer, not a uniform buffer: see render.comp (lavapipe inlines uniform values).
+layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frame; };
 layout(std430, binding = kBindingAccum) buffer Accum { vec4 accum[]; };
 layout(std430, binding = kBindingAov) buffer Aov { vec4 aov[]; };
 layout(std430, binding = kBindingStats) buffer Stats { uint stats[]; };

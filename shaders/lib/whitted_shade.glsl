@@ -336,7 +336,6 @@ struct Query {
   vec3 dir;
   float dist;    // tMax of the query
   float radius;  // light radius of a soft-shadow query, else 0
-  uint mode;     // kTraceShadowHard or kTraceShadowSoft
   bool trace;    // false: the answer is known without a ray (a sample from inside the light)
 };
 
@@ -399,7 +398,6 @@ Query shadowQuery(SurfaceHit s, vec3 l, float dist, GpuLight light) {
   q.dir = l;
   q.dist = dist;
   q.radius = 0.0;
-  q.mode = kTraceShadowHard;
   q.trace = true;
   if (areaLights() && light.radius > 0.0) {
     vec4 sampleDir = sampleSphereLight(q.origin, light.position, light.radius, nextRandom2());
@@ -408,7 +406,6 @@ Query shadowQuery(SurfaceHit s, vec3 l, float dist, GpuLight light) {
     q.trace = sampleDir.w > 0.0;  // inside the light: nothing can occlude it
   } else if (softLights() && light.radius > 0.0) {
     q.radius = light.radius;
-    q.mode = kTraceShadowSoft;
   }
   return q;
 }
@@ -421,7 +418,6 @@ Query ambientQuery(SurfaceHit s, out vec3 sky) {
   q.dir = sampleCosineHemisphere(s.ns, nextRandom2());
   q.dist = 3.0e38;
   q.radius = 0.0;
-  q.mode = kTraceShadowHard;
   q.trace = dot(q.dir, s.ng) > 0.0;  // below the true surface: occluded by it
   sky = q.trace ? skyRadiance(q.dir, frame.ambientUp, frame.ambientSky, frame.ambientGround) : vec3(0.0);
   return q;
@@ -434,8 +430,13 @@ float traceQuery(Query q, inout uint steps) {
   unused.u = 0.0;
   unused.v = 0.0;
   if (!q.trace) return 1.0;
-  // A constant mode where it can only be hard, so that no soft-shadow code is compiled.
-  uint mode = softLights() ? q.mode : kTraceShadowHard;
+  // One constant mode per kernel, so that one traversal is compiled: the soft test where any
+  // light has a radius, the hard test otherwise. In a soft kernel the queries of point lights
+  // and the ambient rays take the soft test with radius 0, which is the hard test: a triangle
+  // darkens where the ray crosses it, a sphere where the ray passes within its radius
+  // (docs/MODEL.md, "Soft shadows", b = 0). Compiling both tests and choosing per query made
+  // every iteration run both on lavapipe (../shared/docs/LAVAPIPE.md).
+  uint mode = softLights() ? kTraceShadowSoft : kTraceShadowHard;
   return traverseBvh(gNodes, gPrims, makeRay(q.origin, q.dir), 0.0, q.dist, mode, softLights() ? q.radius : 0.0,
                      unused, steps);
 }

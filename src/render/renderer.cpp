@@ -1,6 +1,7 @@
 #include "render/renderer.h"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -39,14 +40,30 @@ KernelKey Renderer::keyFor(const RenderSettings& s) const {
   return k;
 }
 
+// The megakernel's keys add the ray stack's size: a stacked ray waits at each depth of at most
+// maxDepth (render.comp, gStack), and only dielectric and blended hits stack one.
+static KernelKey withStack(KernelKey k, const RenderSettings& s) {
+  uint32_t need = (k.features & (gpu::kFeatureDielectric | gpu::kFeatureBlend)) != 0u
+                      ? static_cast<uint32_t>(std::clamp(s.maxDepth, 1, static_cast<int>(gpu::kMaxRayDepth)))
+                      : 1u;
+  k.stackEntries = std::bit_ceil(need);
+  return k;
+}
+
 KernelKey Renderer::freshKeyFor(const RenderSettings& s) const {
-  KernelKey k = keyFor(s);
+  KernelKey k = withStack(keyFor(s), s);
   k.saveState = resumeSeen_;
   return k;
 }
 
+KernelKey Renderer::aovKeyFor(const RenderSettings& s) const {
+  KernelKey k = withStack(keyFor(s), s);
+  k.aovPass = true;
+  return k;
+}
+
 KernelKey Renderer::resumeKeyFor(const RenderSettings& s) const {
-  KernelKey k = keyFor(s);
+  KernelKey k = withStack(keyFor(s), s);
   k.resume = true;
   k.saveState = true;  // the resume variant always stores the whole state
   return k;
@@ -58,13 +75,13 @@ vk::PipelineDesc Renderer::descFor(const KernelKey& key) const {
   // Bindings of render.comp: frame, accumulation, AOVs, counters, pixel list, the seven scene
   // arrays as texel views (kBindingScene..), the continuations.
   d.bindings.assign(gpu::kBindingContinuations + 1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
-  d.bindings[gpu::kBindingFrame] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  d.bindings[gpu::kBindingFrame] = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;  // render.comp says why
   for (uint32_t i = 0; i < gpu::kSceneArrayCount; ++i)
     d.bindings[gpu::kBindingScene + i] = vk::kSceneArrayDescriptor;
   // The scene arrays through their texel views unless one is too large for a view.
-  d.specialization = {key.features,         key.shadowMode,
-                      key.ambientMode,      scene_.texelAccess ? 1u : 0u,
-                      key.resume ? 1u : 0u, key.saveState ? 1u : 0u};
+  d.specialization = {
+      key.features,         key.shadowMode,          key.ambientMode,       scene_.texelAccess ? 1u : 0u,
+      key.resume ? 1u : 0u, key.saveState ? 1u : 0u, key.aovPass ? 1u : 0u, key.stackEntries};
   d.pushConstantBytes = sizeof(gpu::GpuRenderPush);
   d.maxSets = 256;
   return d;
@@ -161,6 +178,7 @@ Result<RenderTarget> Renderer::createTarget(int width, int height, bool aov, uin
   RenderTarget t;
   t.width = width;
   t.height = height;
+  t.writeAov = aov;
   size_t pixels = size_t(width) * height;
   auto accum = vk::createBuffer(ctx_, pixels * 16, 0, vk::MemoryKind::DeviceLocal);
   if (!accum) return accum.error();
@@ -278,6 +296,17 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
   uint32_t gy = (static_cast<uint32_t>(std::min(tile, t.height - ty * tile)) + local - 1) / local;
   if (resumeRounds == kAutoResume) resumeRounds = resumeSeen_ ? kResumeRounds : 0;
   static_assert(kResumeRounds % 2 == 0, "the live bank is bank 0 after no round and after kResumeRounds");
+  if (t.writeAov && sampleBase == 0 && sampleCount > 0) {
+    // The AOV pass of the tile's pixel-centre rays, then the samples.
+    vk::ComputePipeline* a = pipelineFor(aovKeyFor(s));
+    a->bind(cmd, setFor(t, a, slot));
+    gpu::GpuRenderPush push{};
+    push.tileX = static_cast<uint32_t>(tx * tile);
+    push.tileY = static_cast<uint32_t>(ty * tile);
+    a->push(cmd, &push, sizeof(push));
+    vkCmdDispatch(cmd, gx, gy, 1);
+    vk::computeBarrier(cmd);
+  }
   for (uint32_t k = 0; k < sampleCount; ++k) {
     // Records a sample left suspended by the previous one count as truncated (after the
     // previous sample's rounds, bank 0 holds its suspensions).
@@ -348,12 +377,15 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
   // dispatched first keeps that out of gpuMs (it stays in wallMs); the clear of the first
   // timed submission discards its samples.
   vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
-    vk::ComputePipeline* p = pipelineFor(freshKeyFor(s));
-    p->bind(cmd, setFor(*target, p, 0));
-    gpu::GpuRenderPush push{};
-    p->push(cmd, &push, sizeof(push));
-    vkCmdDispatch(cmd, 1, 1, 1);
-    vk::computeBarrier(cmd);
+    for (bool aovPass : {false, true}) {
+      if (aovPass && !aov) continue;
+      vk::ComputePipeline* p = pipelineFor(aovPass ? aovKeyFor(s) : freshKeyFor(s));
+      p->bind(cmd, setFor(*target, p, 0));
+      gpu::GpuRenderPush push{};
+      p->push(cmd, &push, sizeof(push));
+      vkCmdDispatch(cmd, 1, 1, 1);
+      vk::computeBarrier(cmd);
+    }
   });
   RenderOutput out;
   out.warmupMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();

@@ -47,6 +47,10 @@ struct KernelKey {
   // The fresh variant suspends samples with their whole state (kSaveState), once this renderer
   // has seen one suspend; until then as restart records (a cheaper kernel on lavapipe).
   bool saveState = false;
+  bool aovPass = false;  // render.comp's AOV pass (kAovPass)
+  // Entries of render.comp's ray stack (kStackSize, Renderer::freshKeyFor): the depth limit
+  // rounded up to a power of two (fewer variants), 1 where no hit has two children.
+  uint32_t stackEntries = gpu::kMaxRayDepth;
   bool operator==(const KernelKey&) const = default;
 };
 
@@ -54,6 +58,7 @@ struct KernelKey {
 // pixel list for frameless updates, and one frame uniform buffer per frame in flight.
 struct RenderTarget {
   int width = 0, height = 0;
+  bool writeAov = false;  // recordTile runs the AOV pass before a tile's sample 0
   vk::Buffer accum, aov, stats, pixelList;
   // Suspended samples (render.comp): two banks of contCapacity records, and the indirect
   // arguments of the dispatch that resumes one bank.
@@ -116,11 +121,12 @@ class Renderer {
   RayCounts takeRayCounts(RenderTarget& target) const;
 
   // The kernel key of the settings (features, shadow and ambient modes), and the megakernel's
-  // keys: its fresh variant (saveState once this renderer has seen a sample suspend) and its
-  // resume variant.
+  // keys, which add the ray stack's size: its fresh variant (saveState once this renderer has
+  // seen a sample suspend), its resume variant and its AOV pass.
   KernelKey keyFor(const RenderSettings& s) const;
   KernelKey freshKeyFor(const RenderSettings& s) const;
   KernelKey resumeKeyFor(const RenderSettings& s) const;
+  KernelKey aovKeyFor(const RenderSettings& s) const;  // the AOV pass (recordTile)
   vk::ComputePipeline* pipelineFor(const KernelKey& key);
   // Whether recording the settings' frame (recordTile, recordPixelList) needs no pipeline to
   // be created. If one is missing, its creation starts on a worker thread (one at a time) and

@@ -43,7 +43,6 @@ WavefrontKernels& Renderer::wavefrontKernels(const KernelKey& key) {
     // scene arrays as texel views (wavefront_kernels.comp, WHITTED_SCENE_TEXEL_BINDING 8).
     d.bindings.assign(8 + gpu::kSceneArrayCount, vk::kSceneArrayDescriptor);
     for (uint32_t i = 0; i < 8; ++i) d.bindings[i] = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    d.bindings[gpu::kBindingFrame] = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
     // Only the shade kernel depends on the shadow and ambient modes.
     bool shade = stage == gpu::kWaveStageShade;
     d.specialization = {key.features, shade ? key.shadowMode : 0u, shade ? key.ambientMode : 0u, stage,
