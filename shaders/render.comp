@@ -68,9 +68,12 @@ layout(local_size_x = 8, local_size_y = 8) in;
 // 22.3 inlines uniform-buffer values that decide branches and loops into a copy of the shader,
 // re-optimised at every pipeline bind, whenever that halves the shader (it did once the AOV code
 // left this kernel: every tile then cost a NIR optimisation, 2.0-2.4 s frames instead of 0.5 s;
-// docs/bench/optimizations.md). Storage-buffer values are never inlined. Every lane reads the
-// same words, and a GPU caches them alike.
-layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frame; };
+// docs/bench/optimizations.md). Storage-buffer values are never inlined. The kernel reads the
+// block once, at its entry: lavapipe loads a storage-buffer word as one scalar only where every
+// lane is known to be active, and inside a branch or a loop as a loop over the lanes, while the
+// copy is in registers. A GPU caches the words alike.
+layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frameData; };
+GpuFrame frame;
 layout(std430, binding = kBindingAccum) buffer Accum { vec4 accum[]; };
 layout(std430, binding = kBindingAov) buffer Aov { vec4 aov[]; };
 layout(std430, binding = kBindingStats) buffer Stats { uint stats[]; };
@@ -485,6 +488,7 @@ void aovPass() {
 }
 
 void main() {
+  frame = frameData;  // first, where every lane is active
   for (uint i = 0u; i < kStatCount; ++i) gRays[i] = 0u;
   bindScene();
   if (kAovPass) {

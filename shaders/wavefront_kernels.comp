@@ -37,8 +37,9 @@ layout(constant_id = 3) const uint kStage = kWaveStageTrace;
 
 layout(local_size_x = 64) in;
 
-// A read-only storage buffer, not a uniform buffer: see render.comp (lavapipe inlines uniform values).
-layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frame; };
+// A read-only storage buffer, not a uniform buffer, copied once at the entry: render.comp says why.
+layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frameData; };
+GpuFrame frame;
 layout(std430, binding = kBindingAccum) buffer Accum { vec4 accum[]; };
 layout(std430, binding = kBindingAov) buffer Aov { vec4 aov[]; };
 layout(std430, binding = kBindingStats) buffer Stats { uint stats[]; };
@@ -309,6 +310,7 @@ void resolveMain() {
 }
 
 void main() {
+  frame = frameData;
   if (kStage == kWaveStageGenerate) generateMain();
   else if (kStage == kWaveStageTrace) traceMain();
   else if (kStage == kWaveStageShade) shadeMain();

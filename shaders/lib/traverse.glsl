@@ -153,6 +153,142 @@ uvec2 leafSpan(uint child) {
   return uvec2(first, first + ((child >> kWideCountShift) & kWideCountMask) + 1u);
 }
 
+// The traversal stack, one for every query of the invocation (queries do not nest): one
+// array that the kernel's entry zero-fills once, where a local array per inlined call site was
+// zero-filled once per site on lavapipe.
+uint gBvhStack[kBvhStackSize];
+
+// Visits interior node `index`: the children the ray enters (boxes enlarged by the soft
+// shadow's pad; within [tMin, tBest]), nearest first, each taking a free slot of its kind (an
+// interior child -> `node`, which the caller has emptied to kNoNode; a leaf -> [cur, end)
+// when `leafFree`), the others pushed, nearer above farther.
+void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, float tMin, float tMax, float tBest,
+               bool leafFree, inout uint node, inout uint cur, inout uint end, inout uint sp) {
+  GpuWideNode n = loadNode(nodes, index);
+  vec4 pad = soft ? penumbraPad4(ray, n, rL, tMax) : vec4(0.0);
+  vec4 tn = intersectBoxes4(ray, n, pad, tMin, tBest);
+  // The children hit, nearest first (the five comparators of a four-input sorting network;
+  // equal distances keep the node's order).
+  float t0 = tn.x, t1 = tn.y, t2 = tn.z, t3 = tn.w;
+  uint c0 = n.child.x, c1 = n.child.y, c2 = n.child.z, c3 = n.child.w;
+  orderPair(t0, t1, c0, c1);
+  orderPair(t2, t3, c2, c3);
+  orderPair(t0, t2, c0, c2);
+  orderPair(t1, t3, c1, c3);
+  orderPair(t1, t2, c1, c2);
+  bvec4 push = bvec4(false);
+#define WHITTED_TAKE_CHILD(T, C, K)                                  \
+  if (T < kMissed()) {                                               \
+    bool leaf = (C & kWideLeaf) != 0u;                               \
+    if (!leaf && node == kNoNode) {                                  \
+      node = C;                                                      \
+    } else if (leaf && leafFree) {                                   \
+      uvec2 span = leafSpan(C);                                      \
+      cur = span.x;                                                  \
+      end = span.y;                                                  \
+      leafFree = false;                                              \
+    } else {                                                         \
+      push[K] = true;                                                \
+    }                                                                \
+  }
+  WHITTED_TAKE_CHILD(t0, c0, 0)
+  WHITTED_TAKE_CHILD(t1, c1, 1)
+  WHITTED_TAKE_CHILD(t2, c2, 2)
+  WHITTED_TAKE_CHILD(t3, c3, 3)
+#undef WHITTED_TAKE_CHILD
+  if (push.w) gBvhStack[sp++] = c3;
+  if (push.z) gBvhStack[sp++] = c2;
+  if (push.y) gBvhStack[sp++] = c1;
+  if (push.x) gBvhStack[sp++] = c0;
+}
+
+// Tests primitive i (leaf order) for the query `mode`. Closest: tBest shrinks to a nearer hit
+// in (tMin, tBest), recorded in `hit`. Shadow: s falls by the primitive's occlusion. Returns
+// true when a shadow query is decided (s = 0: an opaque occluder).
+bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float tMin, float tMax,
+              inout float tBest, inout float s, inout HitInfo hit, inout bool found) {
+  bool shadow = mode != kTraceClosest;
+  bool soft = mode == kTraceShadowSoft;
+  GpuPrim p = loadPrim(prims, i);
+  bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
+  if (sphere) {
+    if (soft) {
+      s = min(s, sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
+    } else {
+      float t;
+      if (intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
+        if (shadow) s = 0.0;
+        tBest = t;
+        hit.t = t;
+        hit.prim = i;
+        hit.u = 0.0;
+        hit.v = 0.0;
+        found = true;
+      }
+    }
+  } else if ((kFeatures & kFeatureTriangles) != 0u) {
+    // A triangle the traversal must ask about (alpha, single-sided) gets the exact test in
+    // every mode: soft shadows do not widen cut-outs.
+    bool asked = false;
+#ifdef WHITTED_TRAVERSE_FILTER
+    asked = ((kFeatures & (kFeatureAlpha | kFeatureSingleSided)) != 0u) &&
+            (p.kindMaterial & (kPrimFlagAlpha | kPrimFlagSingleSided)) != 0u;
+#endif
+    if (soft && !asked) {
+      s = min(s, triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
+    } else {
+      float t;
+      vec2 uv;
+      bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv);
+      float pass = 0.0;  // the triangle's transmittance where the ray crosses it
+#ifdef WHITTED_TRAVERSE_FILTER
+      if (crossed && asked) {
+        // Seen from behind by a closest-hit ray: not there. Shadow rays are blocked from
+        // either side (light does not leak through a single-sided wall).
+        if ((kFeatures & kFeatureSingleSided) != 0u && (p.kindMaterial & kPrimFlagSingleSided) != 0u && !shadow &&
+            dot(cross(p.p1 - p.p0, p.p2 - p.p0), ray.dir) > 0.0)
+          pass = 1.0;
+        if ((kFeatures & kFeatureAlpha) != 0u && (p.kindMaterial & kPrimFlagAlpha) != 0u && pass < 1.0)
+          pass = surfaceTransmittance(i, p, uv, shadow);
+      }
+#endif
+      if (crossed && shadow && pass > 0.0) {
+        s *= pass;  // a partly transparent occluder
+        crossed = false;
+      }
+      if (crossed && pass >= 1.0) crossed = false;
+      if (crossed) {
+        if (shadow) s = 0.0;
+        tBest = t;
+        hit.t = t;
+        hit.prim = i;
+        hit.u = uv.x;
+        hit.v = uv.y;
+        found = true;
+      }
+    }
+  }
+  return s == 0.0;
+}
+
+// Takes the top of the stack into the empty slot it fits (interior -> node, leaf -> [cur, end)).
+void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp) {
+  bool leafFree = cur >= end;
+  if ((node == kNoNode || leafFree) && sp > 0u) {
+    uint e = gBvhStack[sp - 1u];
+    bool leaf = (e & kWideLeaf) != 0u;
+    if (leaf && leafFree) {
+      uvec2 span = leafSpan(e);
+      cur = span.x;
+      end = span.y;
+      sp -= 1u;
+    } else if (!leaf && node == kNoNode) {
+      node = e;
+      sp -= 1u;
+    }
+  }
+}
+
 // Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
 // (tMin, tBest) and `hit` records it. Hard shadow: returns 0 at the first hit in (tMin, tMax),
 // else 1. Soft shadow: boxes enlarged by `pad` (the light radius, the largest penumbra
@@ -169,7 +305,6 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   float tBest = tMax;
   float s = 1.0;
   bool found = false;
-  uint stack[kBvhStackSize];
   uint sp = 0u;
   // Two slots: the interior node to visit next (kNoNode: none) and the leaf being tested, one
   // primitive per iteration ([cur, end)).
@@ -184,125 +319,15 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   for (;;) {
     steps += 1u;
     if (node != kNoNode && cur >= end) {
-      GpuWideNode n = loadNode(nodes, node);
-      vec4 pad = soft ? penumbraPad4(ray, n, rL, tMax) : vec4(0.0);
-      vec4 tn = intersectBoxes4(ray, n, pad, tMin, tBest);
-      // The children hit, nearest first (the five comparators of a four-input sorting
-      // network; equal distances keep the node's order).
-      float t0 = tn.x, t1 = tn.y, t2 = tn.z, t3 = tn.w;
-      uint c0 = n.child.x, c1 = n.child.y, c2 = n.child.z, c3 = n.child.w;
-      orderPair(t0, t1, c0, c1);
-      orderPair(t2, t3, c2, c3);
-      orderPair(t0, t2, c0, c2);
-      orderPair(t1, t3, c1, c3);
-      orderPair(t1, t2, c1, c2);
-      // Nearest first, each child hit takes a free slot of its kind (interior -> node, leaf
-      // -> the leaf slot); the others wait on the stack, nearer above farther.
+      uint visit = node;
       node = kNoNode;
-      bool leafFree = true;
-      bvec4 push = bvec4(false);
-#define WHITTED_TAKE_CHILD(T, C, K)                                  \
-      if (T < kMissed()) {                                              \
-        bool leaf = (C & kWideLeaf) != 0u;                            \
-        if (!leaf && node == kNoNode) {                               \
-          node = C;                                                   \
-        } else if (leaf && leafFree) {                                \
-          uvec2 span = leafSpan(C);                                   \
-          cur = span.x;                                               \
-          end = span.y;                                               \
-          leafFree = false;                                           \
-        } else {                                                      \
-          push[K] = true;                                             \
-        }                                                             \
-      }
-      WHITTED_TAKE_CHILD(t0, c0, 0)
-      WHITTED_TAKE_CHILD(t1, c1, 1)
-      WHITTED_TAKE_CHILD(t2, c2, 2)
-      WHITTED_TAKE_CHILD(t3, c3, 3)
-#undef WHITTED_TAKE_CHILD
-      if (push.w) stack[sp++] = c3;
-      if (push.z) stack[sp++] = c2;
-      if (push.y) stack[sp++] = c1;
-      if (push.x) stack[sp++] = c0;
+      visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, true, node, cur, end, sp);
     }
     if (cur < end) {
-      uint i = cur++;
-      GpuPrim p = loadPrim(prims, i);
-      bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
-      if (sphere) {
-        if (soft) {
-          s = min(s, sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
-        } else {
-          float t;
-          if (intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
-            if (shadow) return 0.0;
-            tBest = t;
-            hit.t = t;
-            hit.prim = i;
-            hit.u = 0.0;
-            hit.v = 0.0;
-            found = true;
-          }
-        }
-      } else if ((kFeatures & kFeatureTriangles) != 0u) {
-        // A triangle the traversal must ask about (alpha, single-sided) gets the exact test
-        // in every mode: soft shadows do not widen cut-outs.
-        bool asked = false;
-#ifdef WHITTED_TRAVERSE_FILTER
-        asked = ((kFeatures & (kFeatureAlpha | kFeatureSingleSided)) != 0u) &&
-                (p.kindMaterial & (kPrimFlagAlpha | kPrimFlagSingleSided)) != 0u;
-#endif
-        if (soft && !asked) {
-          s = min(s, triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
-        } else {
-          float t;
-          vec2 uv;
-          bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv);
-          float pass = 0.0;  // the triangle's transmittance where the ray crosses it
-#ifdef WHITTED_TRAVERSE_FILTER
-          if (crossed && asked) {
-            // Seen from behind by a closest-hit ray: not there. Shadow rays are blocked from
-            // either side (light does not leak through a single-sided wall).
-            if ((kFeatures & kFeatureSingleSided) != 0u && (p.kindMaterial & kPrimFlagSingleSided) != 0u &&
-                !shadow && dot(cross(p.p1 - p.p0, p.p2 - p.p0), ray.dir) > 0.0)
-              pass = 1.0;
-            if ((kFeatures & kFeatureAlpha) != 0u && (p.kindMaterial & kPrimFlagAlpha) != 0u && pass < 1.0)
-              pass = surfaceTransmittance(i, p, uv, shadow);
-          }
-#endif
-          if (crossed && shadow && pass > 0.0) {
-            s *= pass;  // a partly transparent occluder
-            crossed = false;
-          }
-          if (crossed && pass >= 1.0) crossed = false;
-          if (crossed) {
-            if (shadow) return 0.0;
-            tBest = t;
-            hit.t = t;
-            hit.prim = i;
-            hit.u = uv.x;
-            hit.v = uv.y;
-            found = true;
-          }
-        }
-      }
-      if (s == 0.0) return 0.0;
+      if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found)) return 0.0;
+      cur += 1u;
     }
-    // Refill an empty slot from the top of the stack when the top fits it.
-    bool leafFree = cur >= end;
-    if ((node == kNoNode || leafFree) && sp > 0u) {
-      uint e = stack[sp - 1u];
-      bool leaf = (e & kWideLeaf) != 0u;
-      if (leaf && leafFree) {
-        uvec2 span = leafSpan(e);
-        cur = span.x;
-        end = span.y;
-        sp -= 1u;
-      } else if (!leaf && node == kNoNode) {
-        node = e;
-        sp -= 1u;
-      }
-    }
+    refillSlot(node, cur, end, sp);
     if (node == kNoNode && cur >= end) break;
   }
   return shadow ? s : (found ? 1.0 : 0.0);

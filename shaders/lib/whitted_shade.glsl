@@ -5,9 +5,10 @@
 //
 // The including kernel first defines WHITTED_TRAVERSE_FILTER and includes lib/traverse.glsl
 // (kFeatures), lib/scene_access.glsl, lib/offset.glsl, lib/fresnel.glsl, lib/shading.glsl,
-// lib/pbr.glsl, lib/ambient.glsl, lib/sampling.glsl and lib/random.glsl; it declares the uniform `frame` (GpuFrame), the specialization constants
-// kShadowMode and kAmbientMode, the ray counters `uint gRays[kStatCount]`, and defines
-// `vec2 nextRandom2()` (each kernel keys its random numbers its own way).
+// lib/pbr.glsl, lib/ambient.glsl, lib/sampling.glsl and lib/random.glsl; it declares `frame`
+// (GpuFrame: its copy of the frame block), the specialization constants kShadowMode and
+// kAmbientMode, the ray counters `uint gRays[kStatCount]`, and defines `vec2 nextRandom2()`
+// (each kernel keys its random numbers its own way).
 #ifndef WHITTED_LIB_WHITTED_SHADE_GLSL
 #define WHITTED_LIB_WHITTED_SHADE_GLSL
 
@@ -424,11 +425,6 @@ Query ambientQuery(SurfaceHit s, out vec3 sky) {
 }
 
 float traceQuery(Query q, inout uint steps) {
-  HitInfo unused;
-  unused.t = 0.0;
-  unused.prim = 0u;
-  unused.u = 0.0;
-  unused.v = 0.0;
   if (!q.trace) return 1.0;
   // One constant mode per kernel, so that one traversal is compiled: the soft test where any
   // light has a radius, the hard test otherwise. In a soft kernel the queries of point lights
@@ -437,6 +433,11 @@ float traceQuery(Query q, inout uint steps) {
   // (docs/MODEL.md, "Soft shadows", b = 0). Compiling both tests and choosing per query made
   // every iteration run both on lavapipe (../shared/docs/LAVAPIPE.md).
   uint mode = softLights() ? kTraceShadowSoft : kTraceShadowHard;
+  HitInfo unused;
+  unused.t = 0.0;
+  unused.prim = 0u;
+  unused.u = 0.0;
+  unused.v = 0.0;
   return traverseBvh(gNodes, gPrims, makeRay(q.origin, q.dir), 0.0, q.dist, mode, softLights() ? q.radius : 0.0,
                      unused, steps);
 }
