@@ -435,15 +435,16 @@ bool runSample(inout Sample st) {
 
 void addToTarget(uint target, bool listMode, vec3 radiance) {
   radiance = finiteOrZero(radiance);
+  // One load and one store whichever way (each a loop over the lanes on lavapipe).
+  vec4 old = accum[target];
+  vec4 sum = old + vec4(radiance, 1.0);
   if (listMode && push.blend > 0.0) {
     // Frameless rendering with exponential decay: the pixel keeps a running blend whose
     // weight w says how many samples it stands for, so the host divides as usual.
-    vec4 old = accum[target];
     vec3 mean = old.w > 0.0 ? old.rgb / old.w : radiance;
-    accum[target] = vec4(mix(mean, radiance, push.blend), 1.0);
-  } else {
-    accum[target] += vec4(radiance, 1.0);
+    sum = vec4(mix(mean, radiance, push.blend), 1.0);
   }
+  accum[target] = sum;
 }
 
 // A new sample of gPixel (gSample set): the camera ray through its jittered position.
@@ -582,8 +583,13 @@ void main() {
       for (uint i = 0u; i <= kStatOther; ++i) gRays[i] = 0u;
   }
   if (onImage && loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
-  for (uint i = 0u; i < kStatPending; ++i) {
-    uint total = subgroupAdd(gRays[i]);
-    if (subgroupElect() && total > 0u) atomicAdd(stats[i], total);
+  // The counters summed over the subgroup four at a time, then lane k adds counter k: one
+  // atomic instruction for the eight, where an elected lane adding each ran eight (on lavapipe
+  // every atomic and subgroup operation is a loop over the lanes).
+  uvec4 sumLow = subgroupAdd(uvec4(gRays[0], gRays[1], gRays[2], gRays[3]));
+  uvec4 sumHigh = subgroupAdd(uvec4(gRays[4], gRays[5], gRays[6], gRays[7]));
+  for (uint k = gl_SubgroupInvocationID; k < kStatPending; k += gl_SubgroupSize) {
+    uint total = k < 4u ? sumLow[k] : sumHigh[k - 4u];
+    if (total > 0u) atomicAdd(stats[k], total);
   }
 }
