@@ -375,7 +375,7 @@ bool runSample(inout Sample st) {
     q.trace = false;
     if (oneRayPerLight()) {
       // Hard or soft shadows and an analytic ambient: one iteration per light, as many as the
-      // general loop below minus the pass that only finds the first query.
+      // general loop (the else) minus the pass that only finds the first query.
       uint cls = gMaterial.cls;
       while (more && st.light < frame.lightCount) {
         if (used + 2u * largest + 16u > frame.loopBudget) {
@@ -400,31 +400,33 @@ bool runSample(inout Sample st) {
         used += charge;
         largest = max(largest, charge);
       }
-      more = false;
-    }
-    while (more) {
-      if (!first) {
-        if (used + 2u * largest + 16u > frame.loopBudget) {
-          suspended = true;
-          break;
+    } else {
+      // Area lights or the traced ambient. (Inside the else: on lavapipe a loop whose condition
+      // is false on entry still runs its body once, masked; here that was a tenth of the frame.)
+      while (more) {
+        if (!first) {
+          if (used + 2u * largest + 16u > frame.loopBudget) {
+            suspended = true;
+            break;
+          }
+          work = 0u;
+          float answer = traceQuery(q, work);
+          if (st.phase == kPhaseAmbient) {
+            if (q.trace) gRays[kStatOther] += 1u;
+            if (q.trace && answer > 0.0)
+              st.ambientSum += skyRadiance(q.dir, frame.ambientUp, frame.ambientSky, frame.ambientGround);
+          } else {
+            if (q.trace) gRays[kStatShadow] += 1u;
+            st.visible += answer;
+          }
+          st.sampleIndex += 1u;
         }
-        work = 0u;
-        float answer = traceQuery(q, work);
-        if (st.phase == kPhaseAmbient) {
-          if (q.trace) gRays[kStatOther] += 1u;
-          if (q.trace && answer > 0.0)
-            st.ambientSum += skyRadiance(q.dir, frame.ambientUp, frame.ambientSky, frame.ambientGround);
-        } else {
-          if (q.trace) gRays[kStatShadow] += 1u;
-          st.visible += answer;
-        }
-        st.sampleIndex += 1u;
+        first = false;
+        more = nextShadingQuery(st, q, work);
+        uint charge = subgroupMax(work) + 1u;
+        used += charge;
+        largest = max(largest, charge);
       }
-      first = false;
-      more = nextShadingQuery(st, q, work);
-      uint charge = subgroupMax(work) + 1u;
-      used += charge;
-      largest = max(largest, charge);
     }
     if (!suspended) alive = finishHit(st, shading);
   }

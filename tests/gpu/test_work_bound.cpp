@@ -32,7 +32,10 @@ struct Bench {
   whitted::Camera camera;
   std::unique_ptr<whitted::Renderer> renderer;
 
-  Bench(const std::string& path, const RenderSettings& rs) : scene(load(path)) {
+  // pointLightRadius: the radius given to lights of radius 0 (as --light-radius).
+  Bench(const std::string& path, const RenderSettings& rs, float pointLightRadius = 0.0f) : scene(load(path)) {
+    for (whitted::Light& l : scene.lights)
+      if (l.radius == 0.0f) l.radius = pointLightRadius;
     auto c = whitted::compileScene(scene, rs);
     if (!c) throw std::runtime_error(c.error().message);
     compiled = std::move(c.value());
@@ -218,10 +221,14 @@ TEST_F(WorkBound, WavefrontSampleChunksTraceEverySample) {
 // limit nothing is cut and nothing is reported.
 TEST_F(WorkBound, ADriverLoopLimitIsReported) {
   RenderSettings rs = deepTrees();
-  rs.width = 16;
-  rs.height = 12;
+  rs.width = 8;
+  rs.height = 8;
+  // Eight shadow rays per light and hit (the lights given a radius): trees of far more than
+  // 65535 loop iterations (the hard-shadow trees alone no longer reach it).
+  rs.shadows = whitted::ShadowMode::Area;
+  rs.lightSamples = 8;
   rs.loopBudget = 1 << 30;
-  Bench b("scenes/deep_glass.json", rs);
+  Bench b("scenes/deep_glass.json", rs, 0.1f);
   RenderOutput cut = b.render(rs);
   rs.loopBudget = RenderSettings{}.loopBudget;
   RenderOutput whole = b.render(rs);
