@@ -33,7 +33,8 @@ struct Bench {
   std::unique_ptr<whitted::Renderer> renderer;
 
   // pointLightRadius: the radius given to lights of radius 0 (as --light-radius).
-  Bench(const std::string& path, const RenderSettings& rs, float pointLightRadius = 0.0f) : scene(load(path)) {
+  Bench(const std::string& path, const RenderSettings& rs, float pointLightRadius = 0.0f)
+      : scene(load(path)) {
     for (whitted::Light& l : scene.lights)
       if (l.radius == 0.0f) l.radius = pointLightRadius;
     auto c = whitted::compileScene(scene, rs);
