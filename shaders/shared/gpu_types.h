@@ -22,7 +22,7 @@ using uint = uint32_t;
 
 // ---- Bindings of the render kernels (set 0). Scene arrays are reached through buffer device
 // addresses held in GpuFrame, so no array is limited by maxStorageBufferRange.
-GPU_CONST uint kBindingFrame = 0;      // uniform GpuFrame
+GPU_CONST uint kBindingFrame = 0;      // GpuFrame, read-only storage (render.comp says why)
 GPU_CONST uint kBindingAccum = 1;      // storage vec4[] HDR accumulation, width*height
 GPU_CONST uint kBindingAov = 2;        // storage vec4[] AOVs: xyz normal, w depth, width*height
 GPU_CONST uint kBindingStats = 3;      // storage uint[] ray counters (kStat*)
@@ -282,7 +282,7 @@ struct GpuLight {
   float cosInner;
 };
 
-// Per-frame constants (uniform buffer). Camera: a primary ray for pixel (x, y), with (0,0) the
+// Per-frame constants (read-only storage). Camera: a primary ray for pixel (x, y), with (0,0) the
 // top-left and sample offset (sx, sy) in [0,1)^2, has direction
 // normalize(camW + (2 (x + sx) / width - 1) camU - (2 (y + sy) / height - 1) camV);
 // camU and camV carry tan(fov/2) and the aspect ratio.

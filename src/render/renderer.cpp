@@ -206,8 +206,7 @@ Result<RenderTarget> Renderer::createTarget(int width, int height, bool aov, uin
   if (!list) return list.error();
   t.pixelList = std::move(list.value());
   for (uint32_t i = 0; i < slots; ++i) {
-    auto f = vk::createBuffer(ctx_, sizeof(gpu::GpuFrame), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
-                              vk::MemoryKind::HostVisible);
+    auto f = vk::createBuffer(ctx_, sizeof(gpu::GpuFrame), 0, vk::MemoryKind::HostVisible);
     if (!f) return f.error();
     t.frames.push_back(std::move(f.value()));
   }

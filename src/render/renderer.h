@@ -55,7 +55,8 @@ struct KernelKey {
 };
 
 // What a sequence of dispatches renders into: the accumulation buffer, AOVs, ray counters, a
-// pixel list for frameless updates, and one frame uniform buffer per frame in flight.
+// pixel list for frameless updates, and one frame buffer (GpuFrame, read-only in the kernels) per frame in
+// flight.
 struct RenderTarget {
   int width = 0, height = 0;
   bool writeAov = false;  // recordTile runs the AOV pass before a tile's sample 0
@@ -64,7 +65,7 @@ struct RenderTarget {
   // arguments of the dispatch that resumes one bank.
   vk::Buffer continuations, resumeArgs;
   uint32_t contCapacity = 0;
-  std::vector<vk::Buffer> frames;  // GpuFrame uniforms, one per slot
+  std::vector<vk::Buffer> frames;  // GpuFrame blocks, one per slot
   // Descriptor sets by (pipeline, slot), made on first use.
   struct SetEntry {
     const vk::ComputePipeline* pipeline;
@@ -94,7 +95,7 @@ class Renderer {
   Result<RenderTarget> createTarget(int width, int height, bool aov, uint32_t slots = 1,
                                     uint32_t pixelListEntries = 0);
   gpu::GpuFrame frameFor(const Camera& camera, const RenderSettings& s, int width, int height) const;
-  // Writes the frame uniform of `slot` (host-visible; the slot must not be in use by the GPU).
+  // Writes the frame block of `slot` (host-visible; the slot must not be in use by the GPU).
   void setFrame(RenderTarget& target, uint32_t slot, const gpu::GpuFrame& frame) const;
   // Records clearing the accumulation buffer.
   void recordClear(VkCommandBuffer cmd, RenderTarget& target) const;
