@@ -144,17 +144,17 @@ vec4 fetchTexel(TexelBuffer texels, GpuTexture t, int x, int y) {
 }
 
 // Texel index i on an axis of `size` texels under wrap mode 0 repeat, 1 mirrored repeat,
-// 2 clamp to edge (the glTF sampler's modes).
+// 2 clamp to edge (the glTF sampler's modes). The callers' indices lie in [-1, 2 size]
+// (wrapCoordinate keeps coordinates in [0, 1], [0, 2] or [-1, 2]), so one period added or taken
+// away is the remainder: no integer division, which lavapipe compiles into one scalar divide
+// per lane (672 of them in a glTF kernel). Beyond that range (never) the nearest edge.
 int wrapTexel(int i, int size, uint mode) {
-  if (mode == 2u) return clamp(i, 0, size - 1);
-  if (mode == 1u) {
-    int period = 2 * size;
-    int m = i % period;
-    m = m < 0 ? m + period : m;
-    return m < size ? m : period - 1 - m;
-  }
-  int m = i % size;
-  return m < 0 ? m + size : m;
+  int period = mode == 1u ? 2 * size : size;
+  int m = i < 0 ? i + period : (i >= period ? i - period : i);
+  m = clamp(m, 0, period - 1);
+  if (mode == 1u) m = m < size ? m : period - 1 - m;
+  if (mode == 2u) m = clamp(i, 0, size - 1);
+  return m;
 }
 
 // Keeps a coordinate small before the float-to-int conversion: repeat is periodic in 1,
@@ -183,12 +183,11 @@ vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec
   uint ws = t.flags & 3u, wt = (t.flags >> 2u) & 3u;
   uv = vec2(wrapCoordinate(uv.x, ws), wrapCoordinate(uv.y, wt));
   int w = int(t.width), h = int(t.height);
-  if ((t.flags & kTextureFlagNearest) != 0u) {
-    ivec2 p = ivec2(floor(uv * vec2(t.width, t.height)));
-    return fetchTexel(texels, t, wrapTexel(p.x, w, ws), wrapTexel(p.y, h, wt));
-  }
-  vec2 p = uv * vec2(t.width, t.height) - 0.5;
-  vec2 f = fract(p);
+  // Nearest is the bilinear filter with weights (1, 0): the texel under uv, exactly (mix(a, b, 0)
+  // is a for finite b). One path for both: lavapipe would run a separate nearest path too.
+  bool nearest = (t.flags & kTextureFlagNearest) != 0u;
+  vec2 p = uv * vec2(t.width, t.height) - (nearest ? 0.0 : 0.5);
+  vec2 f = nearest ? vec2(0.0) : fract(p);
   ivec2 i0 = ivec2(floor(p));
   int x0 = wrapTexel(i0.x, w, ws), x1 = wrapTexel(i0.x + 1, w, ws);
   int y0 = wrapTexel(i0.y, h, wt), y1 = wrapTexel(i0.y + 1, h, wt);
