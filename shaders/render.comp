@@ -57,8 +57,8 @@ layout(constant_id = 5) const bool kSaveState = false;
 // before a tile's first sample when AOVs are asked for). In the sample kernel this code ran
 // masked in every invocation whether AOVs were asked for or not: an eighth of its machine code.
 layout(constant_id = 6) const bool kAovPass = false;
-// Entries of the ray stack (the host's Renderer::stackEntriesFor): at least the depth limit,
-// since the stacked rays have distinct depths 1 .. maxDepth (see gStack).
+// Entries of the ray stack (KernelKey::stackEntries, set by renderer.cpp's withStack): at least
+// the depth limit, since the stacked rays have distinct depths 1 .. maxDepth (see gStack).
 layout(constant_id = 7) const uint kStackSize = kMaxRayDepth;
 
 // 8 x 8: lavapipe vectorises along local x in 8 lanes; 64 invocations suit real GPUs too.
@@ -471,23 +471,12 @@ Sample newSample() {
   return st;
 }
 
-// The AOV pass over a tile: depth and shading normal of each pixel's centre ray, whatever the
-// spp.
+// The AOV pass over a tile (pixelCentreAov of each of its pixels).
 void aovPass() {
   uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
   bool onImage = gl_GlobalInvocationID.x < frame.tileWidth && gl_GlobalInvocationID.y < frame.tileHeight &&
                  pixel.x < frame.width && pixel.y < frame.height;
-  if (!onImage) return;
-  uint target = pixel.y * frame.width + pixel.x;
-  vec3 d = cameraRay(vec2(pixel) + 0.5);
-  HitInfo hit;
-  if (traceClosest(gNodes, gPrims, frame.camOrigin, d, 0.0, 3.0e38, hit)) {
-    SurfaceHit s = surfaceAt(frame.camOrigin, d, hit);
-    vec3 n = s.front ? s.ns : -s.ns;  // the surface's own shading normal
-    aov[target] = vec4(n, hit.t);
-  } else {
-    aov[target] = vec4(0.0, 0.0, 0.0, infinity());
-  }
+  if (onImage) aov[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
 }
 
 void main() {

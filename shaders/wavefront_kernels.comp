@@ -123,15 +123,7 @@ void generateMain() {
 
   if ((frame.flags & kFrameFlagWriteAov) != 0u && push.sampleIndex == 0u) {
     bindScene();
-    uint index = pixel.y * frame.width + pixel.x;
-    vec3 d = cameraRay(vec2(pixel) + 0.5);
-    HitInfo hit;
-    if (traceClosest(gNodes, gPrims, frame.camOrigin, d, 0.0, 3.0e38, hit)) {
-      SurfaceHit s = surfaceAt(frame.camOrigin, d, hit);
-      aov[index] = vec4(s.front ? s.ns : -s.ns, hit.t);
-    } else {
-      aov[index] = vec4(0.0, 0.0, 0.0, infinity());
-    }
+    aov[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
   }
 }
 

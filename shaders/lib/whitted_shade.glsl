@@ -166,6 +166,17 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
   return s;
 }
 
+// The AOVs of the ray through the centre of `pixel`, whatever the spp: xyz the surface's own
+// shading normal (not turned towards the eye), w the distance to the first hit; 0 and +inf on
+// a miss.
+vec4 pixelCentreAov(uvec2 pixel) {
+  vec3 d = cameraRay(vec2(pixel) + 0.5);
+  HitInfo hit;
+  if (!traceClosest(gNodes, gPrims, frame.camOrigin, d, 0.0, 3.0e38, hit)) return vec4(0.0, 0.0, 0.0, infinity());
+  SurfaceHit s = surfaceAt(frame.camOrigin, d, hit);
+  return vec4(s.front ? s.ns : -s.ns, hit.t);
+}
+
 // ---- The material at a hit ----------------------------------------------------------------
 
 // The material of a hit with everything a texture or the ray decides: the class and its

@@ -345,7 +345,7 @@ struct GpuRenderPush {
   uint pad;
 };
 
-GPU_CONST uint kFrameFlagWriteAov = 1u;
+GPU_CONST uint kFrameFlagWriteAov = 1u;  // the wavefront's generate stage writes the AOVs
 GPU_CONST uint kFrameFlagPixelList = 2u;  // render the pixels of binding kBindingPixelList
 GPU_CONST uint kFrameFlagSkyBackground = 4u;  // a miss sees skyRadiance, not frame.background
 

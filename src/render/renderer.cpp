@@ -366,8 +366,7 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
   auto target = createTarget(width, height, aov);
   if (!target) return target.error();
   gpu::GpuFrame frame = frameFor(camera, s, width, height);
-  if (aov) frame.flags |= gpu::kFrameFlagWriteAov;
-  setFrame(*target, 0, frame);
+  setFrame(*target, 0, frame);  // (the AOVs are the target's: recordTile's AOV pass)
   auto timestamps = vk::Timestamps::create(ctx_, 2);
   if (!timestamps) return timestamps.error();
 

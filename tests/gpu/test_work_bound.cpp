@@ -16,7 +16,11 @@ using whitted::RenderOutput;
 using whitted::RenderSettings;
 using whitted::Scene;
 
-Scene load(const std::string& rel) { return whitted::test::loadRepoScene(rel); }
+Scene loadFor(const std::string& rel, const RenderSettings& rs) {
+  auto s = whitted::loadSceneFor(std::string(WHITTED_SOURCE_DIR) + "/" + rel, rs);
+  if (!s) throw std::runtime_error(s.error().message);
+  return std::move(s.value());
+}
 
 double mean(const whitted::Image& im) {
   double sum = 0.0;
@@ -32,11 +36,8 @@ struct Bench {
   whitted::Camera camera;
   std::unique_ptr<whitted::Renderer> renderer;
 
-  // pointLightRadius: the radius given to lights of radius 0 (as --light-radius).
-  Bench(const std::string& path, const RenderSettings& rs, float pointLightRadius = 0.0f)
-      : scene(load(path)) {
-    for (whitted::Light& l : scene.lights)
-      if (l.radius == 0.0f) l.radius = pointLightRadius;
+  // The scene with the settings' scene knobs applied (rs.scene, as the command line does).
+  Bench(const std::string& path, const RenderSettings& rs) : scene(loadFor(path, rs)) {
     auto c = whitted::compileScene(scene, rs);
     if (!c) throw std::runtime_error(c.error().message);
     compiled = std::move(c.value());
@@ -228,8 +229,9 @@ TEST_F(WorkBound, ADriverLoopLimitIsReported) {
   // 65535 loop iterations (the hard-shadow trees alone no longer reach it).
   rs.shadows = whitted::ShadowMode::Area;
   rs.lightSamples = 8;
+  rs.scene.lightRadius = 0.1f;
   rs.loopBudget = 1 << 30;
-  Bench b("scenes/deep_glass.json", rs, 0.1f);
+  Bench b("scenes/deep_glass.json", rs);
   RenderOutput cut = b.render(rs);
   rs.loopBudget = RenderSettings{}.loopBudget;
   RenderOutput whole = b.render(rs);
