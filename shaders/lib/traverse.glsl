@@ -160,10 +160,10 @@ uint gBvhStack[kBvhStackSize];
 
 // Visits interior node `index`: the children the ray enters (boxes enlarged by the soft
 // shadow's pad; within [tMin, tBest]), nearest first, each taking a free slot of its kind (an
-// interior child -> `node`, which the caller has emptied to kNoNode; a leaf -> [cur, end)
-// when `leafFree`), the others pushed, nearer above farther.
+// interior child -> `node`, which the caller has emptied to kNoNode; a leaf -> [cur, end),
+// empty when a node is visited), the others pushed, nearer above farther.
 void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, float tMin, float tMax, float tBest,
-               bool leafFree, inout uint node, inout uint cur, inout uint end, inout uint sp) {
+               inout uint node, inout uint cur, inout uint end, inout uint sp) {
   GpuWideNode n = loadNode(nodes, index);
   vec4 pad = soft ? penumbraPad4(ray, n, rL, tMax) : vec4(0.0);
   vec4 tn = intersectBoxes4(ray, n, pad, tMin, tBest);
@@ -176,6 +176,7 @@ void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, f
   orderPair(t0, t2, c0, c2);
   orderPair(t1, t3, c1, c3);
   orderPair(t1, t2, c1, c2);
+  bool leafFree = true;  // the caller visits only while no leaf is being tested
   bvec4 push = bvec4(false);
 #define WHITTED_TAKE_CHILD(T, C, K)                                  \
   if (T < kMissed()) {                                               \
@@ -321,7 +322,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
     if (node != kNoNode && cur >= end) {
       uint visit = node;
       node = kNoNode;
-      visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, true, node, cur, end, sp);
+      visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, end, sp);
     }
     if (cur < end) {
       if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found)) return 0.0;
