@@ -221,7 +221,7 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
   // kPhaseLight: continue with light st.light, sample st.sampleIndex.
   bool found = false;
   bool more = true;
-  while (more) {
+  do {
     work += 1u;
     if (st.light >= frame.lightCount) {
       more = false;
@@ -250,7 +250,7 @@ bool nextShadingQuery(inout Sample st, out Query q, inout uint work) {
         st.visible = 0.0;
       }
     }
-  }
+  } while (more);
   return found;
 }
 
@@ -338,7 +338,7 @@ bool runSample(inout Sample st) {
   // A resumed sample in a shading phase recomputes its hit and goes on with its next query.
   bool resumedShading = st.phase != kPhaseTrace;
   if (resumedShading) deriveHit(st);
-  while (alive && !suspended) {
+  do {
     // Lavapipe charges a loop iteration to every lane of the subgroup while any lane runs it:
     // the subgroup's charge is the largest lane's.
     used = subgroupMax(used);
@@ -377,7 +377,7 @@ bool runSample(inout Sample st) {
       // Hard or soft shadows and an analytic ambient: one iteration per light, as many as the
       // general loop (the else) minus the pass that only finds the first query.
       uint cls = gMaterial.cls;
-      while (more && st.light < frame.lightCount) {
+      if (more && st.light < frame.lightCount) do {
         if (used + 2u * largest + 16u > frame.loopBudget) {
           suspended = true;
           break;
@@ -399,11 +399,11 @@ bool runSample(inout Sample st) {
         uint charge = subgroupMax(work) + 1u;
         used += charge;
         largest = max(largest, charge);
-      }
+      } while (st.light < frame.lightCount);
     } else {
       // Area lights or the traced ambient. (Inside the else: on lavapipe a loop whose condition
       // is false on entry still runs its body once, masked; here that was a tenth of the frame.)
-      while (more) {
+      if (more) do {
         if (!first) {
           if (used + 2u * largest + 16u > frame.loopBudget) {
             suspended = true;
@@ -426,10 +426,10 @@ bool runSample(inout Sample st) {
         uint charge = subgroupMax(work) + 1u;
         used += charge;
         largest = max(largest, charge);
-      }
+      } while (more);
     }
     if (!suspended) alive = finishHit(st, shading);
-  }
+  } while (alive && !suspended);
   return !suspended;
 }
 

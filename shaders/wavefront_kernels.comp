@@ -164,7 +164,11 @@ vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, uint begin, uint end, in
   if (hasAmbientTerm(cls)) {
     if (kAmbientMode == kAmbientTraced) {
       vec3 sum = vec3(0.0);
-      for (uint k = begin; k < min(end, frame.ambientSamples); ++k) {
+      // Bottom-tested loops here and below: lavapipe runs the body of a loop once more, masked,
+      // after its last lane leaves at the top (../shared/docs/LAVAPIPE.md).
+      uint kEnd = min(end, frame.ambientSamples);
+      uint k = begin;
+      if (k < kEnd) do {
         vec3 sky;
         gDraw = hitDraw + k;
         Query q = ambientQuery(s, sky);
@@ -172,13 +176,15 @@ vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, uint begin, uint end, in
           gRays[kStatOther] += 1u;
           if (traceQuery(q, steps) > 0.0) sum += sky;
         }
-      }
+        k += 1u;
+      } while (k < kEnd);
       color += shadeAmbient(cls, kd, s.ns, v, hm.occlusion * (sum / float(frame.ambientSamples)));
     } else if (first) {
       color += shadeAmbient(cls, kd, s.ns, v, hm.occlusion * ambientAnalytic(s));
     }
   }
-  for (uint i = 0u; i < frame.lightCount; ++i) {
+  uint i = 0u;
+  if (i < frame.lightCount) do {
     // This light's slots in the chunk: [lo, hi) of its samples.
     GpuLight light = loadLight(gLights, i);
     uint slot0 = lightSlot(i, 0u);
@@ -186,24 +192,25 @@ vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, uint begin, uint end, in
     uint lo = clamp(begin, slot0, slot0 + n) - slot0;
     uint hi = clamp(end, slot0, slot0 + n) - slot0;
     bool tested = lightShadowTested(m);
-    if (tested ? lo >= hi : !first) continue;
     vec3 l;
     float dist;
-    if (!lightDirection(s, light, l, dist)) continue;
+    bool lit = (tested ? lo < hi : first) && lightDirection(s, light, l, dist);
     float sh = 1.0;
-    if (tested) {
+    if (lit && tested) {
       float visible = 0.0;
-      for (uint k = lo; k < hi; ++k) {
+      uint k = lo;
+      do {
         gDraw = hitDraw + slot0 + k;
         Query q = shadowQuery(s, l, dist, light);
         if (q.trace) gRays[kStatShadow] += 1u;
         visible += traceQuery(q, steps);
-      }
+        k += 1u;
+      } while (k < hi);
       sh = visible / float(n);
     }
-    if (sh <= 0.0) continue;
-    color += shadeDirect(cls, m, kd, s.ns, v, l, lightColor(light, l), sh);
-  }
+    if (lit && sh > 0.0) color += shadeDirect(cls, m, kd, s.ns, v, l, lightColor(light, l), sh);
+    i += 1u;
+  } while (i < frame.lightCount);
   return color * hm.opacity;
 }
 
