@@ -130,16 +130,21 @@ uint loadObject(ObjectBuffer objects, uint i) {
   return objects.objects[i];
 }
 
-// sRGB decoding of an 8-bit channel value in [0,1] (IEC 61966-2-1).
-float srgbDecode(float c) {
-  return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
-}
+// The linear value of the 8-bit sRGB code `code` (IEC 61966-2-1): the table at the start of the
+// texel array (kSrgbTableTexels), one texel load, where pow cost about three times as much.
+float srgbDecode(TexelBuffer texels, uint code) { return uintBitsToFloat(loadTexel(texels, code)); }
 
-// One texel as linear RGBA: sRGB-decoded colour channels for colour textures, alpha linear.
-vec4 fetchTexel(TexelBuffer texels, GpuTexture t, int x, int y) {
+// One texel as linear RGBA: alpha linear, and the colour channels sRGB-decoded where the caller
+// samples a colour (`colour`, a compile-time constant at every call site) from an sRGB texture.
+// Only colour slots hold sRGB textures (glTF: base colour and emissive; the classic diffuse
+// texture), so the decode is compiled only where it can apply: lavapipe runs all the code on the
+// path whatever the flag says (../shared/docs/LAVAPIPE.md).
+vec4 fetchTexel(TexelBuffer texels, GpuTexture t, int x, int y, bool colour) {
   uint packed = loadTexel(texels, t.offset + uint(y) * t.width + uint(x));
   vec4 c = unpackUnorm4x8(packed);
-  if ((t.flags & kTextureFlagSrgb) != 0u) c.rgb = vec3(srgbDecode(c.r), srgbDecode(c.g), srgbDecode(c.b));
+  if (colour && (t.flags & kTextureFlagSrgb) != 0u)
+    c.rgb = vec3(srgbDecode(texels, packed & 0xffu), srgbDecode(texels, (packed >> 8u) & 0xffu),
+                 srgbDecode(texels, (packed >> 16u) & 0xffu));
   return c;
 }
 
@@ -172,7 +177,8 @@ const float kTextureLevelZero = -1.0e30;
 // level nearest to the footprint: `lodUv` is log2 of the footprint in uv units (the texture's
 // size turns it into level-0 texels; kTextureLevelZero for level 0), bilinear unless the
 // sampler says nearest. Non-finite uv reads texel (0,0) so a broken attribute never produces NaN.
-vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv, float lodUv) {
+// `colour`: the slot is a colour, sRGB-decoded where its texture is sRGB (fetchTexel).
+vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv, float lodUv, bool colour) {
   GpuTexture t0 = loadTexture(textures, index);
   uint levels = max((t0.flags >> 8u) & 31u, 1u);
   float lod = lodUv + 0.5 * log2(float(max(t0.width * t0.height, 1u)));
@@ -191,14 +197,14 @@ vec4 sampleTextureLod(TextureBuffer textures, TexelBuffer texels, int index, vec
   ivec2 i0 = ivec2(floor(p));
   int x0 = wrapTexel(i0.x, w, ws), x1 = wrapTexel(i0.x + 1, w, ws);
   int y0 = wrapTexel(i0.y, h, wt), y1 = wrapTexel(i0.y + 1, h, wt);
-  vec4 a = mix(fetchTexel(texels, t, x0, y0), fetchTexel(texels, t, x1, y0), f.x);
-  vec4 b = mix(fetchTexel(texels, t, x0, y1), fetchTexel(texels, t, x1, y1), f.x);
+  vec4 a = mix(fetchTexel(texels, t, x0, y0, colour), fetchTexel(texels, t, x1, y0, colour), f.x);
+  vec4 b = mix(fetchTexel(texels, t, x0, y1, colour), fetchTexel(texels, t, x1, y1, colour), f.x);
   return mix(a, b, f.y);
 }
 
 // Level 0, RGB: the base-colour texture of a classic material.
 vec3 sampleTexture(TextureBuffer textures, TexelBuffer texels, int index, vec2 uv) {
-  return sampleTextureLod(textures, texels, index, uv, kTextureLevelZero).rgb;
+  return sampleTextureLod(textures, texels, index, uv, kTextureLevelZero, true).rgb;
 }
 
 #endif

@@ -205,10 +205,11 @@ vec2 slotUv(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine
   return uv;
 }
 
-vec4 sampleSlot(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine) {
+// `colour`: base colour and emissive (sRGB textures), the other slots are linear.
+vec4 sampleSlot(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine, bool colour) {
   float lodUv;
   vec2 uv = slotUv(rec, k, slot, s, width, cosine, lodUv);
-  return sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, lodUv);
+  return sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, lodUv, colour);
 }
 
 // The glTF material of a hit (docs/MODEL.md, "glTF"): the record's factors times the texels,
@@ -225,18 +226,18 @@ HitMaterial pbrHitMaterial(GpuMaterial stored, inout SurfaceHit s, vec3 d, float
   uvec4 slots0 = loadMaterialWord(gMaterials, rec + 6u), slots1 = loadMaterialWord(gMaterials, rec + 7u);
   float cosine = abs(dot(s.ng, d));
   vec4 base = baseColor * s.color;
-  if (slots0.x != kPbrSlotNone) base *= sampleSlot(rec, kPbrSlotBase, slots0.x, s, width, cosine);
+  if (slots0.x != kPbrSlotNone) base *= sampleSlot(rec, kPbrSlotBase, slots0.x, s, width, cosine, true);
   float metallic = mrti.x, roughness = mrti.y, transmission = mrti.z;
   if (slots0.y != kPbrSlotNone) {
-    vec4 mr = sampleSlot(rec, kPbrSlotMetalRough, slots0.y, s, width, cosine);
+    vec4 mr = sampleSlot(rec, kPbrSlotMetalRough, slots0.y, s, width, cosine, false);
     roughness *= mr.g;
     metallic *= mr.b;
   }
-  if (slots1.y != kPbrSlotNone) transmission *= sampleSlot(rec, kPbrSlotTransmission, slots1.y, s, width, cosine).r;
+  if (slots1.y != kPbrSlotNone) transmission *= sampleSlot(rec, kPbrSlotTransmission, slots1.y, s, width, cosine, false).r;
   if (slots0.z != kPbrSlotNone && s.tangent.w != 0.0) {
     // Tangent-space normal map: n' = normalize(t x + b y + n z), b = w cross(n, t), with x, y
     // scaled by normalTexture.scale; the frame as stored, then oriented like any shading normal.
-    vec3 tn = sampleSlot(rec, kPbrSlotNormal, slots0.z, s, width, cosine).xyz * 2.0 - 1.0;
+    vec3 tn = sampleSlot(rec, kPbrSlotNormal, slots0.z, s, width, cosine, false).xyz * 2.0 - 1.0;
     tn.xy *= spec.z;
     vec3 n = normalize(s.nv);
     vec3 t = s.tangent.xyz - dot(s.tangent.xyz, n) * n;
@@ -252,10 +253,10 @@ HitMaterial pbrHitMaterial(GpuMaterial stored, inout SurfaceHit s, vec3 d, float
   HitMaterial h;
   h.occlusion = 1.0;
   if (slots0.w != kPbrSlotNone)
-    h.occlusion = 1.0 + spec.y * (sampleSlot(rec, kPbrSlotOcclusion, slots0.w, s, width, cosine).r - 1.0);
+    h.occlusion = 1.0 + spec.y * (sampleSlot(rec, kPbrSlotOcclusion, slots0.w, s, width, cosine, false).r - 1.0);
   h.emission = emissive.rgb;
   if (slots1.x != kPbrSlotNone && h.emission != vec3(0.0))
-    h.emission *= sampleSlot(rec, kPbrSlotEmissive, slots1.x, s, width, cosine).rgb;
+    h.emission *= sampleSlot(rec, kPbrSlotEmissive, slots1.x, s, width, cosine, true).rgb;
   uint alphaMode = att.w & 3u;
   h.opacity = hasFeature(kFeatureBlend) && alphaMode == 2u ? clamp(base.a, 0.0, 1.0) : 1.0;
   PbrSample p;
@@ -315,7 +316,7 @@ float surfaceTransmittance(uint primIndex, GpuPrim p, vec2 bary, bool shadow) {
   if (slot != kPbrSlotNone) {
     float unused;
     vec2 uv = slotUv(rec, kPbrSlotBase, slot, s, 0.0, 1.0, unused);
-    alpha *= sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, kTextureLevelZero).a;
+    alpha *= sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, kTextureLevelZero, false).a;  // alpha: linear
   }
   uint mode = att.w & 3u;
   if (mode == 1u) return alpha >= cutoff ? 0.0 : 1.0;
@@ -526,7 +527,7 @@ Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
   if (!(hasFeature(kFeatureDielectric) && m.cls == kMaterialDielectric)) return f;
   if (hasFeature(kFeaturePbr) && (m.flags & kMaterialFlagThin) != 0u) {
     // A thin shell: always entered from the ray's medium, never left into another.
-    for (uint i = 0u; i < t.mediaCount; ++i) f.ni = loadMaterial(gMaterials, mediumMaterial(t.media[i])).ior;
+    if (t.mediaCount > 0u) f.ni = loadMaterial(gMaterials, mediumMaterial(t.media[t.mediaCount - 1u])).ior;
     f.nt = m.ior;
     return f;
   }
@@ -535,13 +536,17 @@ Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
   uint object = loadObject(gObjects, s.prim);
   bool inside = false;
   float innermost = 1.0, around = 1.0;
-  for (uint i = 0u; i < t.mediaCount; ++i) {
+  // (Tested at the bottom: lavapipe runs a loop's body once more, masked, after its last lane
+  // leaves at the top; ../shared/docs/LAVAPIPE.md.)
+  uint i = 0u;
+  if (i < t.mediaCount) do {
     float ior = loadMaterial(gMaterials, mediumMaterial(t.media[i])).ior;
     bool same = loadObject(gObjects, t.media[i]) == object;
     inside = inside || same;
     innermost = ior;
     if (!same) around = ior;
-  }
+    i += 1u;
+  } while (i < t.mediaCount);
   f.entering = !inside;  // not s.front: a closed mesh may be wound inward (two-sided triangles)
   f.ni = f.entering ? innermost : m.ior;
   f.nt = f.entering ? m.ior : around;
@@ -612,9 +617,11 @@ void childRays(RayTask task, SurfaceHit s, HitMaterial hm, Interface face, vec3 
     } else {
       // Remove this object (normally the innermost) from the ray's list.
       uint object = loadObject(gObjects, s.prim);
-      uint j = 0u;
-      for (uint i = 0u; i < task.mediaCount; ++i)
+      uint j = 0u, i = 0u;
+      if (i < task.mediaCount) do {  // bottom-tested, as in interfaceAt
         if (loadObject(gObjects, task.media[i]) != object) refr.media[j++] = task.media[i];
+        i += 1u;
+      } while (i < task.mediaCount);
       refr.mediaCount = j;
     }
   }

@@ -270,6 +270,9 @@ struct GpuTexture {
 };
 GPU_CONST uint kTextureFlagNearest = 16u;
 GPU_CONST uint kTextureFlagSrgb = 32u;
+// The texel array of a scene with textures starts with a table: word i (i < 256) holds the float
+// bits of the linear value of the 8-bit sRGB code i (IEC 61966-2-1). The textures follow it.
+GPU_CONST uint kSrgbTableTexels = 256u;
 
 // A light; a spot light's colour is scaled by the cone falloff of docs/MODEL.md ("Lights"):
 // t = clamp((dot(direction, -l) - cosOuter) / (cosInner - cosOuter), 0, 1), scale t^2.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -123,17 +124,24 @@ float linearToSrgb(float c) {
   return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
 }
 
+// The linear value of each 8-bit sRGB code. The mip filter averages colour texels with it, and
+// the device's texel array starts with it (gpu::kSrgbTableTexels): a kernel reads the decode
+// of a colour channel there instead of evaluating pow for it.
+const std::array<float, 256>& srgbDecodeTable() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[static_cast<size_t>(i)] = srgbToLinear(float(i) / 255.0f);
+    return t;
+  }();
+  return table;
+}
+
 // The next mip level of an RGBA8 level: the mean of each 2x2 block (the last row or column of
 // an odd size folds into its neighbour's block), colour channels in linear light for sRGB.
 std::vector<uint8_t> halve(const std::vector<uint8_t>& src, int w, int h, bool srgb, int& nw, int& nh) {
   nw = std::max(1, w / 2);
   nh = std::max(1, h / 2);
-  static float decode[256];
-  static bool ready = false;
-  if (!ready) {
-    for (int i = 0; i < 256; ++i) decode[i] = srgbToLinear(float(i) / 255.0f);
-    ready = true;
-  }
+  const std::array<float, 256>& decode = srgbDecodeTable();
   std::vector<uint8_t> dst(size_t(nw) * nh * 4);
   for (int y = 0; y < nh; ++y)
     for (int x = 0; x < nw; ++x) {
@@ -295,8 +303,11 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
       if (!t.mipmaps || (w == 1 && h == 1)) break;
     }
   }
+  if (!scene.textures.empty()) texelCount += gpu::kSrgbTableTexels;
   c.texels.reserve(texelCount);
   c.textures.reserve(levelCount);
+  if (!scene.textures.empty())
+    for (float v : srgbDecodeTable()) c.texels.push_back(std::bit_cast<uint32_t>(v));
   std::vector<uint32_t> textureBase;
   for (const Texture& t : scene.textures) {
     textureBase.push_back(static_cast<uint32_t>(c.textures.size()));
