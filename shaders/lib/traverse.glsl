@@ -159,9 +159,9 @@ uvec2 leafSpan(uint child) {
 uint gBvhStack[kBvhStackSize];
 
 // Visits interior node `index`: the children the ray enters (boxes enlarged by the soft
-// shadow's pad; within [tMin, tBest]), nearest first, each taking a free slot of its kind (an
-// interior child -> `node`, which the caller has emptied to kNoNode; a leaf -> [cur, end),
-// empty when a node is visited), the others pushed, nearer above farther.
+// shadow's pad; within [tMin, tBest]), nearest first. The nearest takes the slot of its kind
+// (an interior child -> `node`, which the caller has emptied to kNoNode; a leaf -> [cur, end),
+// empty when a node is visited), the others are pushed, nearer above farther.
 void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, float tMin, float tMax, float tBest,
                inout uint node, inout uint cur, inout uint end, inout uint sp) {
   GpuWideNode n = loadNode(nodes, index);
@@ -176,40 +176,42 @@ void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, f
   orderPair(t0, t2, c0, c2);
   orderPair(t1, t3, c1, c3);
   orderPair(t1, t2, c1, c2);
-  bool leafFree = true;  // the caller visits only while no leaf is being tested
-  bvec4 push = bvec4(false);
-#define WHITTED_TAKE_CHILD(T, C, K)                                  \
-  if (T < kMissed()) {                                               \
-    bool leaf = (C & kWideLeaf) != 0u;                               \
-    if (!leaf && node == kNoNode) {                                  \
-      node = C;                                                      \
-    } else if (leaf && leafFree) {                                   \
-      uvec2 span = leafSpan(C);                                      \
-      cur = span.x;                                                  \
-      end = span.y;                                                  \
-      leafFree = false;                                              \
-    } else {                                                         \
-      push[K] = true;                                                \
-    }                                                                \
+  // The nearest child hit takes its slot; the other children hit are pushed, and refillSlot
+  // takes the top into the other slot if it fits. Choosing a slot for each child, or pushing
+  // only under a condition, measured 5-10 % slower on lavapipe, which runs every store of the
+  // path one lane at a time: each push is a store at sp, kept only by the lanes that hit the
+  // child (the misses sort last). A visit starts with sp + 3 <= kBvhStackSize (the bound above),
+  // so the stores stay inside the stack.
+  if (t0 < kMissed()) {
+    if ((c0 & kWideLeaf) != 0u) {
+      uvec2 span = leafSpan(c0);
+      cur = span.x;
+      end = span.y;
+    } else {
+      node = c0;
+    }
   }
-  WHITTED_TAKE_CHILD(t0, c0, 0)
-  WHITTED_TAKE_CHILD(t1, c1, 1)
-  WHITTED_TAKE_CHILD(t2, c2, 2)
-  WHITTED_TAKE_CHILD(t3, c3, 3)
-#undef WHITTED_TAKE_CHILD
-  if (push.w) gBvhStack[sp++] = c3;
-  if (push.z) gBvhStack[sp++] = c2;
-  if (push.y) gBvhStack[sp++] = c1;
-  if (push.x) gBvhStack[sp++] = c0;
+  gBvhStack[sp] = c3;
+  sp += t3 < kMissed() ? 1u : 0u;
+  gBvhStack[sp] = c2;
+  sp += t2 < kMissed() ? 1u : 0u;
+  gBvhStack[sp] = c1;
+  sp += t1 < kMissed() ? 1u : 0u;
 }
 
 // Tests primitive i (leaf order) for the query `mode`. Closest: tBest shrinks to a nearer hit
 // in (tMin, tBest), recorded in `hit`. Shadow: s falls by the primitive's occlusion. Returns
 // true when a shadow query is decided (s = 0: an opaque occluder).
+// Ties: a closest hit at exactly tBest replaces the one found when its primitive comes first in
+// leaf order, so the closest hit is the least (t, primitive) whatever order the traversal
+// visits the primitives in (a ray through an edge shared by two triangles hits both at one t).
 bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float tMin, float tMax,
               inout float tBest, inout float s, inout HitInfo hit, inout bool found) {
   bool shadow = mode != kTraceClosest;
   bool soft = mode == kTraceShadowSoft;
+  // The open interval (tMin, tLimit) holds tBest itself once a hit is found (the next float up).
+  uint bits = floatBitsToUint(tBest);
+  float tLimit = !shadow && found ? uintBitsToFloat(tBest > 0.0 ? bits + 1u : (tBest < 0.0 ? bits - 1u : 1u)) : tBest;
   GpuPrim p = loadPrim(prims, i);
   bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
   if (sphere) {
@@ -217,7 +219,7 @@ bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float 
       s = min(s, sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
     } else {
       float t;
-      if (intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
+      if (intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tLimit, t) && (t < tBest || i < hit.prim)) {
         if (shadow) s = 0.0;
         tBest = t;
         hit.t = t;
@@ -240,7 +242,7 @@ bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float 
     } else {
       float t;
       vec2 uv;
-      bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv);
+      bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tLimit, t, uv) && (t < tBest || i < hit.prim);
       float pass = 0.0;  // the triangle's transmittance where the ray crosses it
 #ifdef WHITTED_TRAVERSE_FILTER
       if (crossed && asked) {
@@ -275,8 +277,8 @@ bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float 
 // Takes the top of the stack into the empty slot it fits (interior -> node, leaf -> [cur, end)).
 void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp) {
   bool leafFree = cur >= end;
+  uint e = gBvhStack[max(sp, 1u) - 1u];  // loaded whatever the branch decides: measured faster
   if ((node == kNoNode || leafFree) && sp > 0u) {
-    uint e = gBvhStack[sp - 1u];
     bool leaf = (e & kWideLeaf) != 0u;
     if (leaf && leafFree) {
       uvec2 span = leafSpan(e);

@@ -1,6 +1,7 @@
 // CPU reference traversal: the loop of shaders/lib/traverse.glsl, statement for statement, over
 // the same flattened arrays, with the reference intersection functions of src/ref/geometry.cpp.
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -65,39 +66,37 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
       order(0, 2);
       order(1, 3);
       order(1, 2);
+      // The nearest child hit takes its slot (both are free here); the others hit are pushed,
+      // nearer above farther, and the refill below takes the top if it fits the other slot.
       node = kNoNode;
-      bool leafFree = true;
-      bool push[4];
-      for (int k = 0; k < 4; ++k) {
-        push[k] = false;
-        if (!(tn[k] < kMissed)) continue;
-        bool leaf = (child[k] & gpu::kWideLeaf) != 0;
-        if (!leaf && node == kNoNode) {
-          node = child[k];
-        } else if (leaf && leafFree) {
-          glm::uvec2 span = wideLeafSpan(child[k]);
+      if (tn[0] < kMissed) {
+        if (child[0] & gpu::kWideLeaf) {
+          glm::uvec2 span = wideLeafSpan(child[0]);
           cur = span.x;
           end = span.y;
-          leafFree = false;
         } else {
-          push[k] = true;
+          node = child[0];
         }
       }
       // (The device has no such check: gpu_types.h's depth bound makes it unnecessary, and
       // this one makes the tests of deep trees prove it.)
       if (sp + 3 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
-      for (int k = 3; k >= 0; --k)
-        if (push[k]) stack[sp++] = child[k];
+      for (int k = 3; k >= 1; --k)
+        if (tn[k] < kMissed) stack[sp++] = child[k];
     }
     if (cur < end) {
       uint32_t i = cur++;
       const gpu::GpuPrim& p = prims[i];
+      // Ties: a hit at exactly tBest wins when its primitive comes first in leaf order (the
+      // least (t, primitive), whatever the visiting order), as in lib/traverse.glsl.
+      float tLimit = !shadow && found ? std::nextafter(tBest, std::numeric_limits<float>::infinity()) : tBest;
       if (isSphere(p)) {
         if (soft) {
           s = std::min(s, ref::sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
         } else {
           float t;
-          if (ref::intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tBest, t)) {
+          if (ref::intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tLimit, t) &&
+              (t < tBest || i < hit.prim)) {
             if (shadow) return 0.0f;
             tBest = t;
             hit.t = t;
@@ -113,7 +112,8 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
         } else {
           float t;
           glm::vec2 uv;
-          if (ref::intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tBest, t, uv)) {
+          if (ref::intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tLimit, t, uv) &&
+              (t < tBest || i < hit.prim)) {
             if (shadow) return 0.0f;
             tBest = t;
             hit.t = t;
