@@ -5,7 +5,8 @@
 // (visibility 0 or 1, 0) of a hard shadow ray over (0, tMax).
 //
 // Rays are laid out as rows of push.rowWidth: invocation (x, y) of the dispatch traces ray
-// y * rowWidth + x, so a 2D workgroup shape covers a 2D block of an image-ordered list.
+// y * rowWidth + x, so a 2D workgroup shape covers a 2D block of an image-ordered list; the
+// workgroup rows are permuted as in the renderer (push.groupStride).
 // Specialization: 0 kFeatures (lib/traverse.glsl), 1 kBenchMode, 2-3 the workgroup shape.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_buffer_reference : require
@@ -36,12 +37,13 @@ layout(push_constant) uniform BenchPush {
   uvec2 prims;
   uint count;
   uint rowWidth;
-  uint pad0;
+  uint groupStride;  // workgroup row y traces row (y * groupStride) mod rows (GpuRenderPush)
   uint pad1;
 } push;
 
 void main() {
-  uvec2 id = gl_GlobalInvocationID.xy;
+  uint row = (gl_WorkGroupID.y * max(push.groupStride, 1u)) % gl_NumWorkGroups.y;
+  uvec2 id = uvec2(gl_GlobalInvocationID.x, row * gl_WorkGroupSize.y + gl_LocalInvocationID.y);
   uint index = id.y * push.rowWidth + id.x;
   if (id.x >= push.rowWidth || index >= push.count) return;
   BenchRay r = rays[index];

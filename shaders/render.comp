@@ -530,12 +530,15 @@ void main() {
       }
     }
   } else {
-    uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
-    onImage = gl_GlobalInvocationID.x < frame.tileWidth && gl_GlobalInvocationID.y < frame.tileHeight;
+    // The workgroup's row, permuted (GpuRenderPush::groupStride).
+    uint row = (gl_WorkGroupID.y * max(push.groupStride, 1u)) % gl_NumWorkGroups.y;
+    uvec2 inTile = uvec2(gl_WorkGroupID.x, row) * gl_WorkGroupSize.xy + gl_LocalInvocationID.xy;
+    uvec2 pixel = uvec2(push.tileX, push.tileY) + inTile;
+    onImage = inTile.x < frame.tileWidth && inTile.y < frame.tileHeight;
     if (listMode) {
       // Each workgroup renders 64 consecutive list entries: one coherent chunk of the
       // Hilbert order (the list is dispatched as 8 groups along x).
-      uint i = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u + gl_LocalInvocationIndex;
+      uint i = (row * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u + gl_LocalInvocationIndex;
       onImage = i < push.listCount;
       uint packed = onImage ? pixelList[push.listOffset + i] : 0u;
       pixel = uvec2(packed & 0xffffu, packed >> 16u);

@@ -345,7 +345,11 @@ struct GpuRenderPush {
   uint listOffset;  // pixel-list mode: first entry of the list
   uint listCount;   // pixel-list mode: entries this dispatch renders
   float blend;      // pixel-list mode: 0 accumulate, else new = mix(old, sample, blend)
-  uint pad;
+  // New samples: workgroup row y of the dispatch renders row (y * groupStride) mod rows, a
+  // permutation (groupStride coprime to the rows, near rows / golden ratio). lavapipe hands
+  // thread t of T the t-th contiguous 1/T of a dispatch's workgroups, so without it one thread
+  // would get the top of a tile and another the bottom, and the faster one would wait.
+  uint groupStride;
 };
 
 GPU_CONST uint kFrameFlagWriteAov = 1u;  // the wavefront's generate stage writes the AOVs

@@ -73,7 +73,7 @@ struct GpuBench {
     VkDescriptorSet set = p.makeSet(ctx, {&*rayBuf, &*hitBuf, &scene.nodes, &scene.prims});
     struct Push {
       uint32_t nodes[2], prims[2];
-      uint32_t count, rowWidth, pad0, pad1;
+      uint32_t count, rowWidth, groupStride, pad1;
     } push{};
     push.nodes[0] = uint32_t(scene.nodes.address), push.nodes[1] = uint32_t(scene.nodes.address >> 32);
     push.prims[0] = uint32_t(scene.prims.address), push.prims[1] = uint32_t(scene.prims.address >> 32);
@@ -81,6 +81,7 @@ struct GpuBench {
     push.rowWidth = uint32_t(rowWidth);
     uint32_t rows = uint32_t((rays.size() + size_t(rowWidth) - 1) / size_t(rowWidth));
     uint32_t gx = (uint32_t(rowWidth) + opt.wgX - 1) / opt.wgX, gy = (rows + opt.wgY - 1) / opt.wgY;
+    push.groupStride = groupStrideFor(gy);  // the renderer's permutation of workgroup rows
     std::vector<double> ms;
     for (int run = 0; run < opt.warmup + opt.runs; ++run) {
       if (cancelRequested()) return Error{"bench interrupted"};

@@ -1,7 +1,17 @@
 // Dispatches and barriers the application records outside the renderer (passes.h).
 #include "render/passes.h"
 
+#include <cmath>
+#include <numeric>
+
 namespace whitted {
+
+uint32_t groupStrideFor(uint32_t rows) {
+  if (rows <= 2) return 1;
+  auto s = static_cast<uint32_t>(std::lround(rows * 0.6180339887498949));
+  while (std::gcd(s, rows) != 1) ++s;
+  return s % rows;
+}
 
 void recordDispatch(VkCommandBuffer cmd, const vk::ComputePipeline& p, VkDescriptorSet set, const void* push,
                     uint32_t pushBytes, glm::uvec3 groups) {

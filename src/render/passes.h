@@ -25,6 +25,13 @@ void recordDispatch(VkCommandBuffer cmd, const vk::ComputePipeline& p, VkDescrip
   recordDispatch(cmd, p, set, &push, sizeof(Push), groups);
 }
 
+// A stride coprime to `rows`, near rows / golden ratio: a kernel whose workgroup row y renders
+// row (y * stride) mod rows spreads every contiguous share of its workgroups over all the rows.
+// lavapipe gives thread t of T the t-th contiguous 1/T of a dispatch's workgroups (its compute
+// thread pool splits them statically), so without the permutation one thread gets the top of
+// the image and another the bottom, and the one done first waits.
+uint32_t groupStrideFor(uint32_t rows);
+
 // One side of a barrier: the pipeline stage and the memory access there.
 struct Access {
   VkPipelineStageFlags2 stage = VK_PIPELINE_STAGE_2_NONE;

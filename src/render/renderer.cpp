@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "render/passes.h"
 #include "render/wavefront.h"
 #include "util/cancel.h"
 #include "vk/vk_check.h"
@@ -315,6 +316,7 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
     push.tileX = static_cast<uint32_t>(tx * tile);
     push.tileY = static_cast<uint32_t>(ty * tile);
     push.sampleBase = sampleBase + k;
+    push.groupStride = groupStrideFor(gy);
     p->push(cmd, &push, sizeof(push));
     vkCmdDispatch(cmd, gx, gy, 1);
     vk::computeBarrier(cmd);
@@ -334,8 +336,9 @@ void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t sl
   push.listOffset = offset;
   push.listCount = count;
   push.blend = blend;
-  p->push(cmd, &push, sizeof(push));
   uint32_t rows = (count + 63) / 64;
+  push.groupStride = groupStrideFor((rows + 7) / 8);
+  p->push(cmd, &push, sizeof(push));
   vkCmdDispatch(cmd, 8, (rows + 7) / 8, 1);
   vk::computeBarrier(cmd);
   for (uint32_t r = 0; r < rounds; ++r) recordResume(cmd, t, slot, s, r % 2, blend);
