@@ -18,6 +18,7 @@
 #define WHITTED_SCENE_TEXEL_BINDING 2
 #define WHITTED_SCENE_TEXEL_CONSTANT_ID 4
 #include "lib/traverse.glsl"
+#include "lib/dispatch.glsl"
 
 layout(constant_id = 1) const uint kBenchMode = 0u;
 layout(local_size_x_id = 2, local_size_y_id = 3) in;
@@ -42,7 +43,7 @@ layout(push_constant) uniform BenchPush {
 } push;
 
 void main() {
-  uint row = (gl_WorkGroupID.y * max(push.groupStride, 1u)) % gl_NumWorkGroups.y;
+  uint row = permutedGroupRow(push.groupStride);
   uvec2 id = uvec2(gl_GlobalInvocationID.x, row * gl_WorkGroupSize.y + gl_LocalInvocationID.y);
   uint index = id.y * push.rowWidth + id.x;
   if (id.x >= push.rowWidth || index >= push.count) return;

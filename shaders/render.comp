@@ -44,6 +44,7 @@
 #include "lib/ambient.glsl"
 #include "lib/random.glsl"
 #include "lib/sampling.glsl"
+#include "lib/dispatch.glsl"
 
 layout(constant_id = 1) const uint kShadowMode = kShadowSoft;
 layout(constant_id = 2) const uint kAmbientMode = kAmbientPaper;
@@ -530,8 +531,7 @@ void main() {
       }
     }
   } else {
-    // The workgroup's row, permuted (GpuRenderPush::groupStride).
-    uint row = (gl_WorkGroupID.y * max(push.groupStride, 1u)) % gl_NumWorkGroups.y;
+    uint row = permutedGroupRow(push.groupStride);  // lib/dispatch.glsl
     uvec2 inTile = uvec2(gl_WorkGroupID.x, row) * gl_WorkGroupSize.xy + gl_LocalInvocationID.xy;
     uvec2 pixel = uvec2(push.tileX, push.tileY) + inTile;
     onImage = inTile.x < frame.tileWidth && inTile.y < frame.tileHeight;
