@@ -199,6 +199,25 @@ void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, f
   sp += t1 < kMissed() ? 1u : 0u;
 }
 
+// A crossing of an alpha-tested or blended triangle (kPrimFlagAlpha) whose transmittance the
+// traversal has still to ask for (surfaceTransmittance).
+struct AlphaCandidate {
+  bool pending;
+  uint prim;
+  float t;
+  vec2 uv;
+};
+
+// Records the hit of primitive i at distance t, barycentrics uv.
+void acceptHit(uint i, float t, vec2 uv, inout float tBest, inout HitInfo hit, inout bool found) {
+  tBest = t;
+  hit.t = t;
+  hit.prim = i;
+  hit.u = uv.x;
+  hit.v = uv.y;
+  found = true;
+}
+
 // Tests primitive i (leaf order) for the query `mode`. Closest: tBest shrinks to a nearer hit
 // in (tMin, tBest), recorded in `hit`. Shadow: s falls by the primitive's occlusion. Returns
 // true when a shadow query is decided (s = 0: an opaque occluder).
@@ -206,7 +225,7 @@ void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, f
 // leaf order, so the closest hit is the least (t, primitive) whatever order the traversal
 // visits the primitives in (a ray through an edge shared by two triangles hits both at one t).
 bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float tMin, float tMax,
-              inout float tBest, inout float s, inout HitInfo hit, inout bool found) {
+              inout float tBest, inout float s, inout HitInfo hit, inout bool found, inout AlphaCandidate ask) {
   bool shadow = mode != kTraceClosest;
   bool soft = mode == kTraceShadowSoft;
   // The open interval (tMin, tLimit) holds tBest itself once a hit is found (the next float up).
@@ -221,12 +240,7 @@ bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float 
       float t;
       if (intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tLimit, t) && (t < tBest || i < hit.prim)) {
         if (shadow) s = 0.0;
-        tBest = t;
-        hit.t = t;
-        hit.prim = i;
-        hit.u = 0.0;
-        hit.v = 0.0;
-        found = true;
+        acceptHit(i, t, vec2(0.0), tBest, hit, found);
       }
     }
   } else if ((kFeatures & kFeatureTriangles) != 0u) {
@@ -243,36 +257,46 @@ bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float 
       float t;
       vec2 uv;
       bool crossed = intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tLimit, t, uv) && (t < tBest || i < hit.prim);
-      float pass = 0.0;  // the triangle's transmittance where the ray crosses it
 #ifdef WHITTED_TRAVERSE_FILTER
       if (crossed && asked) {
         // Seen from behind by a closest-hit ray: not there. Shadow rays are blocked from
         // either side (light does not leak through a single-sided wall).
         if ((kFeatures & kFeatureSingleSided) != 0u && (p.kindMaterial & kPrimFlagSingleSided) != 0u && !shadow &&
             dot(cross(p.p1 - p.p0, p.p2 - p.p0), ray.dir) > 0.0)
-          pass = 1.0;
-        if ((kFeatures & kFeatureAlpha) != 0u && (p.kindMaterial & kPrimFlagAlpha) != 0u && pass < 1.0)
-          pass = surfaceTransmittance(i, p, uv, shadow);
+          crossed = false;
+        // An alpha-tested or blended triangle is decided outside the step loop (traverseBvh,
+        // resolveCandidate): the crossing becomes the lane's candidate, and its loop ends.
+        if ((kFeatures & kFeatureAlpha) != 0u && (p.kindMaterial & kPrimFlagAlpha) != 0u && crossed) {
+          ask.pending = true;
+          ask.prim = i;
+          ask.t = t;
+          ask.uv = uv;
+          crossed = false;
+        }
       }
 #endif
-      if (crossed && shadow && pass > 0.0) {
-        s *= pass;  // a partly transparent occluder
-        crossed = false;
-      }
-      if (crossed && pass >= 1.0) crossed = false;
       if (crossed) {
         if (shadow) s = 0.0;
-        tBest = t;
-        hit.t = t;
-        hit.prim = i;
-        hit.u = uv.x;
-        hit.v = uv.y;
-        found = true;
+        acceptHit(i, t, uv, tBest, hit, found);
       }
     }
   }
   return s == 0.0;
 }
+
+#ifdef WHITTED_TRAVERSE_FILTER
+// Decides the pending candidate with its transmittance `pass` (surfaceTransmittance): a shadow
+// query's s falls by it, a closest-hit query takes the crossing as its hit unless the surface
+// lets the ray through (pass 1). Returns true when a shadow query is decided (s = 0).
+bool resolveCandidate(PrimBuffer prims, bool shadow, inout AlphaCandidate ask, inout float tBest, inout float s,
+                      inout HitInfo hit, inout bool found) {
+  float pass = surfaceTransmittance(ask.prim, loadPrim(prims, ask.prim), ask.uv, shadow);
+  if (shadow) s *= pass;
+  else if (pass < 1.0) acceptHit(ask.prim, ask.t, ask.uv, tBest, hit, found);
+  ask.pending = false;
+  return s == 0.0;
+}
+#endif
 
 // Takes the top of the stack into the empty slot it fits (interior -> node, leaf -> [cur, end)).
 void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp) {
@@ -313,26 +337,47 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   // primitive per iteration ([cur, end)).
   uint node = 0u;
   uint cur = 0u, end = 0u;
-  // One loop, and every iteration does at most one node visit and one primitive test: a
+  // The step loop, and every iteration does at most one node visit and one primitive test: a
   // driver that runs both sides of a branch (lavapipe) pays for both in every iteration
   // whatever the lanes need, where loops over the leaves inside the node loop would cost their
   // body at least once per node visit even when no lane was at a leaf. A node is visited when
   // no leaf is being tested, and the leaf it finds is tested from the same iteration on.
   // (Visiting the next node while a leaf is tested, both slots busy, measured no faster.)
-  for (;;) {
-    steps += 1u;
-    if (node != kNoNode && cur >= end) {
-      uint visit = node;
-      node = kNoNode;
-      visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, end, sp);
+  // The transmittance of an alpha-tested or blended triangle (a texture sample) is asked for
+  // outside it, for the same reason: a lane that crosses one leaves the step loop with the
+  // crossing as its candidate, the candidates are decided together, and those lanes go on
+  // where they left off. The order of the tests is unchanged, so are the results; the sample's
+  // code runs once per round instead of once per step. (Steps and rounds are both tested at the
+  // bottom: lavapipe runs a loop's body once more, masked, after its last lane has left at the
+  // top; ../shared/docs/LAVAPIPE.md.)
+  AlphaCandidate ask;
+  ask.pending = false;
+  ask.prim = 0u;
+  ask.t = 0.0;
+  ask.uv = vec2(0.0);
+  bool more = true;
+  do {
+    if (more) do {
+      steps += 1u;
+      if (node != kNoNode && cur >= end) {
+        uint visit = node;
+        node = kNoNode;
+        visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, end, sp);
+      }
+      if (cur < end) {
+        if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask)) return 0.0;
+        cur += 1u;
+      }
+      refillSlot(node, cur, end, sp);
+      more = node != kNoNode || cur < end;
+    } while (more && !ask.pending);
+#ifdef WHITTED_TRAVERSE_FILTER
+    if ((kFeatures & kFeatureAlpha) != 0u && ask.pending) {
+      steps += 1u;
+      if (resolveCandidate(prims, shadow, ask, tBest, s, hit, found)) return 0.0;
     }
-    if (cur < end) {
-      if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found)) return 0.0;
-      cur += 1u;
-    }
-    refillSlot(node, cur, end, sp);
-    if (node == kNoNode && cur >= end) break;
-  }
+#endif
+  } while (more);
   return shadow ? s : (found ? 1.0 : 0.0);
 }
 

@@ -153,6 +153,70 @@ TEST_F(GltfMaterials, MaskCutsOutForCameraAndShadowRays) {
   }
 }
 
+// The traversal decides alpha crossings outside its step loop and goes on where it left off
+// (lib/traverse.glsl): rays through several cut-outs, and shadow rays through several blended
+// layers, each crossing decided in its own round.
+TEST_F(GltfMaterials, RaysGoOnThroughSeveralCutOutsAndBlends) {
+  Material cut = pbr(vec4(0.0f, 0.0f, 0.0f, 1.0f), 0.0f, 1.0f);
+  cut.gltf.emissive = vec3(0.0f, 1.0f, 0.0f);
+  cut.gltf.alphaMode = AlphaMode::Mask;
+  cut.gltf.baseColorTexture.texture = 0;
+  Material back = pbr(vec4(0.0f, 0.0f, 0.0f, 1.0f), 0.0f, 1.0f);
+  back.gltf.emissive = vec3(0.0f, 0.0f, 1.0f);
+  Scene s;
+  s.source = "cut-out layers";
+  s.materials = {cut, back};
+  s.textures = {texture(2, 1, {255, 255, 255, 0, 255, 255, 255, 255})};
+  for (int k = 0; k < 4; ++k) addSquare(s, 2.0f, -0.25f * float(k), 0);
+  addSquare(s, 4.0f, -2.0f, 1);  // behind them all, opaque
+  whitted::test::darkSurroundings(s);
+  s.background = vec3(1.0f, 0.0f, 0.0f);
+  whitted::test::setView(s, {0.0f, 0.0f, 3.0f}, {0.0f, 0.0f, 0.0f}, 40.0f, 32, 32);
+
+  // Shadows: two blended layers of alpha 0.5 over a lit floor let a quarter of the light through.
+  Material half = pbr(vec4(0.0f, 0.0f, 0.0f, 0.5f), 0.0f, 1.0f);
+  half.gltf.alphaMode = AlphaMode::Blend;
+  Scene f;
+  f.source = "blended layers";
+  f.materials = {half, pbr(vec4(1.0f), 0.0f, 1.0f)};
+  for (float y : {0.0f, 0.5f}) {
+    Mesh q;
+    q.positions = {{-2, y, 2}, {2, y, 2}, {2, y, -2}, {-2, y, -2}};
+    q.indices = {{0, 1, 2}, {0, 2, 3}};
+    q.material = 0;
+    f.meshes.push_back(q);
+  }
+  Mesh floor;
+  floor.positions = {{-6, -1, 6}, {6, -1, 6}, {6, -1, -6}, {-6, -1, -6}};
+  floor.indices = {{0, 1, 2}, {0, 2, 3}};
+  floor.material = 1;
+  f.meshes.push_back(floor);
+  f.lights.push_back(Light{{0.0f, 5.0f, 0.0f}, vec3(1.0f), 0.0f});
+  whitted::test::darkSurroundings(f);
+  whitted::test::setView(f, {0.0f, -0.5f, 3.0f}, {0.0f, -1.0f, 0.0f}, 40.0f, 32, 32);
+  Scene open = f;  // the floor with nothing over it
+  open.meshes.erase(open.meshes.begin(), open.meshes.begin() + 2);
+
+  for (bool wavefront : {false, true}) {
+    RenderSettings rs;
+    rs.wavefront = wavefront;
+    auto r = whitted::test::renderScene(s, rs);
+    vec3 left = pixel(r, 6, 16);
+    EXPECT_LT(std::max(left.x, left.y), 1e-6f) << "through four cut-outs; wavefront " << wavefront;
+    EXPECT_NEAR(left.z, 1.0f, 1e-5f) << "the opaque square behind them; wavefront " << wavefront;
+    EXPECT_NEAR(pixel(r, 26, 16).y, 1.0f, 1e-5f) << "the first layer's opaque half; wavefront " << wavefront;
+    EXPECT_LT(pixel(r, 26, 16).z, 1e-6f);
+
+    rs.shadows = whitted::ShadowMode::Hard;
+    auto layered = whitted::test::renderScene(f, rs);
+    auto bare = whitted::test::renderScene(open, rs);
+    // The camera looks at the floor from below the layers: the floor point under the middle.
+    float lit = pixel(bare, 16, 24).x, shaded = pixel(layered, 16, 24).x;
+    EXPECT_GT(lit, 0.05f);
+    EXPECT_NEAR(shaded, 0.25f * lit, 1e-4f) << "two layers of alpha 0.5; wavefront " << wavefront;
+  }
+}
+
 TEST_F(GltfMaterials, BlendIsPartlyTransparent) {
   Material m = pbr(vec4(0.0f, 0.0f, 0.0f, 0.25f), 0.0f, 1.0f);
   m.gltf.emissive = vec3(1.0f);
