@@ -15,6 +15,8 @@
 float infinity() { return uintBitsToFloat(0x7f800000u); }
 
 bool hasFeature(uint bit) { return (kFeatures & bit) != 0u; }
+// Whether some material of the scene fills glTF texture slot `slot` (kPbrSlot*, a constant).
+bool hasMap(uint slot) { return hasFeature(kFeatureMapBase << slot); }
 
 // The scene arrays by address (the texel views, when bound, are read by the load functions).
 NodeBuffer gNodes;
@@ -132,23 +134,24 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
         float area2 = length(cross(p.p1 - p.p0, p.p2 - p.p0));
         s.uvDensity = vec2(uvDensity(uv0, uv1, uv2, area2));
         uint extra = floatBitsToUint(a.v1u2v2.w);
-        if (extra != 0xffffffffu) {
+        if (extra != 0xffffffffu &&
+            (hasMap(kPbrSlotNormal) || hasFeature(kFeatureTexCoord1) || hasFeature(kFeatureVertexColors))) {
           uint k = extra * 4u;
           uvec4 e4 = loadShadingWord(gShading, k + 4u);
           uint flags = e4.z;
-          if ((flags & kTriExtraTangents) != 0u) {
+          if (hasMap(kPbrSlotNormal) && (flags & kTriExtraTangents) != 0u) {
             vec4 t0 = uintBitsToFloat(loadShadingWord(gShading, k));
             vec4 t1 = uintBitsToFloat(loadShadingWord(gShading, k + 1u));
             vec4 t2 = uintBitsToFloat(loadShadingWord(gShading, k + 2u));
             s.tangent = vec4(w * t0.xyz + hit.u * t1.xyz + hit.v * t2.xyz, t0.w < 0.0 ? -1.0 : 1.0);
           }
-          if ((flags & kTriExtraUv1) != 0u) {
+          if (hasFeature(kFeatureTexCoord1) && (flags & kTriExtraUv1) != 0u) {
             vec4 e3 = uintBitsToFloat(loadShadingWord(gShading, k + 3u));
             vec2 b2 = uintBitsToFloat(e4.xy);
             s.uv1 = w * e3.xy + hit.u * e3.zw + hit.v * b2;
             s.uvDensity.y = uvDensity(e3.xy, e3.zw, b2, area2);
           }
-          if ((flags & kTriExtraColors) != 0u) {
+          if (hasFeature(kFeatureVertexColors) && (flags & kTriExtraColors) != 0u) {
             uvec4 c01 = loadShadingWord(gShading, k + 5u), c2 = loadShadingWord(gShading, k + 6u);
             vec4 a0 = vec4(unpackHalf2x16(c01.x), unpackHalf2x16(c01.y));
             vec4 a1 = vec4(unpackHalf2x16(c01.z), unpackHalf2x16(c01.w));
@@ -193,10 +196,10 @@ struct HitMaterial {
 // with its coordinate set and transform, and the log2 footprint in uv units of the ray cone
 // of width `width` there.
 vec2 slotUv(uint rec, uint k, uint slot, SurfaceHit s, float width, float cosine, out float lodUv) {
-  bool second = (slot & kPbrSlotUv1) != 0u;
+  bool second = hasFeature(kFeatureTexCoord1) && (slot & kPbrSlotUv1) != 0u;
   vec2 uv = second ? s.uv1 : s.uv;
   lodUv = log2(max(width, 1e-30) / max(cosine, 0.05)) + (second ? s.uvDensity.y : s.uvDensity.x);
-  if ((slot & kPbrSlotTransform) != 0u) {
+  if (hasFeature(kFeatureTexTransform) && (slot & kPbrSlotTransform) != 0u) {
     vec4 a = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 8u + 2u * k));
     vec4 b = uintBitsToFloat(loadMaterialWord(gMaterials, rec + 9u + 2u * k));
     uv = vec2(dot(a.xy, uv) + a.z, dot(b.xy, uv) + b.z);
@@ -226,15 +229,15 @@ HitMaterial pbrHitMaterial(GpuMaterial stored, inout SurfaceHit s, vec3 d, float
   uvec4 slots0 = loadMaterialWord(gMaterials, rec + 6u), slots1 = loadMaterialWord(gMaterials, rec + 7u);
   float cosine = abs(dot(s.ng, d));
   vec4 base = baseColor * s.color;
-  if (slots0.x != kPbrSlotNone) base *= sampleSlot(rec, kPbrSlotBase, slots0.x, s, width, cosine, true);
+  if (hasMap(kPbrSlotBase) && slots0.x != kPbrSlotNone) base *= sampleSlot(rec, kPbrSlotBase, slots0.x, s, width, cosine, true);
   float metallic = mrti.x, roughness = mrti.y, transmission = mrti.z;
-  if (slots0.y != kPbrSlotNone) {
+  if (hasMap(kPbrSlotMetalRough) && slots0.y != kPbrSlotNone) {
     vec4 mr = sampleSlot(rec, kPbrSlotMetalRough, slots0.y, s, width, cosine, false);
     roughness *= mr.g;
     metallic *= mr.b;
   }
-  if (slots1.y != kPbrSlotNone) transmission *= sampleSlot(rec, kPbrSlotTransmission, slots1.y, s, width, cosine, false).r;
-  if (slots0.z != kPbrSlotNone && s.tangent.w != 0.0) {
+  if (hasMap(kPbrSlotTransmission) && slots1.y != kPbrSlotNone) transmission *= sampleSlot(rec, kPbrSlotTransmission, slots1.y, s, width, cosine, false).r;
+  if (hasMap(kPbrSlotNormal) && slots0.z != kPbrSlotNone && s.tangent.w != 0.0) {
     // Tangent-space normal map: n' = normalize(t x + b y + n z), b = w cross(n, t), with x, y
     // scaled by normalTexture.scale; the frame as stored, then oriented like any shading normal.
     vec3 tn = sampleSlot(rec, kPbrSlotNormal, slots0.z, s, width, cosine, false).xyz * 2.0 - 1.0;
@@ -252,10 +255,10 @@ HitMaterial pbrHitMaterial(GpuMaterial stored, inout SurfaceHit s, vec3 d, float
   }
   HitMaterial h;
   h.occlusion = 1.0;
-  if (slots0.w != kPbrSlotNone)
+  if (hasMap(kPbrSlotOcclusion) && slots0.w != kPbrSlotNone)
     h.occlusion = 1.0 + spec.y * (sampleSlot(rec, kPbrSlotOcclusion, slots0.w, s, width, cosine, false).r - 1.0);
   h.emission = emissive.rgb;
-  if (slots1.x != kPbrSlotNone && h.emission != vec3(0.0))
+  if (hasMap(kPbrSlotEmissive) && slots1.x != kPbrSlotNone && h.emission != vec3(0.0))
     h.emission *= sampleSlot(rec, kPbrSlotEmissive, slots1.x, s, width, cosine, true).rgb;
   uint alphaMode = att.w & 3u;
   h.opacity = hasFeature(kFeatureBlend) && alphaMode == 2u ? clamp(base.a, 0.0, 1.0) : 1.0;
@@ -313,7 +316,7 @@ float surfaceTransmittance(uint primIndex, GpuPrim p, vec2 bary, bool shadow) {
   hit.v = bary.y;
   SurfaceHit s = surfaceAt(vec3(0.0), vec3(0.0, 0.0, 1.0), hit);
   alpha *= s.color.a;  // COLOR_0's alpha
-  if (slot != kPbrSlotNone) {
+  if (hasMap(kPbrSlotBase) && slot != kPbrSlotNone) {
     float unused;
     vec2 uv = slotUv(rec, kPbrSlotBase, slot, s, 0.0, 1.0, unused);
     alpha *= sampleTextureLod(gTextures, gTexels, int(slot & 0xffffffu), uv, kTextureLevelZero, false).a;  // alpha: linear

@@ -114,7 +114,18 @@ GPU_CONST uint kFeatureAlpha = 1u << 10;         // alpha-tested or blended tria
 GPU_CONST uint kFeatureSingleSided = 1u << 11;   // single-sided triangles (kPrimFlagSingleSided)
 GPU_CONST uint kFeatureSpotLights = 1u << 12;    // a spot light's cone falloff
 GPU_CONST uint kFeatureBlend = 1u << 13;         // partly transparent surfaces: a straight-through child
-GPU_CONST uint kFeatureAll = 0x3fffu;
+// glTF texture maps, one bit per slot in kPbrSlot* order (kFeatureMapBase << slot): a slot no
+// material of the scene fills compiles no texture sample.
+GPU_CONST uint kFeatureMapBase = 1u << 14;
+GPU_CONST uint kFeatureMapMetalRough = 1u << 15;
+GPU_CONST uint kFeatureMapNormal = 1u << 16;  // with the tangents it needs
+GPU_CONST uint kFeatureMapOcclusion = 1u << 17;
+GPU_CONST uint kFeatureMapEmissive = 1u << 18;
+GPU_CONST uint kFeatureMapTransmission = 1u << 19;
+GPU_CONST uint kFeatureTexCoord1 = 1u << 20;     // a map read through TEXCOORD_1 (kPbrSlotUv1)
+GPU_CONST uint kFeatureTexTransform = 1u << 21;  // a map with KHR_texture_transform (kPbrSlotTransform)
+GPU_CONST uint kFeatureVertexColors = 1u << 22;  // COLOR_0 on a glTF mesh (kTriExtraColors)
+GPU_CONST uint kFeatureAll = 0x7fffffu;
 
 // The binary builder's flattened node (src/bvh: the tree the SAH is measured on, collapsed
 // into GpuWideNode for the device), 64 bytes, two child boxes per node. Contract:
@@ -139,8 +150,8 @@ struct GpuBvhNode {
 // of the leaf-ordered array. An unused child is a one-primitive leaf at 0 with an inverted box
 // (lo > hi), which no ray enters. Node 0 is the root; nodes are numbered depth-first.
 GPU_CONST uint kWideLeaf = 0x80000000u;
-GPU_CONST uint kWideCountShift = 25u;  // counts 1 .. 64 (the largest --bvh-leaf)
-GPU_CONST uint kWideCountMask = 63u;   // of (count - 1), after the shift
+GPU_CONST uint kWideCountShift = 25u;             // counts 1 .. 64 (the largest --bvh-leaf)
+GPU_CONST uint kWideCountMask = 63u;              // of (count - 1), after the shift
 GPU_CONST uint kWideFirstMask = (1u << 25) - 1u;  // primitives below 2^25 (33,554,432)
 struct GpuWideNode {
   vec4 loX;
@@ -265,8 +276,8 @@ struct GpuTexture {
   uint offset;  // first texel
   uint width;
   uint height;
-  uint flags;   // bits 0-1 wrap s, 2-3 wrap t (0 repeat, 1 mirrored repeat, 2 clamp), kTextureFlag*,
-                // bits 8-12 the number of mip levels
+  uint flags;  // bits 0-1 wrap s, 2-3 wrap t (0 repeat, 1 mirrored repeat, 2 clamp), kTextureFlag*,
+               // bits 8-12 the number of mip levels
 };
 GPU_CONST uint kTextureFlagNearest = 16u;
 GPU_CONST uint kTextureFlagSrgb = 32u;
@@ -329,7 +340,7 @@ struct GpuFrame {
   uvec2 objects;          // address of the per-primitive object array
   uint cameraMediaCount;  // dielectric objects the camera is inside (at most kMaxMedia)
   float coneSpread;       // the angle of one pixel: ray cones for texture levels (docs/MODEL.md)
-  uvec4 cameraMedia;  // a primitive of each, outermost first (docs/MODEL.md, "Media")
+  uvec4 cameraMedia;      // a primitive of each, outermost first (docs/MODEL.md, "Media")
 };
 // Push constants of the render kernel: the tile and the samples this dispatch adds.
 // In pixel-list mode (kFrameFlagPixelList, the viewer's frameless rendering) invocation i of a
@@ -352,8 +363,8 @@ struct GpuRenderPush {
   uint groupStride;
 };
 
-GPU_CONST uint kFrameFlagWriteAov = 1u;  // the wavefront's generate stage writes the AOVs
-GPU_CONST uint kFrameFlagPixelList = 2u;  // render the pixels of binding kBindingPixelList
+GPU_CONST uint kFrameFlagWriteAov = 1u;       // the wavefront's generate stage writes the AOVs
+GPU_CONST uint kFrameFlagPixelList = 2u;      // render the pixels of binding kBindingPixelList
 GPU_CONST uint kFrameFlagSkyBackground = 4u;  // a miss sees skyRadiance, not frame.background
 
 // ---- The viewer's present kernel (shaders/present.comp): the HDR accumulation buffer of the
@@ -403,9 +414,9 @@ struct GpuWaveRay {
   uint packed;
   vec3 weight;
   uint path;
-  uvec4 media;  // a primitive of each dielectric object the ray is inside, innermost last
-  float cone;   // ray cone width at the origin
-  float tStart; // where the true surface point lies along the ray (RayTask::tStart)
+  uvec4 media;   // a primitive of each dielectric object the ray is inside, innermost last
+  float cone;    // ray cone width at the origin
+  float tStart;  // where the true surface point lies along the ray (RayTask::tStart)
   uint pad0;
   uint pad1;
 };

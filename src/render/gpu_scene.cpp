@@ -46,6 +46,7 @@ gpu::GpuMaterial toGpu(const Material& m, const std::vector<uint32_t>& textureBa
 }
 
 bool hasTexture(const TextureRef& r) { return r.texture >= 0; }
+bool hasTransform(const TextureRef& r) { return r.transform != glm::mat3(1.0f); }
 
 // The texture slots of a glTF material in GpuPbrMaterial's order (kPbrSlot*).
 std::array<const TextureRef*, 6> textureSlots(const PbrMaterial& m) {
@@ -58,7 +59,7 @@ uint32_t slotWord(const TextureRef& r, const std::vector<uint32_t>& textureBase,
   if (r.texture < 0 || size_t(r.texture) >= textureBase.size()) return gpu::kPbrSlotNone;
   uint32_t w = textureBase[size_t(r.texture)];
   if (r.texCoord == 1) w |= gpu::kPbrSlotUv1;
-  if (r.transform != glm::mat3(1.0f)) {
+  if (hasTransform(r)) {
     w |= gpu::kPbrSlotTransform;
     // glm is column-major: transform[c][r]; u' = row 0 . (u, v, 1), v' = row 1 . (u, v, 1).
     transform[0] = glm::vec4(r.transform[0][0], r.transform[1][0], r.transform[2][0], 0.0f);
@@ -194,6 +195,11 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
       f |= gpu::kFeatureSmoothNormals;
     if (mat < used.size()) used[mat] = true;
   }
+  // Vertex colours multiply glTF base colours only (Material::pbr).
+  for (const Mesh& m : scene.meshes)
+    if (!m.colors.empty() && m.material < scene.materials.size() && scene.materials[m.material].pbr &&
+        used[m.material])
+      f |= gpu::kFeatureVertexColors;
   // Soft-shadow code only for lights with a radius (a point light's shadow is hard).
   for (const Light& l : scene.lights) {
     if (l.radius > 0.0f) f |= gpu::kFeatureSphereLights;
@@ -209,8 +215,14 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
     if (m.pbr) {
       const PbrMaterial& g = m.gltf;
       f |= gpu::kFeaturePbr | pbrClassFeatures(g);
-      for (const TextureRef* r : textureSlots(g))
-        if (hasTexture(*r)) f |= gpu::kFeatureTextures;
+      auto slots = textureSlots(g);
+      for (uint32_t k = 0; k < slots.size(); ++k) {
+        const TextureRef& r = *slots[k];
+        if (!hasTexture(r)) continue;
+        f |= gpu::kFeatureTextures | (gpu::kFeatureMapBase << k);
+        if (r.texCoord == 1) f |= gpu::kFeatureTexCoord1;
+        if (hasTransform(r)) f |= gpu::kFeatureTexTransform;
+      }
       if (g.alphaMode == AlphaMode::Blend) f |= gpu::kFeatureBlend;
       continue;
     }

@@ -349,6 +349,45 @@ TEST_F(GltfMaterials, WrapModesApplyPerAxis) {
   }
 }
 
+// A slot reads TEXCOORD_1 when it says so, and KHR_texture_transform moves its coordinates;
+// the kernels compiled for the scene's features (kFeatureTexCoord1, kFeatureTexTransform) and
+// the kernel that compiles everything agree.
+TEST_F(GltfMaterials, SecondTexCoordsAndTransformsPickTheTexels) {
+  // Texels red, green across u; the square's TEXCOORD_0 runs u 0..1 left to right,
+  // TEXCOORD_1 right to left.
+  auto bands = [](const Material& m, bool specialize) {
+    Scene s;
+    s.source = "texcoord";
+    s.materials = {m};
+    addSquare(s, 2.0f, 0.0f, 0);
+    s.meshes[0].uvs1 = {{1.0f, 1.0f}, {0.0f, 1.0f}, {0.0f, 0.0f}, {1.0f, 0.0f}};
+    s.textures = {texture(2, 1, {255, 0, 0, 255, 0, 255, 0, 255})};
+    s.ambient.sky = s.ambient.ground = vec3(1.0f);
+    s.background = vec3(0.0f);
+    whitted::test::setView(s, {0.0f, 0.0f, 40.0f}, {0.0f, 0.0f, 0.0f}, 5.72f, 64, 64);
+    RenderSettings rs;
+    rs.specialize = specialize;
+    auto r = whitted::test::renderScene(s, rs);
+    std::string out;
+    for (int x : {16, 48}) {
+      vec3 p = pixel(r, x, 32);
+      out += p.x > 0.9f && p.y < 0.1f ? 'R' : (p.y > 0.9f && p.x < 0.1f ? 'G' : '?');
+    }
+    return out;
+  };
+  Material m = pbr(vec4(1.0f), 0.0f, 1.0f);
+  m.gltf.baseColorTexture.texture = 0;
+  Material second = m;
+  second.gltf.baseColorTexture.texCoord = 1;
+  Material shifted = m;  // u' = u + 0.5 (repeat): the texels trade places
+  shifted.gltf.baseColorTexture.transform[2] = glm::vec3(0.5f, 0.0f, 1.0f);
+  for (bool specialize : {true, false}) {
+    EXPECT_EQ(bands(m, specialize), "RG") << "specialised " << specialize;
+    EXPECT_EQ(bands(second, specialize), "GR") << "TEXCOORD_1; specialised " << specialize;
+    EXPECT_EQ(bands(shifted, specialize), "GR") << "transformed; specialised " << specialize;
+  }
+}
+
 TEST_F(GltfMaterials, DistantTexturesAreFilteredByTheRayCone) {
   // A 256 x 256 one-texel checkerboard on a square that covers about 16 x 16 pixels: level 0
   // aliases (pixels near black or white), the mip level of the ray's footprint is grey.

@@ -86,6 +86,32 @@ TEST_F(RenderTiles, TileSizeDoesNotChangeTheImage) {
   }
 }
 
+// The kernels compiled for a scene's features (kFeature*: classes, primitives, glTF texture
+// maps, TEXCOORD_1, texture transforms, vertex colours, alpha) make the image of the kernel that
+// compiles everything: specialisation only leaves out code no hit of the scene runs. (To float
+// rounding: LLVM may contract a multiply and an add differently in the two kernels.)
+TEST_F(RenderTiles, SpecialisedKernelsMakeTheSameImage) {
+  for (const char* path :
+       {"scenes/gltf/TextureCoordinateTest/TextureCoordinateTest.glb",
+        "scenes/gltf/TextureSettingsTest/TextureSettingsTest.glb", "scenes/gltf/BoxTextured/BoxTextured.glb",
+        "scenes/gltf/MeshPrimitiveModes/MeshPrimitiveModes.gltf", "scenes/default.json"}) {
+    Scene scene = load(path);
+    RenderSettings rs;
+    rs.width = 64;
+    rs.height = 48;
+    auto specialised = renderScene(scene, rs);
+    rs.specialize = false;
+    auto general = renderScene(scene, rs);
+    ASSERT_EQ(specialised.out.color.pixels.size(), general.out.color.pixels.size());
+    float worst = 0.0f;
+    for (size_t i = 0; i < general.out.color.pixels.size(); ++i) {
+      float d = std::fabs(specialised.out.color.pixels[i] - general.out.color.pixels[i]);
+      if (!(d <= worst)) worst = std::isnan(d) ? INFINITY : d;
+    }
+    EXPECT_LE(worst, 1e-5f) << path;
+  }
+}
+
 // ---- Golden images: tests/golden/NAME.pfm rendered on Debian's lavapipe, tolerances in
 // tests/golden/tolerances.txt ("name rmse max_abs" per line). On failure the actual image and a
 // diff image are written next to the build's test output.
