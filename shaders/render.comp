@@ -61,6 +61,14 @@ layout(constant_id = 6) const bool kAovPass = false;
 // Entries of the ray stack (KernelKey::stackEntries, set by renderer.cpp's withStack): at least
 // the depth limit, since the stacked rays have distinct depths 1 .. maxDepth (see gStack).
 layout(constant_id = 7) const uint kStackSize = kMaxRayDepth;
+// The primary pass (Renderer::recordTile): a fresh variant that traces only the camera rays.
+// A miss completes its sample (the background); a hit is suspended with it (kPhaseHit, whole
+// state) for the resume dispatches, which shade it. On lavapipe every subgroup runs the whole
+// of the code on its path whatever its lanes need (../shared/docs/LAVAPIPE.md), so a subgroup
+// of eight misses cost a full pass of the shading code; with the pass, only hits reach it, in
+// subgroups the resume dispatch packs with hits. Same rays, random numbers and order per
+// sample: the image does not change.
+layout(constant_id = 8) const bool kPrimaryPass = false;
 
 // 8 x 8: lavapipe vectorises along local x in 8 lanes; 64 invocations suit real GPUs too.
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -127,6 +135,7 @@ const uint kPhaseTrace = 0u;    // next query: the closest hit of `task`
 const uint kPhaseAmbient = 1u;  // next query: ambient sample `sampleIndex` of the hit
 const uint kPhaseLight = 2u;    // next query: shadow ray `sampleIndex` towards light `light`
 const uint kPhaseRestart = 3u;  // a restart record: the sample begins again at its camera ray
+const uint kPhaseHit = 4u;      // the closest hit of `task` is `hit`; its shading has not begun
 
 struct Sample {
   vec3 result;     // radiance of the sample so far
@@ -288,10 +297,8 @@ bool finishHit(inout Sample st, bool spawn) {
   return haveNext;
 }
 
-// The closest hit of st.task is in st.hit (prim ~0 on a miss): start shading it.
-// Returns false for a miss (its background is added; the hit has no shading and no children).
-bool startHit(inout Sample st) {
-  bool found = st.hit.prim != 0xffffffffu;
+// The state of a new hit of st.task (found: st.hit holds it), before its shading.
+void beginHit(inout Sample st, bool found) {
   st.weight = segmentWeight(st.task, found, st.hit.t);
   st.color = vec3(0.0);
   st.light = 0u;
@@ -300,11 +307,11 @@ bool startHit(inout Sample st) {
   st.ambientSum = vec3(0.0);
   st.phase = kPhaseLight;
   st.hitDraw = gDraw;
-  if (!found) {
-    st.result += st.weight * missRadiance(st.task.dir);
-    return false;
-  }
-  deriveHit(st);
+}
+
+// The shading of a hit begins (deriveHit done): its emission, and the analytic ambient or the
+// traced ambient's first phase.
+void beginShading(inout Sample st) {
   st.color = gHit.emission;
   // A dielectric between equal indices is no surface: no highlight either.
   if (hasFeature(kFeatureDielectric) && gMaterial.cls == kMaterialDielectric && invisibleInterface(gInterface))
@@ -316,6 +323,19 @@ bool startHit(inout Sample st) {
       st.color += shadeAmbient(gMaterial.cls, gKd, gSurface.ns, -st.task.dir, gHit.occlusion * ambientAnalytic(gSurface));
     }
   }
+}
+
+// The closest hit of st.task is in st.hit (prim ~0 on a miss): start shading it.
+// Returns false for a miss (its background is added; the hit has no shading and no children).
+bool startHit(inout Sample st) {
+  bool found = st.hit.prim != 0xffffffffu;
+  beginHit(st, found);
+  if (!found) {
+    st.result += st.weight * missRadiance(st.task.dir);
+    return false;
+  }
+  deriveHit(st);
+  beginShading(st);
   return true;
 }
 
@@ -336,9 +356,16 @@ bool runSample(inout Sample st) {
   uint used = 0u;     // loop iterations charged so far
   uint largest = 0u;  // the largest charge of one query seen
   uint work = 0u;
-  // A resumed sample in a shading phase recomputes its hit and goes on with its next query.
+  // A resumed sample in a shading phase recomputes its hit and goes on with its next query;
+  // one the primary pass suspended at its hit (kPhaseHit) begins that hit's shading.
   bool resumedShading = st.phase != kPhaseTrace;
+  bool primaryHit = kResume && kPrimaryPass && st.phase == kPhaseHit;
+  if (primaryHit) {
+    gRays[kStatPrimary] += 1u;  // the primary pass counted only its misses
+    beginHit(st, true);
+  }
   if (resumedShading) deriveHit(st);
+  if (primaryHit) beginShading(st);
   do {
     // Lavapipe charges a loop iteration to every lane of the subgroup while any lane runs it:
     // the subgroup's charge is the largest lane's.
@@ -434,6 +461,28 @@ bool runSample(inout Sample st) {
   return !suspended;
 }
 
+// The primary pass (kPrimaryPass): the camera ray's closest hit. Returns true for a miss, its
+// background added to st.result as startHit adds it; a hit is left in st (kPhaseHit) for the
+// caller to suspend.
+bool tracePrimary(inout Sample st) {
+  HitInfo hit;
+  hit.t = 3.0e38;
+  hit.prim = 0xffffffffu;
+  hit.u = 0.0;
+  hit.v = 0.0;
+  uint work = 0u;
+  traverseBvh(gNodes, gPrims, makeRay(st.task.origin, st.task.dir), 0.0, 3.0e38, kTraceClosest, 0.0, hit, work);
+  st.hit = hit;
+  if (hit.prim != 0xffffffffu) {
+    st.phase = kPhaseHit;
+    return false;
+  }
+  gRays[kStatPrimary] += 1u;  // (a hit's camera ray is counted where it is shaded)
+  st.weight = segmentWeight(st.task, false, hit.t);
+  st.result += st.weight * missRadiance(st.task.dir);
+  return true;
+}
+
 // ---- Entry -----------------------------------------------------------------------------
 
 void addToTarget(uint target, bool listMode, vec3 radiance) {
@@ -496,6 +545,10 @@ void main() {
   uint slot = gl_WorkGroupID.x * 64u + gl_LocalInvocationIndex +
               gl_WorkGroupID.y * gl_NumWorkGroups.x * 64u;
   if (kResume) {
+    // Workgroup x takes the records of group (x * stride) mod groups (resume_args.comp), so
+    // lavapipe's threads do not split the records into a first and a second half.
+    uint stride = max(stats[kStatResumeStride], 1u);
+    slot = ((gl_WorkGroupID.x * stride) % max(gl_NumWorkGroups.x, 1u)) * 64u + gl_LocalInvocationIndex;
     // Resume the records of bank resume - 1 (a one-dimensional dispatch over its count).
     uint bank = push.resume - 1u;
     onImage = slot < min(stats[kStatPending + bank], frame.contCapacity);
@@ -504,7 +557,19 @@ void main() {
     target = key.x;
     gSample = key.z;
     gPixel = uvec2(key.w & 0xffffu, key.w >> 16u);
-    if (key.y == kPhaseRestart) {
+    if (kPrimaryPass) {
+      // The primary pass's records: a hit (the camera ray and its random numbers are the
+      // sample's first, made again) or a restart record.
+      st = newSample();
+      if (key.y == kPhaseHit) {
+        vec4 h = cont[base + 1u];
+        st.hit.t = h.x;
+        st.hit.prim = floatBitsToUint(h.y);
+        st.hit.u = h.z;
+        st.hit.v = h.w;
+        st.phase = kPhaseHit;
+      }
+    } else if (key.y == kPhaseRestart) {
       st = newSample();
     } else if (onImage) {
       vec4 h1 = cont[base + 1u], h2 = cont[base + 2u], h3 = cont[base + 3u];
@@ -551,16 +616,30 @@ void main() {
   }
 
   bool complete = true;
-  if (onImage) complete = runSample(st);
+  if (onImage) complete = kPrimaryPass && !kResume ? tracePrimary(st) : runSample(st);
   if (onImage && complete) addToTarget(target, listMode, st.result);
-  bool restart = !kResume && !kSaveState;
-  if (onImage && !complete) {
-    // Suspend into the other bank (a fresh dispatch writes bank 0).
-    uint bank = kResume && push.resume == 1u ? 1u : 0u;
-    uint index = atomicAdd(stats[kStatPending + bank], 1u);
+  // What a suspended sample leaves: its whole state (the resume variant; a fresh variant with
+  // kSaveState), its camera ray's hit (the primary pass), or a restart record (a fresh variant
+  // without kSaveState; the resume variant of the primary pass's records).
+  bool primaryRecord = kPrimaryPass && !kResume;
+  bool restart = kPrimaryPass ? kResume : !kResume && !kSaveState;
+  // Suspend into the other bank (a fresh dispatch writes bank 0). The subgroup's suspended
+  // lanes take consecutive records with one atomic: atomics on one counter from every lane
+  // contend between lavapipe's threads.
+  uint bank = kResume && push.resume == 1u ? 1u : 0u;
+  bool suspend = onImage && !complete;
+  uvec4 ballot = subgroupBallot(suspend);
+  uint first = 0u;
+  if (subgroupElect()) first = atomicAdd(stats[kStatPending + bank], subgroupBallotBitCount(ballot));
+  first = subgroupBroadcastFirst(first);
+  if (suspend) {
+    uint index = first + subgroupBallotExclusiveBitCount(ballot);
     if (index < frame.contCapacity) {
       uint base = recordBase(bank, index);
-      if (restart) {
+      if (primaryRecord) {
+        cont[base] = uintBitsToFloat(recordKey(target, kPhaseHit));
+        cont[base + 1u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
+      } else if (restart) {
         cont[base] = uintBitsToFloat(recordKey(target, kPhaseRestart));
       } else {
         storeSample(base, target, st);

@@ -62,6 +62,8 @@ GPU_CONST uint kStatOther = 4;
 GPU_CONST uint kStatTruncated = 6;
 // Samples suspended into continuation bank 0 and bank 1 of the megakernel (render.comp).
 GPU_CONST uint kStatPending = 8;
+// The workgroup stride of the next resume dispatch (resume_args.comp, as groupStrideFor).
+GPU_CONST uint kStatResumeStride = 10;
 GPU_CONST uint kStatCount = 16;
 
 // ---- Tree depth and traversal stack. The binary builder keeps every leaf at depth <=

@@ -63,6 +63,21 @@ KernelKey Renderer::aovKeyFor(const RenderSettings& s) const {
   return k;
 }
 
+KernelKey Renderer::primaryKeyFor(const RenderSettings& s) const {
+  KernelKey k = withStack(keyFor(s), s);
+  k.primaryPass = true;  // a hit waits in a record of its own kind (render.comp, kPhaseHit)
+  return k;
+}
+
+KernelKey Renderer::primaryResumeKeyFor(const RenderSettings& s) const {
+  KernelKey k = withStack(keyFor(s), s);
+  k.primaryPass = true;
+  k.resume = true;
+  return k;
+}
+
+bool Renderer::usesPrimaryPass(const RenderSettings& s) { return s.primaryPass && s.tileSize <= kRecordTile; }
+
 KernelKey Renderer::resumeKeyFor(const RenderSettings& s) const {
   KernelKey k = withStack(keyFor(s), s);
   k.resume = true;
@@ -80,9 +95,15 @@ vk::PipelineDesc Renderer::descFor(const KernelKey& key) const {
   for (uint32_t i = 0; i < gpu::kSceneArrayCount; ++i)
     d.bindings[gpu::kBindingScene + i] = vk::kSceneArrayDescriptor;
   // The scene arrays through their texel views unless one is too large for a view.
-  d.specialization = {
-      key.features,         key.shadowMode,          key.ambientMode,       scene_.texelAccess ? 1u : 0u,
-      key.resume ? 1u : 0u, key.saveState ? 1u : 0u, key.aovPass ? 1u : 0u, key.stackEntries};
+  d.specialization = {key.features,
+                      key.shadowMode,
+                      key.ambientMode,
+                      scene_.texelAccess ? 1u : 0u,
+                      key.resume ? 1u : 0u,
+                      key.saveState ? 1u : 0u,
+                      key.aovPass ? 1u : 0u,
+                      key.stackEntries,
+                      key.primaryPass ? 1u : 0u};
   d.pushConstantBytes = sizeof(gpu::GpuRenderPush);
   d.maxSets = 256;
   return d;
@@ -105,8 +126,11 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
 }
 
 bool Renderer::kernelsReady(const RenderSettings& s) {
-  const KernelKey keys[2] = {freshKeyFor(s), resumeKeyFor(s)};
-  int needed = resumeSeen_ ? 2 : 1;  // recordTile adds resume rounds once a sample suspended
+  bool primary = usesPrimaryPass(s);
+  const KernelKey keys[3] = {primary ? primaryKeyFor(s) : freshKeyFor(s), resumeKeyFor(s),
+                             primaryResumeKeyFor(s)};
+  // recordTile adds resume rounds once a sample suspended, and always after the primary pass.
+  int needed = primary ? 3 : (resumeSeen_ ? 2 : 1);
   for (int i = 0; i < needed; ++i) {
     if (cached(keys[i])) continue;
     if (pending_.valid()) {
@@ -189,7 +213,8 @@ Result<RenderTarget> Renderer::createTarget(int width, int height, bool aov, uin
   t.aov = std::move(aovBuf.value());
   // Continuation records for every invocation of one dispatch: a tile, or a frameless list
   // dispatch (a larger one counts what does not fit as truncated).
-  size_t perDispatch = std::max<size_t>(pixelListEntries, std::min<size_t>(pixels, 128 * 128));
+  size_t perDispatch =
+      std::max<size_t>(pixelListEntries, std::min<size_t>(pixels, size_t(kRecordTile) * kRecordTile));
   t.contCapacity = static_cast<uint32_t>(std::clamp<size_t>(perDispatch, 64, 32768));
   auto cont = vk::createBuffer(ctx_, VkDeviceSize(2) * t.contCapacity * gpu::kContRecordVec4 * 16, 0,
                                vk::MemoryKind::DeviceLocal);
@@ -255,9 +280,9 @@ void Renderer::recordArgs(VkCommandBuffer cmd, RenderTarget& t, uint32_t mode, u
 }
 
 void Renderer::recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
-                            uint32_t bank, float blend) {
+                            uint32_t bank, float blend, bool primary) {
   recordArgs(cmd, t, 0, bank);
-  vk::ComputePipeline* p = pipelineFor(resumeKeyFor(s));
+  vk::ComputePipeline* p = pipelineFor(primary ? primaryResumeKeyFor(s) : resumeKeyFor(s));
   p->bind(cmd, setFor(t, p, slot));
   gpu::GpuRenderPush push{};
   push.resume = bank + 1;
@@ -286,7 +311,9 @@ int Renderer::tileCount(const RenderTarget& t, const RenderSettings& s) const {
 
 void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
                           int tileIndex, uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds) {
-  vk::ComputePipeline* p = pipelineFor(freshKeyFor(s));
+  // The primary pass leaves every hit to the resume dispatches: they always run.
+  bool primary = usesPrimaryPass(s);
+  vk::ComputePipeline* p = pipelineFor(primary ? primaryKeyFor(s) : freshKeyFor(s));
   p->bind(cmd, setFor(t, p, slot));
   const uint32_t local = 8;  // render.comp: local_size 8 x 8
   int tile = s.tileSize;
@@ -294,7 +321,7 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
   int tx = tileIndex % tilesX, ty = tileIndex / tilesX;
   uint32_t gx = (static_cast<uint32_t>(std::min(tile, t.width - tx * tile)) + local - 1) / local;
   uint32_t gy = (static_cast<uint32_t>(std::min(tile, t.height - ty * tile)) + local - 1) / local;
-  if (resumeRounds == kAutoResume) resumeRounds = resumeSeen_ ? kResumeRounds : 0;
+  if (resumeRounds == kAutoResume) resumeRounds = resumeSeen_ || primary ? kResumeRounds : 0;
   static_assert(kResumeRounds % 2 == 0, "the live bank is bank 0 after no round and after kResumeRounds");
   if (t.writeAov && sampleBase == 0 && sampleCount > 0) {
     // The AOV pass of the tile's pixel-centre rays, then the samples.
@@ -320,7 +347,9 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
     p->push(cmd, &push, sizeof(push));
     vkCmdDispatch(cmd, gx, gy, 1);
     vk::computeBarrier(cmd);
-    for (uint32_t r = 0; r < resumeRounds; ++r) recordResume(cmd, t, slot, s, r % 2, 0.0f);
+    // The primary pass's hits are resumed by their own variant, which suspends a sample as a
+    // restart record; the normal resume variant runs those again, with their whole state.
+    for (uint32_t r = 0; r < resumeRounds; ++r) recordResume(cmd, t, slot, s, r % 2, 0.0f, primary && r == 0);
   }
 }
 
@@ -377,12 +406,19 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
   // about 0.2 s from Mesa's disk cache), inside whatever the timestamps bracket. One workgroup
   // dispatched first keeps that out of gpuMs (it stays in wallMs); the clear of the first
   // timed submission discards its samples.
+  bool primary = usesPrimaryPass(s);
   vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
-    for (bool aovPass : {false, true}) {
-      if (aovPass && !aov) continue;
-      vk::ComputePipeline* p = pipelineFor(aovPass ? aovKeyFor(s) : freshKeyFor(s));
+    std::vector<KernelKey> keys = {primary ? primaryKeyFor(s) : freshKeyFor(s)};
+    if (primary) keys.insert(keys.end(), {primaryResumeKeyFor(s), resumeKeyFor(s)});
+    if (aov) keys.push_back(aovKeyFor(s));
+    for (const KernelKey& key : keys) {
+      vk::ComputePipeline* p = pipelineFor(key);
       p->bind(cmd, setFor(*target, p, 0));
       gpu::GpuRenderPush push{};
+      // The primary pass's resume variant resumes its hits in bank 0 and the other resume
+      // variant what that suspended into bank 1 (restart records): each reads the records it
+      // is made for. The counters are zeroed after the warm-up: nothing of it is counted.
+      if (key.resume) push.resume = key.primaryPass ? 1 : 2;
       p->push(cmd, &push, sizeof(push));
       vkCmdDispatch(cmd, 1, 1, 1);
       vk::computeBarrier(cmd);
@@ -408,8 +444,9 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
           timestamps->write(cmd, 0);
         }
         // No resume round recorded: the resume variant is created (and compiled) only for a
-        // render that suspends (about 150 ms of pipeline creation on lavapipe).
-        recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1, 0);
+        // render that suspends (about 150 ms of pipeline creation on lavapipe). The primary
+        // pass suspends every hit: its rounds are recorded here.
+        recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1, primary ? kResumeRounds : 0);
       });
       auto* counters = static_cast<uint32_t*>(target->stats.mapped);
       uint32_t bank = 0;                                        // the new samples suspended into bank 0

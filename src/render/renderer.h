@@ -47,7 +47,8 @@ struct KernelKey {
   // The fresh variant suspends samples with their whole state (kSaveState), once this renderer
   // has seen one suspend; until then as restart records (a cheaper kernel on lavapipe).
   bool saveState = false;
-  bool aovPass = false;  // render.comp's AOV pass (kAovPass)
+  bool aovPass = false;      // render.comp's AOV pass (kAovPass)
+  bool primaryPass = false;  // render.comp's primary pass (kPrimaryPass)
   // Entries of render.comp's ray stack (kStackSize, Renderer::freshKeyFor): the depth limit
   // rounded up to a power of two (fewer variants), 1 where no hit has two children.
   uint32_t stackEntries = gpu::kMaxRayDepth;
@@ -107,6 +108,7 @@ class Renderer {
   // kAutoResume: no rounds (and no resume pipeline to create and compile) until a sample of
   // this renderer was left suspended, kResumeRounds from then on.
   static constexpr uint32_t kResumeRounds = 2;
+  static constexpr int kRecordTile = 128;  // a target's records cover a tile of this edge
   static constexpr uint32_t kAutoResume = ~0u;
   void recordTile(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s, int tile,
                   uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds = kAutoResume);
@@ -127,7 +129,14 @@ class Renderer {
   KernelKey keyFor(const RenderSettings& s) const;
   KernelKey freshKeyFor(const RenderSettings& s) const;
   KernelKey resumeKeyFor(const RenderSettings& s) const;
-  KernelKey aovKeyFor(const RenderSettings& s) const;  // the AOV pass (recordTile)
+  KernelKey aovKeyFor(const RenderSettings& s) const;      // the AOV pass (recordTile)
+  KernelKey primaryKeyFor(const RenderSettings& s) const;  // the primary pass (recordTile)
+  // The resume variant of the primary pass's records (hits, restarts).
+  KernelKey primaryResumeKeyFor(const RenderSettings& s) const;
+  // Whether recordTile traces the tile's camera rays in the primary pass: asked for, and every
+  // hit of a tile has a continuation record to wait in (tiles of at most 128 x 128 pixels: a
+  // target holds that many, or its whole image).
+  static bool usesPrimaryPass(const RenderSettings& s);
   vk::ComputePipeline* pipelineFor(const KernelKey& key);
   // Whether recording the settings' frame (recordTile, recordPixelList) needs no pipeline to
   // be created. If one is missing, its creation starts on a worker thread (one at a time) and
@@ -145,9 +154,10 @@ class Renderer {
   // The bookkeeping dispatch of resume_args.comp (mode 0: prepare resuming `bank`; 1: begin a
   // sample, counting records still live in `bank` as truncated).
   void recordArgs(VkCommandBuffer cmd, RenderTarget& t, uint32_t mode, uint32_t bank);
-  // One resume round: the arguments, then the resume dispatch of `bank`.
+  // One resume round: the arguments, then the resume dispatch of `bank` (`primary`: of the
+  // primary pass's records).
   void recordResume(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
-                    uint32_t bank, float blend);
+                    uint32_t bank, float blend, bool primary = false);
 
   vk::Context& ctx_;
   const CompiledScene& compiled_;

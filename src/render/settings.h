@@ -61,6 +61,11 @@ struct RenderSettings {
   int loopBudget = 4096;
   uint32_t seed = 0;       // seed of the stochastic estimators
   bool specialize = true;  // compile only what the scene uses (false: everything)
+  // Camera rays first (render.comp, kPrimaryPass): misses finish there, hits are shaded by the
+  // resume dispatches. Same image; the megakernel's tiles only (not the viewer's pixel lists).
+  // Off by default: it pays where most of the image is background and the shading is dear
+  // (DamagedHelmet), and costs elsewhere (docs/bench/optimizations.md).
+  bool primaryPass = false;
   int bvhBins = 16;        // binned SAH: bins per axis
   int bvhLeafSize = 4;     // binned SAH: largest leaf
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel

@@ -1,5 +1,6 @@
 // Render tests over the scene files: the device's depth AOV against the CPU reference
 // traversal, tiling that does not change the image, and golden images with tolerances.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -64,6 +65,14 @@ INSTANTIATE_TEST_SUITE_P(Scenes, RenderDepthAov,
 
 using RenderTiles = whitted::test::GpuTest;
 
+// The values of two images of one size that differ (all of them if the sizes differ).
+size_t differingValues(const whitted::Image& a, const whitted::Image& b) {
+  if (a.pixels.size() != b.pixels.size()) return std::max(a.pixels.size(), b.pixels.size());
+  size_t diff = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) diff += a.pixels[i] != b.pixels[i];
+  return diff;
+}
+
 // Tiles and the loop budget only bound the work of a dispatch: any tile size, and samples
 // suspended and resumed every few hundred loop iterations, give the same image, bit for bit.
 TEST_F(RenderTiles, TileSizeDoesNotChangeTheImage) {
@@ -78,11 +87,34 @@ TEST_F(RenderTiles, TileSizeDoesNotChangeTheImage) {
     rs.tileSize = tile;
     rs.loopBudget = tile == 24 ? 32768 : 300;
     auto tiled = renderScene(scene, rs);
-    ASSERT_EQ(whole.out.color.pixels.size(), tiled.out.color.pixels.size());
-    size_t diff = 0;
-    for (size_t i = 0; i < whole.out.color.pixels.size(); ++i)
-      diff += whole.out.color.pixels[i] != tiled.out.color.pixels[i];
-    EXPECT_EQ(diff, 0u) << "tile " << tile << ", loop budget " << rs.loopBudget;
+    EXPECT_EQ(differingValues(whole.out.color, tiled.out.color), 0u)
+        << "tile " << tile << ", loop budget " << rs.loopBudget;
+  }
+}
+
+// The primary pass (--primary-pass on: camera rays first, hits resumed from records, restarted
+// when they outrun the loop budget) renders the same image with the same rays, bit for bit.
+TEST_F(RenderTiles, PrimaryPassMakesTheSameImageAndRays) {
+  for (const char* path : {"scenes/glass.json", "scenes/gltf/BoxTextured/BoxTextured.glb"}) {
+    Scene scene = load(path);
+    RenderSettings rs;
+    rs.width = 64;
+    rs.height = 48;
+    rs.spp = 2;
+    rs.tileSize = 32;
+    auto inline_ = renderScene(scene, rs);
+    rs.primaryPass = true;
+    for (int budget : {4096, 300}) {
+      rs.loopBudget = budget;
+      auto split = renderScene(scene, rs);
+      EXPECT_EQ(differingValues(inline_.out.color, split.out.color), 0u)
+          << path << ", loop budget " << budget;
+      EXPECT_EQ(split.out.rays.primary, inline_.out.rays.primary) << path;
+      EXPECT_EQ(split.out.rays.shadow, inline_.out.rays.shadow) << path;
+      EXPECT_EQ(split.out.rays.reflection, inline_.out.rays.reflection) << path;
+      EXPECT_EQ(split.out.rays.refraction, inline_.out.rays.refraction) << path;
+      EXPECT_EQ(split.out.rays.truncated, 0u) << path;
+    }
   }
 }
 
