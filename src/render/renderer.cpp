@@ -126,11 +126,12 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
 }
 
 bool Renderer::kernelsReady(const RenderSettings& s) {
+  // The fresh variant (tiles, or pixel lists whatever the primary pass), the resume variant
+  // (recordTile and recordPixelList add resume rounds once a sample suspended, and always after
+  // the primary pass), and the primary pass's two variants.
   bool primary = usesPrimaryPass(s);
-  const KernelKey keys[3] = {primary ? primaryKeyFor(s) : freshKeyFor(s), resumeKeyFor(s),
-                             primaryResumeKeyFor(s)};
-  // recordTile adds resume rounds once a sample suspended, and always after the primary pass.
-  int needed = primary ? 3 : (resumeSeen_ ? 2 : 1);
+  const KernelKey keys[4] = {freshKeyFor(s), resumeKeyFor(s), primaryKeyFor(s), primaryResumeKeyFor(s)};
+  int needed = primary ? 4 : (resumeSeen_ ? 2 : 1);
   for (int i = 0; i < needed; ++i) {
     if (cached(keys[i])) continue;
     if (pending_.valid()) {
