@@ -664,6 +664,14 @@ struct GltfLoader {
     return tris;
   }
 
+  // The first n vectors of the floats f into out (an accessor of no elements: none, and no
+  // memcpy from or to the null pointer of an empty vector).
+  template <typename V>
+  static void copyVectors(std::vector<V>& out, const std::vector<float>& f, size_t n) {
+    out.resize(n);
+    if (n > 0) std::memcpy(out.data(), f.data(), n * sizeof(V));
+  }
+
   void primitive(const tinygltf::Primitive& p, const std::string& what, const glm::mat4& world) {
     int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
     if (mode >= TINYGLTF_MODE_POINTS && mode <= TINYGLTF_MODE_LINE_STRIP) return;
@@ -674,13 +682,11 @@ struct GltfLoader {
     mesh.name = what;
     std::vector<float> f = readFloats(model, pos->second, TINYGLTF_TYPE_VEC3, what + " POSITION");
     size_t n = f.size() / 3;
-    mesh.positions.resize(n);
-    std::memcpy(mesh.positions.data(), f.data(), n * sizeof(glm::vec3));
+    copyVectors(mesh.positions, f, n);
     if (auto it = p.attributes.find("NORMAL"); it != p.attributes.end()) {
       f = readFloats(model, it->second, TINYGLTF_TYPE_VEC3, what + " NORMAL");
       if (f.size() / 3 != n) fail(what + ": NORMAL and POSITION counts differ");
-      mesh.normals.resize(n);
-      std::memcpy(mesh.normals.data(), f.data(), n * sizeof(glm::vec3));
+      copyVectors(mesh.normals, f, n);
     }
     for (int set = 0; set < 2; ++set) {
       std::string name = "TEXCOORD_" + std::to_string(set);
@@ -689,16 +695,14 @@ struct GltfLoader {
       f = readFloats(model, it->second, TINYGLTF_TYPE_VEC2, what + " " + name);
       if (f.size() / 2 != n) fail(what + ": " + name + " and POSITION counts differ");
       std::vector<glm::vec2>& uvs = set == 0 ? mesh.uvs : mesh.uvs1;
-      uvs.resize(n);
-      std::memcpy(uvs.data(), f.data(), n * sizeof(glm::vec2));
+      copyVectors(uvs, f, n);
     }
     if (auto it = p.attributes.find("COLOR_0"); it != p.attributes.end())
       mesh.colors = colors(it->second, n, what);
     if (auto it = p.attributes.find("TANGENT"); it != p.attributes.end()) {
       f = readFloats(model, it->second, TINYGLTF_TYPE_VEC4, what + " TANGENT");
       if (f.size() / 4 != n) fail(what + ": TANGENT and POSITION counts differ");
-      mesh.tangents.resize(n);
-      std::memcpy(mesh.tangents.data(), f.data(), n * sizeof(glm::vec4));
+      copyVectors(mesh.tangents, f, n);
     }
     std::vector<uint32_t> idx;
     if (p.indices >= 0) {
