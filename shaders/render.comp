@@ -61,13 +61,15 @@ layout(constant_id = 6) const bool kAovPass = false;
 // Entries of the ray stack (KernelKey::stackEntries, set by renderer.cpp's withStack): at least
 // the depth limit, since the stacked rays have distinct depths 1 .. maxDepth (see gStack).
 layout(constant_id = 7) const uint kStackSize = kMaxRayDepth;
-// The primary pass (Renderer::recordTile): a fresh variant that traces only the camera rays.
-// A miss completes its sample (the background); a hit is suspended with it (kPhaseHit, whole
-// state) for the resume dispatches, which shade it. On lavapipe every subgroup runs the whole
-// of the code on its path whatever its lanes need (../shared/docs/LAVAPIPE.md), so a subgroup
-// of eight misses cost a full pass of the shading code; with the pass, only hits reach it, in
-// subgroups the resume dispatch packs with hits. Same rays, random numbers and order per
-// sample: the image does not change.
+// The primary pass (Renderer::recordTile, --primary-pass on): a fresh variant that traces only
+// the camera rays. A miss completes its sample (the background); a hit waits in a two-word
+// record (kPhaseHit: the key and the hit) for the resume variant of the pass, which makes the
+// camera ray again and shades it, and suspends a sample past the loop budget as a restart
+// record for the normal resume variant. On lavapipe every subgroup runs the whole of the code
+// on its path whatever its lanes need (../shared/docs/LAVAPIPE.md), so a subgroup of eight
+// misses costs a full pass of the shading code; with the pass, only hits reach it, packed into
+// subgroups by the records. Same rays, random numbers and order per sample: the image does not
+// change. (It costs more than it saves where most pixels hit: docs/bench/optimizations.md.)
 layout(constant_id = 8) const bool kPrimaryPass = false;
 
 // 8 x 8: lavapipe vectorises along local x in 8 lanes; 64 invocations suit real GPUs too.
