@@ -299,6 +299,18 @@ bool finishHit(inout Sample st, bool spawn) {
   return haveNext;
 }
 
+// The closest hit of a tree ray (prim ~0 and t = 3e38 on a miss); `work` grows by the
+// traversal's loop iterations.
+HitInfo closestHitOf(RayTask task, inout uint work) {
+  HitInfo hit;
+  hit.t = 3.0e38;
+  hit.prim = 0xffffffffu;
+  hit.u = 0.0;
+  hit.v = 0.0;
+  traverseBvh(gNodes, gPrims, makeRay(task.origin, task.dir), 0.0, 3.0e38, kTraceClosest, 0.0, hit, work);
+  return hit;
+}
+
 // The state of a new hit of st.task (found: st.hit holds it), before its shading.
 void beginHit(inout Sample st, bool found) {
   st.weight = segmentWeight(st.task, found, st.hit.t);
@@ -378,13 +390,8 @@ bool runSample(inout Sample st) {
       if (used + 2u * largest + 16u > frame.loopBudget) {
         suspended = true;
       } else {
-        HitInfo hit;
-        hit.t = 3.0e38;
-        hit.prim = 0xffffffffu;
-        hit.u = 0.0;
-        hit.v = 0.0;
         work = 0u;
-        traverseBvh(gNodes, gPrims, makeRay(st.task.origin, st.task.dir), 0.0, 3.0e38, kTraceClosest, 0.0, hit, work);
+        HitInfo hit = closestHitOf(st.task, work);
         // Constant indices only: a per-lane index into a local array is a scatter on lavapipe.
         gRays[kStatPrimary] += st.task.kind == kStatPrimary ? 1u : 0u;
         gRays[kStatReflection] += st.task.kind == kStatReflection ? 1u : 0u;
@@ -467,13 +474,8 @@ bool runSample(inout Sample st) {
 // background added to st.result as startHit adds it; a hit is left in st (kPhaseHit) for the
 // caller to suspend.
 bool tracePrimary(inout Sample st) {
-  HitInfo hit;
-  hit.t = 3.0e38;
-  hit.prim = 0xffffffffu;
-  hit.u = 0.0;
-  hit.v = 0.0;
   uint work = 0u;
-  traverseBvh(gNodes, gPrims, makeRay(st.task.origin, st.task.dir), 0.0, 3.0e38, kTraceClosest, 0.0, hit, work);
+  HitInfo hit = closestHitOf(st.task, work);
   st.hit = hit;
   if (hit.prim != 0xffffffffu) {
     st.phase = kPhaseHit;
