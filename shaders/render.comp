@@ -172,6 +172,10 @@ void deriveHit(Sample st) {
 // ---- Continuation records (gpu_types.h, kBindingContinuations) --------------------------
 
 uint recordBase(uint bank, uint slot) { return (bank * frame.contCapacity + slot) * kContRecordVec4; }
+// The primary pass's hit records (two vec4: the key and the hit) lie packed at the head of
+// their bank rather than one to a whole record's stride: a tile's hits then write a few pages
+// instead of one or two words in every 1.2 KB (each a page touched, or a TLB miss).
+uint hitRecordBase(uint bank, uint slot) { return bank * frame.contCapacity * kContRecordVec4 + slot * 2u; }
 
 void storeTask(uint at, RayTask t) {
   vec4 a, b, c;
@@ -556,7 +560,8 @@ void main() {
     // Resume the records of bank resume - 1 (a one-dimensional dispatch over its count).
     uint bank = push.resume - 1u;
     onImage = slot < min(stats[kStatPending + bank], frame.contCapacity);
-    uint base = recordBase(bank, onImage ? slot : 0u);
+    // (The primary pass's variant reads the packed hit records: hitRecordBase.)
+    uint base = kPrimaryPass ? hitRecordBase(bank, onImage ? slot : 0u) : recordBase(bank, onImage ? slot : 0u);
     uvec4 key = onImage ? floatBitsToUint(cont[base]) : uvec4(0u);
     target = key.x;
     gSample = key.z;
@@ -639,7 +644,7 @@ void main() {
   if (suspend) {
     uint index = first + subgroupBallotExclusiveBitCount(ballot);
     if (index < frame.contCapacity) {
-      uint base = recordBase(bank, index);
+      uint base = primaryRecord ? hitRecordBase(bank, index) : recordBase(bank, index);
       if (primaryRecord) {
         cont[base] = uintBitsToFloat(recordKey(target, kPhaseHit));
         cont[base + 1u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
