@@ -85,8 +85,9 @@ layout(local_size_x = 8, local_size_y = 8) in;
 // copy is in registers. A GPU caches the words alike.
 layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frameData; };
 GpuFrame frame;
-layout(std430, binding = kBindingAccum) buffer Accum { vec4 accum[]; };
-layout(std430, binding = kBindingAov) buffer Aov { vec4 aov[]; };
+// The accumulation and AOV buffers by address (GpuFrame.accum, .aov): their bindings are
+// clipped to maxStorageBufferRange, a vec4 per pixel up to 8.4 Mpixels on lavapipe.
+layout(buffer_reference, std430, buffer_reference_align = 16) buffer PixelBuffer { vec4 px[]; };
 layout(std430, binding = kBindingStats) buffer Stats { uint stats[]; };
 layout(std430, binding = kBindingPixelList) readonly buffer PixelList { uint pixelList[]; };
 layout(std430, binding = kBindingContinuations) buffer Continuations { vec4 cont[]; };
@@ -496,7 +497,8 @@ bool tracePrimary(inout Sample st) {
 void addToTarget(uint target, bool listMode, vec3 radiance) {
   radiance = finiteOrZero(radiance);
   // One load and one store whichever way (each a loop over the lanes on lavapipe).
-  vec4 old = accum[target];
+  PixelBuffer accum = PixelBuffer(frame.accum);
+  vec4 old = accum.px[target];
   vec4 sum = old + vec4(radiance, 1.0);
   if (listMode && push.blend > 0.0) {
     // Frameless rendering with exponential decay: the pixel keeps a running blend whose
@@ -504,7 +506,7 @@ void addToTarget(uint target, bool listMode, vec3 radiance) {
     vec3 mean = old.w > 0.0 ? old.rgb / old.w : radiance;
     sum = vec4(mix(mean, radiance, push.blend), 1.0);
   }
-  accum[target] = sum;
+  accum.px[target] = sum;
 }
 
 // A new sample of gPixel (gSample set): the camera ray through its jittered position.
@@ -534,7 +536,7 @@ void aovPass() {
   uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
   bool onImage = gl_GlobalInvocationID.x < frame.tileWidth && gl_GlobalInvocationID.y < frame.tileHeight &&
                  pixel.x < frame.width && pixel.y < frame.height;
-  if (onImage) aov[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
+  if (onImage) PixelBuffer(frame.aov).px[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
 }
 
 void main() {

@@ -40,8 +40,8 @@ layout(local_size_x = 64) in;
 // A read-only storage buffer, not a uniform buffer, copied once at the entry: render.comp says why.
 layout(std140, binding = kBindingFrame) readonly buffer FrameBlock { GpuFrame frameData; };
 GpuFrame frame;
-layout(std430, binding = kBindingAccum) buffer Accum { vec4 accum[]; };
-layout(std430, binding = kBindingAov) buffer Aov { vec4 aov[]; };
+// The accumulation and AOV buffers by address, as in render.comp (GpuFrame.accum, .aov).
+layout(buffer_reference, std430, buffer_reference_align = 16) buffer PixelBuffer { vec4 px[]; };
 layout(std430, binding = kBindingStats) buffer Stats { uint stats[]; };
 layout(std430, binding = kBindingWaveControl) buffer Control { uint control[]; };
 layout(std430, binding = kBindingWaveQueue) buffer Queue { GpuWaveRay queue[]; };
@@ -123,7 +123,7 @@ void generateMain() {
 
   if ((frame.flags & kFrameFlagWriteAov) != 0u && push.sampleIndex == 0u) {
     bindScene();
-    aov[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
+    PixelBuffer(frame.aov).px[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
   }
 }
 
@@ -305,7 +305,7 @@ void resolveMain() {
   uvec2 pixel = pixelOf(local);
   vec3 sum = vec3(uintBitsToFloat(radiance[local * 4u]), uintBitsToFloat(radiance[local * 4u + 1u]),
                   uintBitsToFloat(radiance[local * 4u + 2u]));
-  accum[pixel.y * frame.width + pixel.x] += vec4(finiteOrZero(sum), 1.0);
+  PixelBuffer(frame.accum).px[pixel.y * frame.width + pixel.x] += vec4(finiteOrZero(sum), 1.0);
 }
 
 void main() {

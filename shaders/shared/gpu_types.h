@@ -343,6 +343,11 @@ struct GpuFrame {
   uint cameraMediaCount;  // dielectric objects the camera is inside (at most kMaxMedia)
   float coneSpread;       // the angle of one pixel: ray cones for texture levels (docs/MODEL.md)
   uvec4 cameraMedia;      // a primitive of each, outermost first (docs/MODEL.md, "Media")
+  // The target's accumulation and AOV buffers by device address: at 8.4 Mpixels (5120x2880
+  // and up) a vec4 per pixel passes maxStorageBufferRange (128 MiB on lavapipe), where a
+  // binding is clipped and the pixels past it would be lost without a word.
+  uvec2 accum;
+  uvec2 aov;
 };
 // Push constants of the render kernel: the tile and the samples this dispatch adds.
 // In pixel-list mode (kFrameFlagPixelList, the viewer's frameless rendering) invocation i of a

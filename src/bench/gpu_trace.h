@@ -63,6 +63,13 @@ struct GpuBench {
                        std::vector<uint8_t>& hit, const std::function<void(int)>& afterRun) {
     hit.assign(rays.size(), 0);
     if (rays.empty()) return 0.0;
+    // bench_trace.comp binds the list and the results whole: a clipped binding would leave
+    // the rays past it untraced.
+    const VkDeviceSize range = ctx.properties.limits.maxStorageBufferRange;
+    if (rays.size() * sizeof(BenchRay) > range)
+      return Error{"bench: " + std::to_string(rays.size()) + " rays of " + std::to_string(sizeof(BenchRay)) +
+                   " bytes pass the device's storage-buffer range of " + std::to_string(range) +
+                   " bytes; bench a smaller image (--width, --height)"};
     auto rayBuf = vk::createBufferWith(ctx, rays);
     if (!rayBuf) return rayBuf.error();
     auto hitBuf = vk::createBuffer(ctx, rays.size() * 8, 0, vk::MemoryKind::DeviceLocal);

@@ -27,5 +27,6 @@ static_assert(offsetof(GpuFrame, ambientUp) == 64 && offsetof(GpuFrame, backgrou
 static_assert(offsetof(GpuFrame, ambientSamples) == 128 && offsetof(GpuFrame, flags) == 156);
 static_assert(offsetof(GpuFrame, nodes) == 160 && offsetof(GpuFrame, texels) == 208);
 static_assert(offsetof(GpuFrame, objects) == 224 && offsetof(GpuFrame, cameraMedia) == 240);
-static_assert(sizeof(GpuFrame) == 256);
+static_assert(offsetof(GpuFrame, accum) == 256 && offsetof(GpuFrame, aov) == 264);
+static_assert(sizeof(GpuFrame) == 272);
 }  // namespace gpu

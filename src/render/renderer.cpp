@@ -243,6 +243,8 @@ Result<RenderTarget> Renderer::createTarget(int width, int height, bool aov, uin
 void Renderer::setFrame(RenderTarget& target, uint32_t slot, const gpu::GpuFrame& frame) const {
   gpu::GpuFrame f = frame;
   f.contCapacity = target.contCapacity;
+  f.accum = glm::uvec2(uint32_t(target.accum.address), uint32_t(target.accum.address >> 32));
+  f.aov = glm::uvec2(uint32_t(target.aov.address), uint32_t(target.aov.address >> 32));
   std::memcpy(target.frames[slot].mapped, &f, sizeof(f));
 }
 

@@ -118,6 +118,37 @@ TEST_F(RenderTiles, PrimaryPassMakesTheSameImageAndRays) {
   }
 }
 
+// An image whose accumulation buffer (a vec4 per pixel) passes the device's storage-buffer
+// range, where the binding is clipped: every row is rendered and read back, the last ones
+// included, with the depth AOV (the kernels write both by device address).
+TEST_F(RenderTiles, ImagesBeyondTheStorageBufferRangeKeepEveryPixel) {
+  const uint64_t range = whitted::test::gpu().properties.limits.maxStorageBufferRange;
+  const int width = 4096;
+  const int height = static_cast<int>(range / 16 / width) + 16;  // 16 rows past the range
+  if (uint64_t(width) * height > (uint64_t(1) << 25))
+    GTEST_SKIP() << "storage-buffer range too large to pass here";
+  Scene s;
+  s.source = "large-image";
+  whitted::Material m;
+  m.cls = whitted::MaterialClass::Diffuse;
+  m.kd = glm::vec3(0.5f);
+  s.materials.push_back(m);
+  s.spheres.push_back(whitted::Sphere{{0, 0, 0}, 0.2f, 0});  // in the middle rows only
+  s.lights.push_back(whitted::Light{{0, 4, 4}, glm::vec3(1.0f), 0.0f});
+  s.background = {0.25f, 0.5f, 0.75f};
+  whitted::test::setView(s, {0, 0, 4}, {0, 0, 0}, 40.0f, width, height);
+  RenderSettings rs;
+  rs.maxDepth = 0;
+  auto r = renderScene(s, rs, true);
+  ASSERT_EQ(r.out.color.height, height);
+  for (int y : {0, height / 4, height - 17, height - 1})
+    for (int x = 0; x < width; x += 7) {
+      ASSERT_EQ(r.out.color.at(x, y)[2], 0.75f) << "pixel " << x << "," << y;
+      ASSERT_TRUE(std::isinf(r.out.depth.at(x, y)[0])) << "depth of pixel " << x << "," << y;
+    }
+  EXPECT_TRUE(std::isfinite(r.out.depth.at(width / 2, height / 2)[0]));  // the sphere
+}
+
 // The kernels compiled for a scene's features (kFeature*: classes, primitives, glTF texture
 // maps, TEXCOORD_1, texture transforms, vertex colours, alpha) make the image of the kernel that
 // compiles everything: specialisation only leaves out code no hit of the scene runs. (To float
