@@ -641,7 +641,9 @@ void main() {
   bool suspend = onImage && !complete;
   uvec4 ballot = subgroupBallot(suspend);
   uint first = 0u;
-  if (subgroupElect()) first = atomicAdd(stats[kStatPending + bank], subgroupBallotBitCount(ballot));
+  uint suspending = subgroupBallotBitCount(ballot);
+  // (An atomic under a false condition is not executed: lavapipe runs it lane by lane, masked.)
+  if (subgroupElect() && suspending > 0u) first = atomicAdd(stats[kStatPending + bank], suspending);
   first = subgroupBroadcastFirst(first);
   if (suspend) {
     uint index = first + subgroupBallotExclusiveBitCount(ballot);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "render/coverage.h"
 #include "render/passes.h"
 #include "render/wavefront.h"
 #include "util/cancel.h"
@@ -76,7 +77,20 @@ KernelKey Renderer::primaryResumeKeyFor(const RenderSettings& s) const {
   return k;
 }
 
-bool Renderer::usesPrimaryPass(const RenderSettings& s) { return s.primaryPass && s.tileSize <= kRecordTile; }
+bool Renderer::usesPrimaryPass(const RenderSettings& s) {
+  return s.primaryPass == PrimaryPass::On && s.tileSize <= kRecordTile;
+}
+
+std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const RenderSettings& s) const {
+  int tilesX = (int(frame.width) + s.tileSize - 1) / s.tileSize,
+      tilesY = (int(frame.height) + s.tileSize - 1) / s.tileSize;
+  std::vector<uint8_t> plan(size_t(tilesX) * tilesY, usesPrimaryPass(s) ? 1 : 0);
+  if (s.primaryPass != PrimaryPass::Auto || s.tileSize > kRecordTile) return plan;
+  ScreenCamera cam{frame.camOrigin, frame.camU, frame.camV, frame.camW, int(frame.width), int(frame.height)};
+  std::vector<float> covered = tileCoverage(compiled_.bvh.wide, compiled_.bvh.prims, cam, s.tileSize);
+  for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
+  return plan;
+}
 
 KernelKey Renderer::resumeKeyFor(const RenderSettings& s) const {
   KernelKey k = withStack(keyFor(s), s);
@@ -313,9 +327,10 @@ int Renderer::tileCount(const RenderTarget& t, const RenderSettings& s) const {
 }
 
 void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
-                          int tileIndex, uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds) {
+                          int tileIndex, uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds,
+                          int primaryTile) {
   // The primary pass leaves every hit to the resume dispatches: they always run.
-  bool primary = usesPrimaryPass(s);
+  bool primary = primaryTile < 0 ? usesPrimaryPass(s) : primaryTile > 0;
   vk::ComputePipeline* p = pipelineFor(primary ? primaryKeyFor(s) : freshKeyFor(s));
   p->bind(cmd, setFor(t, p, slot));
   const uint32_t local = 8;  // render.comp: local_size 8 x 8
@@ -409,10 +424,14 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
   // about 0.2 s from Mesa's disk cache), inside whatever the timestamps bracket. One workgroup
   // dispatched first keeps that out of gpuMs (it stays in wallMs); the clear of the first
   // timed submission discards its samples.
-  bool primary = usesPrimaryPass(s);
+  // The tiles that take the primary pass (PrimaryPass::Auto: those mostly background).
+  std::vector<uint8_t> primaryPlan = primaryTiles(frame, s);
+  bool primary = std::find(primaryPlan.begin(), primaryPlan.end(), 1) != primaryPlan.end();
+  bool inlineTiles = std::find(primaryPlan.begin(), primaryPlan.end(), 0) != primaryPlan.end();
   vk::submitAndWait(ctx_, [&](VkCommandBuffer cmd) {
-    std::vector<KernelKey> keys = {primary ? primaryKeyFor(s) : freshKeyFor(s)};
-    if (primary) keys.insert(keys.end(), {primaryResumeKeyFor(s), resumeKeyFor(s)});
+    std::vector<KernelKey> keys;
+    if (inlineTiles) keys.push_back(freshKeyFor(s));
+    if (primary) keys.insert(keys.end(), {primaryKeyFor(s), primaryResumeKeyFor(s), resumeKeyFor(s)});
     if (aov) keys.push_back(aovKeyFor(s));
     for (const KernelKey& key : keys) {
       vk::ComputePipeline* p = pipelineFor(key);
@@ -449,7 +468,9 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
         // No resume round recorded: the resume variant is created (and compiled) only for a
         // render that suspends (about 150 ms of pipeline creation on lavapipe). The primary
         // pass suspends every hit: its rounds are recorded here.
-        recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1, primary ? kResumeRounds : 0);
+        bool primaryTile = primaryPlan[size_t(tile)] != 0;
+        recordTile(cmd, *target, 0, s, tile, static_cast<uint32_t>(k), 1, primaryTile ? kResumeRounds : 0,
+                   primaryTile ? 1 : 0);
       });
       auto* counters = static_cast<uint32_t*>(target->stats.mapped);
       uint32_t bank = 0;                                        // the new samples suspended into bank 0

@@ -110,8 +110,10 @@ class Renderer {
   static constexpr uint32_t kResumeRounds = 2;
   static constexpr int kRecordTile = 128;  // a target's records cover a tile of this edge
   static constexpr uint32_t kAutoResume = ~0u;
+  // `primary`: the tile takes the primary pass (1), not (0), or as usesPrimaryPass says (-1).
   void recordTile(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s, int tile,
-                  uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds = kAutoResume);
+                  uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds = kAutoResume,
+                  int primary = -1);
   // Records a frameless update: pixels [offset, offset + count) of the target's pixel list
   // (the frame of `slot` must carry kFrameFlagPixelList), blended with weight `blend`.
   void recordPixelList(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s,
@@ -133,10 +135,15 @@ class Renderer {
   KernelKey primaryKeyFor(const RenderSettings& s) const;  // the primary pass (recordTile)
   // The resume variant of the primary pass's records (hits, restarts).
   KernelKey primaryResumeKeyFor(const RenderSettings& s) const;
-  // Whether recordTile traces the tile's camera rays in the primary pass: asked for, and every
-  // hit of a tile has a continuation record to wait in (tiles of at most 128 x 128 pixels: a
-  // target holds that many, or its whole image).
+  // Whether recordTile traces the tile's camera rays in the primary pass by default: asked for
+  // (PrimaryPass::On), and every hit of a tile has a continuation record to wait in (tiles of
+  // at most 128 x 128 pixels: a target holds that many, or its whole image).
   static bool usesPrimaryPass(const RenderSettings& s);
+  // The tiles (row-major) that take the primary pass in a frame of `frame`'s camera and size:
+  // none, all (On), or with PrimaryPass::Auto those that the upper boxes of the scene's BVH
+  // cover less than kAutoPrimaryCoverage of (render/coverage.h).
+  std::vector<uint8_t> primaryTiles(const gpu::GpuFrame& frame, const RenderSettings& s) const;
+  static constexpr float kAutoPrimaryCoverage = 0.25f;
   vk::ComputePipeline* pipelineFor(const KernelKey& key);
   // Whether recording the settings' frame (recordTile, recordPixelList) needs no pipeline to
   // be created. If one is missing, its creation starts on a worker thread (one at a time) and

@@ -195,13 +195,14 @@ const std::vector<KnobInfo>& knobTable() {
        kKnobRender,
        [](S& s, const K& k, const V& v) { return setSwitch(s.specialize, k, v, 0); }},
       {"--primary-pass",
-       "on|off",
+       "off|on|auto",
        {},
-       "off",
+       "auto",
        "the megakernel traces a tile's camera rays in a pass of their own and resumes only the hits (same "
-       "image; faster where most pixels see the background and shading is dear, slower elsewhere)",
+       "image; faster where a tile is mostly background, slower where most of it hits); auto: for the tiles "
+       "that the scene's upper BVH boxes cover less than a quarter of",
        kKnobRender,
-       [](S& s, const K& k, const V& v) { return setSwitch(s.primaryPass, k, v, 0); }},
+       [](S& s, const K& k, const V& v) { return setChoice(s.primaryPass, k, v); }},
       {"--kernel",
        "mega|wavefront",
        {},

@@ -16,6 +16,9 @@ namespace whitted {
 
 enum class ShadowMode : uint32_t { Hard = 0, Soft = 1, Area = 2 };
 enum class AmbientMode : uint32_t { Constant = 0, Paper = 1, Exact = 2, Traced = 3 };
+// The megakernel's primary pass (render.comp, kPrimaryPass) per tile: never, always, or where
+// the scene's upper BVH boxes cover little of the tile (render/coverage.h).
+enum class PrimaryPass : uint32_t { Off = 0, On = 1, Auto = 2 };
 
 struct CameraOverride {
   std::optional<glm::vec3> from, at, up;
@@ -63,9 +66,11 @@ struct RenderSettings {
   bool specialize = true;  // compile only what the scene uses (false: everything)
   // Camera rays first (render.comp, kPrimaryPass): misses finish there, hits are shaded by the
   // resume dispatches. Same image; the megakernel's tiles only (not the viewer's pixel lists).
-  // Off by default: it pays where most of the image is background and the shading is dear
-  // (DamagedHelmet), and costs elsewhere (docs/bench/optimizations.md).
-  bool primaryPass = false;
+  // It pays where a tile is mostly background (a masked pass of the shading per subgroup
+  // saved) and costs where most of it hits (records, a second dispatch): Auto takes it for the
+  // tiles that the scene's upper BVH boxes cover little of (Renderer::primaryTiles,
+  // docs/bench/optimizations.md).
+  PrimaryPass primaryPass = PrimaryPass::Auto;
   int bvhBins = 16;        // binned SAH: bins per axis
   int bvhLeafSize = 4;     // binned SAH: largest leaf
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel

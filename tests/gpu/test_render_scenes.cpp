@@ -102,8 +102,9 @@ TEST_F(RenderTiles, PrimaryPassMakesTheSameImageAndRays) {
     rs.height = 48;
     rs.spp = 2;
     rs.tileSize = 32;
+    rs.primaryPass = whitted::PrimaryPass::Off;
     auto inline_ = renderScene(scene, rs);
-    rs.primaryPass = true;
+    rs.primaryPass = whitted::PrimaryPass::On;
     for (int budget : {4096, 300}) {
       rs.loopBudget = budget;
       auto split = renderScene(scene, rs);
@@ -116,6 +117,37 @@ TEST_F(RenderTiles, PrimaryPassMakesTheSameImageAndRays) {
       EXPECT_EQ(split.out.rays.truncated, 0u) << path;
     }
   }
+}
+
+// PrimaryPass::Auto takes the primary pass for the tiles that the scene's boxes cover little
+// of: a box in the middle of the image gets tiles of both kinds, and the image and the rays
+// are the inline path's, bit for bit.
+TEST_F(RenderTiles, AutoPrimaryPassMakesTheSameImageAndRays) {
+  Scene scene = load("scenes/gltf/BoxTextured/BoxTextured.glb");
+  RenderSettings rs;
+  rs.width = 96;
+  rs.height = 64;
+  rs.spp = 2;
+  rs.tileSize = 16;
+  rs.primaryPass = whitted::PrimaryPass::Off;
+  auto inline_ = renderScene(scene, rs);
+  rs.primaryPass = whitted::PrimaryPass::Auto;
+  auto mixed = renderScene(scene, rs);
+  EXPECT_EQ(differingValues(inline_.out.color, mixed.out.color), 0u);
+  EXPECT_EQ(mixed.out.rays.primary, inline_.out.rays.primary);
+  EXPECT_EQ(mixed.out.rays.shadow, inline_.out.rays.shadow);
+  EXPECT_EQ(mixed.out.rays.reflection, inline_.out.rays.reflection);
+  EXPECT_EQ(mixed.out.rays.truncated, 0u);
+  // The plan of that render: tiles of both kinds.
+  auto gpuScene = whitted::uploadScene(whitted::test::gpu(), mixed.compiled);
+  ASSERT_TRUE(gpuScene);
+  whitted::Renderer renderer(whitted::test::gpu(), mixed.compiled, *gpuScene);
+  std::vector<uint8_t> plan =
+      renderer.primaryTiles(renderer.frameFor(mixed.camera, rs, rs.width, rs.height), rs);
+  ASSERT_EQ(plan.size(), size_t(6 * 4));
+  size_t primaryTiles = size_t(std::count(plan.begin(), plan.end(), uint8_t(1)));
+  EXPECT_GT(primaryTiles, 0u);
+  EXPECT_LT(primaryTiles, plan.size());
 }
 
 // An image whose accumulation buffer (a vec4 per pixel) passes the device's storage-buffer
