@@ -92,6 +92,17 @@ TEST_F(RenderTiles, TileSizeDoesNotChangeTheImage) {
   }
 }
 
+// Two renders of one scene with the same image and rays, bit for bit, none truncated.
+void expectSameRender(const whitted::test::Rendered& a, const whitted::test::Rendered& b,
+                      const std::string& what) {
+  EXPECT_EQ(differingValues(a.out.color, b.out.color), 0u) << what;
+  EXPECT_EQ(b.out.rays.primary, a.out.rays.primary) << what;
+  EXPECT_EQ(b.out.rays.shadow, a.out.rays.shadow) << what;
+  EXPECT_EQ(b.out.rays.reflection, a.out.rays.reflection) << what;
+  EXPECT_EQ(b.out.rays.refraction, a.out.rays.refraction) << what;
+  EXPECT_EQ(b.out.rays.truncated, 0u) << what;
+}
+
 // The primary pass (--primary-pass on: camera rays first, hits resumed from records, restarted
 // when they outrun the loop budget) renders the same image with the same rays, bit for bit.
 TEST_F(RenderTiles, PrimaryPassMakesTheSameImageAndRays) {
@@ -107,14 +118,8 @@ TEST_F(RenderTiles, PrimaryPassMakesTheSameImageAndRays) {
     rs.primaryPass = whitted::PrimaryPass::On;
     for (int budget : {4096, 300}) {
       rs.loopBudget = budget;
-      auto split = renderScene(scene, rs);
-      EXPECT_EQ(differingValues(inline_.out.color, split.out.color), 0u)
-          << path << ", loop budget " << budget;
-      EXPECT_EQ(split.out.rays.primary, inline_.out.rays.primary) << path;
-      EXPECT_EQ(split.out.rays.shadow, inline_.out.rays.shadow) << path;
-      EXPECT_EQ(split.out.rays.reflection, inline_.out.rays.reflection) << path;
-      EXPECT_EQ(split.out.rays.refraction, inline_.out.rays.refraction) << path;
-      EXPECT_EQ(split.out.rays.truncated, 0u) << path;
+      expectSameRender(inline_, renderScene(scene, rs),
+                       std::string(path) + ", loop budget " + std::to_string(budget));
     }
   }
 }
@@ -133,11 +138,7 @@ TEST_F(RenderTiles, AutoPrimaryPassMakesTheSameImageAndRays) {
   auto inline_ = renderScene(scene, rs);
   rs.primaryPass = whitted::PrimaryPass::Auto;
   auto mixed = renderScene(scene, rs);
-  EXPECT_EQ(differingValues(inline_.out.color, mixed.out.color), 0u);
-  EXPECT_EQ(mixed.out.rays.primary, inline_.out.rays.primary);
-  EXPECT_EQ(mixed.out.rays.shadow, inline_.out.rays.shadow);
-  EXPECT_EQ(mixed.out.rays.reflection, inline_.out.rays.reflection);
-  EXPECT_EQ(mixed.out.rays.truncated, 0u);
+  expectSameRender(inline_, mixed, "auto");
   // The plan of that render: tiles of both kinds.
   auto gpuScene = whitted::uploadScene(whitted::test::gpu(), mixed.compiled);
   ASSERT_TRUE(gpuScene);
