@@ -139,17 +139,21 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
   return pipelines_.back().second.get();
 }
 
-bool Renderer::kernelsReady(const RenderSettings& s) {
+bool Renderer::kernelsReady(const RenderSettings& s, bool autoPrimary) {
   // The fresh variant (tiles, or pixel lists whatever the primary pass), the resume variant
   // (recordTile and recordPixelList add resume rounds once a sample suspended, and always after
-  // the primary pass), and the primary pass's two variants.
+  // the primary pass), and the primary pass's two variants. With PrimaryPass::Auto, once some
+  // tile would take the pass (autoPrimary), the frame waits for none of the pass's variants:
+  // they are created in the background after the others, and primaryReady says when tiles
+  // may take the pass.
   bool primary = usesPrimaryPass(s);
+  bool later = autoPrimary && s.primaryPass == PrimaryPass::Auto && s.tileSize <= kRecordTile;
   const KernelKey keys[4] = {freshKeyFor(s), resumeKeyFor(s), primaryKeyFor(s), primaryResumeKeyFor(s)};
   int needed = primary ? 4 : (resumeSeen_ ? 2 : 1);
-  for (int i = 0; i < needed; ++i) {
+  for (int i = 0; i < (later ? 4 : needed); ++i) {
     if (cached(keys[i])) continue;
     if (pending_.valid()) {
-      if (pending_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+      if (pending_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return i >= needed;
       pipelineFor(pendingKey_);  // adopts the finished pipeline (or throws its error)
       if (cached(keys[i])) continue;
     }
@@ -158,9 +162,13 @@ bool Renderer::kernelsReady(const RenderSettings& s) {
     pendingKey_ = keys[i];
     pending_ = std::async(std::launch::async,
                           [this, d = descFor(keys[i])] { return vk::createComputePipeline(ctx_, d); });
-    return false;
+    return i >= needed;
   }
   return true;
+}
+
+bool Renderer::primaryReady(const RenderSettings& s) const {
+  return cached(primaryKeyFor(s)) && cached(primaryResumeKeyFor(s)) && cached(resumeKeyFor(s));
 }
 
 gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int width, int height) const {

@@ -149,7 +149,12 @@ class Renderer {
   // be created. If one is missing, its creation starts on a worker thread (one at a time) and
   // false is returned: a viewer then keeps handling its window instead of freezing in
   // pipelineFor for the second or so lavapipe takes to create the megakernel's pipeline.
-  bool kernelsReady(const RenderSettings& s);
+  // autoPrimary: with PrimaryPass::Auto, the last frame had tiles for the primary pass.
+  bool kernelsReady(const RenderSettings& s, bool autoPrimary = false);
+  // Whether the primary pass's variants (and the resume variant it needs) are created: with
+  // PrimaryPass::Auto a viewer's tiles take the pass only from then on (kernelsReady creates
+  // them in the background once a frame has tiles for it).
+  bool primaryReady(const RenderSettings& s) const;
   // The wavefront's pipelines for a key, created on first use and kept (render/wavefront.cpp).
   WavefrontKernels& wavefrontKernels(const KernelKey& key);
   const CompiledScene& compiled() const { return compiled_; }

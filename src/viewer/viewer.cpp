@@ -144,7 +144,7 @@ class Viewer {
         if (!recreate()) break;
       }
 
-      if (!renderer_.kernelsReady(settings_)) {
+      if (!renderer_.kernelsReady(settings_, autoPrimaryTiles_)) {
         // A knob change's kernel is being created on a worker thread: the last frame stays on
         // screen and the window's events are handled until it is ready.
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -402,6 +402,12 @@ class Viewer {
     uint32_t slot = slot_;
     gpu::GpuFrame frame = renderer_.frameFor(rig_.camera, settings_, target_.width, target_.height);
     int tiles = renderer_.tileCount(target_, settings_);
+    // The tiles that take the primary pass (PrimaryPass::Auto: mostly background), once its
+    // kernels are there; until then, and in frameless mode, the inline kernel.
+    std::vector<uint8_t> primary = renderer_.primaryTiles(frame, settings_);
+    autoPrimaryTiles_ = std::find(primary.begin(), primary.end(), 1) != primary.end();
+    if (settings_.primaryPass == PrimaryPass::Auto && !renderer_.primaryReady(settings_))
+      std::fill(primary.begin(), primary.end(), 0);
     if (frameless_ && !scripted_) {
       ensureList();
       if (targetNew_) renderer_.recordClear(cmd, target_);
@@ -427,7 +433,8 @@ class Viewer {
       renderer_.recordClear(cmd, target_);
       renderer_.setFrame(target_, slot, frame);
       for (int t = 0; t < tiles; ++t)
-        renderer_.recordTile(cmd, target_, slot, settings_, t, 0, static_cast<uint32_t>(settings_.spp));
+        renderer_.recordTile(cmd, target_, slot, settings_, t, 0, static_cast<uint32_t>(settings_.spp),
+                             Renderer::kAutoResume, primary[size_t(t)]);
     } else {
       if (targetNew_ || restart_) {
         renderer_.recordClear(cmd, target_);
@@ -442,7 +449,8 @@ class Viewer {
       renderer_.setFrame(target_, slot, frame);
       for (uint32_t k = 0; k < n; ++k)
         for (int t = 0; t < tiles; ++t)
-          renderer_.recordTile(cmd, target_, slot, settings_, t, progressiveSampleIndex(samples_ + k), 1);
+          renderer_.recordTile(cmd, target_, slot, settings_, t, progressiveSampleIndex(samples_ + k), 1,
+                               Renderer::kAutoResume, primary[size_t(t)]);
       samples_ += n;
     }
     targetNew_ = restart_ = false;
@@ -512,7 +520,8 @@ class Viewer {
   uint32_t slot_ = 0;
   int frame_ = 0;
   bool targetNew_ = true, restart_ = true;
-  uint32_t samples_ = 0;  // progressive samples per pixel so far
+  bool autoPrimaryTiles_ = false;  // the last frame had tiles for the primary pass (PrimaryPass::Auto)
+  uint32_t samples_ = 0;           // progressive samples per pixel so far
   // Frameless: the running list position, the end of the first pass after the last change,
   // and the pixels per frame.
   bool listUploaded_ = false;
