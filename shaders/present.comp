@@ -6,12 +6,16 @@
 // with vkCmdCopyBufferToImage; a copy stores bytes verbatim whatever the image format, so the
 // encoding happens here for *_UNORM and *_SRGB formats alike.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
 
 #include "shared/gpu_types.h"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = kBindingPresentAccum) readonly buffer Accum { vec4 accum[]; };
+// The accumulation buffer by address (GpuPresentPush.accum; binding kBindingPresentAccum is
+// clipped at maxStorageBufferRange).
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer PixelBuffer { vec4 px[]; };
 layout(std430, binding = kBindingPresentOut) writeonly buffer Out { uint texels[]; };
 layout(push_constant) uniform Push { GpuPresentPush push; };
 
@@ -33,7 +37,7 @@ void main() {
   // most 16384, so the products fit in 32 bits.
   uvec2 src = min(p * uvec2(push.srcWidth, push.srcHeight) / uvec2(push.dstWidth, push.dstHeight),
                   uvec2(push.srcWidth - 1u, push.srcHeight - 1u));
-  vec4 a = accum[src.y * push.srcWidth + src.x];
+  vec4 a = PixelBuffer(push.accum).px[src.y * push.srcWidth + src.x];
   vec3 c = a.w > 0.0 ? a.rgb / a.w * push.exposure : vec3(0.0);
   uint r = toByte(c.r), g = toByte(c.g), b = toByte(c.b);
   bool bgra = (push.flags & kPresentFlagBgra) != 0u;

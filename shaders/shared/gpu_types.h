@@ -387,8 +387,9 @@ struct GpuPresentPush {
   uint dstHeight;
   float exposure;  // multiplies the linear average before the clamp
   uint flags;      // kPresentFlag*
-  uint pad0;
-  uint pad1;
+  // The accumulation buffer by device address: its binding is clipped at maxStorageBufferRange
+  // (a vec4 per pixel up to 8.4 Mpixels on lavapipe), as in render.comp.
+  uvec2 accum;
 };
 
 // ---- The wavefront renderer (shaders/wavefront_kernels.comp, src/render/wavefront.cpp):

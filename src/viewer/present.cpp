@@ -27,9 +27,9 @@ void PresentPass::freeSet(vk::Context& ctx, VkDescriptorSet& set) const {
   set = VK_NULL_HANDLE;
 }
 
-void PresentPass::record(VkCommandBuffer cmd, VkDescriptorSet set, const vk::Buffer& texels, int srcWidth,
-                         int srcHeight, const vk::Swapchain& swapchain, uint32_t image,
-                         const vk::Buffer* readback) const {
+void PresentPass::record(VkCommandBuffer cmd, VkDescriptorSet set, const vk::Buffer& texels,
+                         VkDeviceAddress accum, int srcWidth, int srcHeight, const vk::Swapchain& swapchain,
+                         uint32_t image, const vk::Buffer* readback) const {
   VkExtent2D e = swapchain.extent();
   gpu::GpuPresentPush push{};
   push.srcWidth = static_cast<uint32_t>(srcWidth);
@@ -38,6 +38,7 @@ void PresentPass::record(VkCommandBuffer cmd, VkDescriptorSet set, const vk::Buf
   push.dstHeight = e.height;
   push.exposure = 1.0f;
   push.flags = swapchain.bgra() ? gpu::kPresentFlagBgra : 0u;
+  push.accum = glm::uvec2(uint32_t(accum), uint32_t(accum >> 32));
   recordDispatch(cmd, *pipeline_, set, push, {(e.width + 7) / 8, (e.height + 7) / 8, 1});
 
   VkImage img = swapchain.images()[image];

@@ -25,12 +25,14 @@ class PresentPass {
   VkDescriptorSet makeSet(vk::Context& ctx, const vk::Buffer& accum, const vk::Buffer& texels);
   void freeSet(vk::Context& ctx, VkDescriptorSet& set) const;
 
-  // Records the tone map of a srcWidth x srcHeight accumulation (through `set`) into `texels`
+  // Records the tone map of a srcWidth x srcHeight accumulation (read at device address
+  // `accum`; `set` binds the rest) into `texels`
   // and the copy into swapchain image `image`, which the submission must wait for (its acquire
   // semaphore) at the copy stage. With `readback`, the presented bytes also go there, visible to
   // the host once the commands finished.
-  void record(VkCommandBuffer cmd, VkDescriptorSet set, const vk::Buffer& texels, int srcWidth, int srcHeight,
-              const vk::Swapchain& swapchain, uint32_t image, const vk::Buffer* readback) const;
+  void record(VkCommandBuffer cmd, VkDescriptorSet set, const vk::Buffer& texels, VkDeviceAddress accum,
+              int srcWidth, int srcHeight, const vk::Swapchain& swapchain, uint32_t image,
+              const vk::Buffer* readback) const;
 
  private:
   std::unique_ptr<vk::ComputePipeline> pipeline_;

@@ -456,8 +456,8 @@ class Viewer {
     targetNew_ = restart_ = false;
 
     if (capture) captureExtent_ = swapchain_.extent();
-    present_.record(cmd, f.presentSet, f.texels, target_.width, target_.height, swapchain_, image,
-                    capture ? &readback_ : nullptr);
+    present_.record(cmd, f.presentSet, f.texels, target_.accum.address, target_.width, target_.height,
+                    swapchain_, image, capture ? &readback_ : nullptr);
     VK_CHECK(vkEndCommandBuffer(cmd));
   }
 
