@@ -69,7 +69,8 @@ layout(constant_id = 7) const uint kStackSize = kMaxRayDepth;
 // on its path whatever its lanes need (../shared/docs/LAVAPIPE.md), so a subgroup of eight
 // misses costs a full pass of the shading code; with the pass, only hits reach it, packed into
 // subgroups by the records. Same rays, random numbers and order per sample: the image does not
-// change. (It costs more than it saves where most pixels hit: docs/bench/optimizations.md.)
+// change. (It costs more than it saves where most pixels hit, so the host takes it per tile,
+// for the tiles mostly background: Renderer::primaryTiles, docs/bench/optimizations.md.)
 layout(constant_id = 8) const bool kPrimaryPass = false;
 
 // 8 x 8: lavapipe vectorises along local x in 8 lanes; 64 invocations suit real GPUs too.
