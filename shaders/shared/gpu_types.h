@@ -15,6 +15,8 @@ using vec4 = glm::vec4;
 using uvec2 = glm::uvec2;
 using uvec4 = glm::uvec4;
 using uint = uint32_t;
+// A buffer device address as the two words (low, high) the GLSL side reads it from.
+inline uvec2 addressWords(uint64_t a) { return {uint32_t(a & 0xffffffffu), uint32_t(a >> 32)}; }
 #define GPU_CONST constexpr inline
 #else
 #define GPU_CONST const

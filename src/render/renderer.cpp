@@ -14,12 +14,6 @@
 
 namespace whitted {
 
-namespace {
-gpu::uvec2 split(VkDeviceAddress a) {
-  return {static_cast<uint32_t>(a & 0xffffffffu), static_cast<uint32_t>(a >> 32)};
-}
-}  // namespace
-
 glm::ivec2 resolveSize(const Scene& scene, const RenderSettings& s) {
   int w = s.width ? s.width : (scene.width > 0 ? scene.width : 640);
   int h = s.height ? s.height : (scene.height > 0 ? scene.height : 480);
@@ -203,14 +197,14 @@ gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int
   if (compiled_.backgroundSky) f.flags |= gpu::kFrameFlagSkyBackground;
   // The angle one pixel subtends at the centre of the image: the ray cones' spread.
   f.coneSpread = 2.0f * tanHalf / float(height);
-  f.nodes = split(scene_.nodes.address);
-  f.prims = split(scene_.prims.address);
-  f.shading = split(scene_.shading.address);
-  f.materials = split(scene_.materials.address);
-  f.lights = split(scene_.lights.address);
-  f.textures = split(scene_.textures.address);
-  f.texels = split(scene_.texels.address);
-  f.objects = split(scene_.objects.address);
+  f.nodes = gpu::addressWords(scene_.nodes.address);
+  f.prims = gpu::addressWords(scene_.prims.address);
+  f.shading = gpu::addressWords(scene_.shading.address);
+  f.materials = gpu::addressWords(scene_.materials.address);
+  f.lights = gpu::addressWords(scene_.lights.address);
+  f.textures = gpu::addressWords(scene_.textures.address);
+  f.texels = gpu::addressWords(scene_.texels.address);
+  f.objects = gpu::addressWords(scene_.objects.address);
   // A camera inside glass starts with it entered (docs/MODEL.md, "Media").
   std::vector<uint32_t> media = mediaAt(compiled_, f.camOrigin);
   f.cameraMediaCount = static_cast<uint32_t>(media.size());
@@ -265,8 +259,8 @@ Result<RenderTarget> Renderer::createTarget(int width, int height, bool aov, uin
 void Renderer::setFrame(RenderTarget& target, uint32_t slot, const gpu::GpuFrame& frame) const {
   gpu::GpuFrame f = frame;
   f.contCapacity = target.contCapacity;
-  f.accum = glm::uvec2(uint32_t(target.accum.address), uint32_t(target.accum.address >> 32));
-  f.aov = glm::uvec2(uint32_t(target.aov.address), uint32_t(target.aov.address >> 32));
+  f.accum = gpu::addressWords(target.accum.address);
+  f.aov = gpu::addressWords(target.aov.address);
   std::memcpy(target.frames[slot].mapped, &f, sizeof(f));
 }
 

@@ -38,7 +38,7 @@ void PresentPass::record(VkCommandBuffer cmd, VkDescriptorSet set, const vk::Buf
   push.dstHeight = e.height;
   push.exposure = 1.0f;
   push.flags = swapchain.bgra() ? gpu::kPresentFlagBgra : 0u;
-  push.accum = glm::uvec2(uint32_t(accum), uint32_t(accum >> 32));
+  push.accum = gpu::addressWords(accum);
   recordDispatch(cmd, *pipeline_, set, push, {(e.width + 7) / 8, (e.height + 7) / 8, 1});
 
   VkImage img = swapchain.images()[image];

@@ -403,11 +403,16 @@ class Viewer {
     gpu::GpuFrame frame = renderer_.frameFor(rig_.camera, settings_, target_.width, target_.height);
     int tiles = renderer_.tileCount(target_, settings_);
     // The tiles that take the primary pass (PrimaryPass::Auto: mostly background), once its
-    // kernels are there; until then, and in frameless mode, the inline kernel.
-    std::vector<uint8_t> primary = renderer_.primaryTiles(frame, settings_);
-    autoPrimaryTiles_ = std::find(primary.begin(), primary.end(), 1) != primary.end();
-    if (settings_.primaryPass == PrimaryPass::Auto && !renderer_.primaryReady(settings_))
-      std::fill(primary.begin(), primary.end(), 0);
+    // kernels are there; until then the inline kernel. Frameless frames (pixel lists) take no
+    // plan, and ask for none of the pass's kernels.
+    std::vector<uint8_t> primary(size_t(std::max(tiles, 0)), 0);
+    autoPrimaryTiles_ = false;
+    if (!frameless_) {
+      primary = renderer_.primaryTiles(frame, settings_);
+      autoPrimaryTiles_ = std::find(primary.begin(), primary.end(), 1) != primary.end();
+      if (settings_.primaryPass == PrimaryPass::Auto && !renderer_.primaryReady(settings_))
+        std::fill(primary.begin(), primary.end(), 0);
+    }
     if (frameless_ && !scripted_) {
       ensureList();
       if (targetNew_) renderer_.recordClear(cmd, target_);
