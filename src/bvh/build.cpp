@@ -31,7 +31,8 @@ struct Box {
   }
 };
 
-// One primitive reference, 32 bytes, partitioned in place (sequential access while binning).
+// One primitive reference, 32 bytes. With spatial splits a primitive may have several, each
+// the whole primitive under a part of its box.
 struct Ref {
   glm::vec3 lo;
   uint32_t prim;
@@ -40,38 +41,115 @@ struct Ref {
   glm::vec3 centroid() const { return 0.5f * (lo + hi); }
 };
 
+// The refs of a node's two children, their boxes, and how they were chosen.
 struct Split {
-  uint32_t mid = 0;  // refs [begin, mid) go left
+  std::vector<Ref> leftRefs, rightRefs;
   Box left, right;
   bool median = false;
+  bool spatial = false;
 };
 
 constexpr int kMaxBins = 64;
 
+// ---- Spatial splits (Stich, Friedrich and Dietrich 2009, "Spatial Splits in Bounding Volume
+// Hierarchies"): where the two children of the best object split overlap, a plane may instead
+// cut the node's space, and a triangle that straddles it goes to both children, each under the
+// box of its part on that side. Every part is the whole triangle (the same GpuPrim), so a ray
+// gets the same hit from either; only the boxes are tighter.
+
+// A convex polygon: a triangle clipped by at most eight planes has at most 11 vertices.
+struct Polygon {
+  glm::dvec3 v[12];
+  int n = 0;
+  bool empty() const { return n == 0; }
+};
+
+// The part of `poly` with x[axis] <= pos (keepBelow) or >= pos (Sutherland-Hodgman, in double).
+Polygon clipPolygon(const Polygon& poly, int axis, double pos, bool keepBelow) {
+  Polygon out;
+  for (int i = 0; i < poly.n; ++i) {
+    const glm::dvec3 &a = poly.v[i], &b = poly.v[(i + 1) % poly.n];
+    double da = keepBelow ? pos - a[axis] : a[axis] - pos, db = keepBelow ? pos - b[axis] : b[axis] - pos;
+    if (da >= 0.0 && out.n < 12) out.v[out.n++] = a;
+    if (((da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0)) && out.n < 12) {
+      glm::dvec3 x = a + (b - a) * (da / (da - db));
+      x[axis] = pos;
+      out.v[out.n++] = x;
+    }
+  }
+  return out;
+}
+
+// The triangle of reference r clipped to r's box.
+Polygon refPolygon(const gpu::GpuPrim& p, const Ref& r) {
+  Polygon poly;
+  poly.v[0] = glm::dvec3(p.p0);
+  poly.v[1] = glm::dvec3(p.p1);
+  poly.v[2] = glm::dvec3(p.p2);
+  poly.n = 3;
+  // An unsplit reference's box is the triangle's own: nothing to clip.
+  glm::vec3 lo = glm::min(p.p0, glm::min(p.p1, p.p2)), hi = glm::max(p.p0, glm::max(p.p1, p.p2));
+  if (r.lo == lo && r.hi == hi) return poly;
+  for (int a = 0; a < 3 && !poly.empty(); ++a) {
+    poly = clipPolygon(poly, a, r.lo[a], false);
+    poly = clipPolygon(poly, a, r.hi[a], true);
+  }
+  return poly;
+}
+
+// A float box that contains `poly` (rounded outwards, then one float further for the error of
+// the clipping arithmetic), within `limit` (which contains it already). False when empty.
+bool polygonBox(const Polygon& poly, const Box& limit, Box& out) {
+  if (poly.empty()) return false;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+  for (int i = 0; i < poly.n; ++i) lo = glm::min(lo, poly.v[i]), hi = glm::max(hi, poly.v[i]);
+  for (int a = 0; a < 3; ++a) {
+    float l = std::nextafter(static_cast<float>(lo[a]), -kInf),
+          h = std::nextafter(static_cast<float>(hi[a]), kInf);
+    if (static_cast<double>(l) > lo[a]) l = std::nextafter(l, -kInf);
+    if (static_cast<double>(h) < hi[a]) h = std::nextafter(h, kInf);
+    out.lo[a] = std::max(l, limit.lo[a]);
+    out.hi[a] = std::min(h, limit.hi[a]);
+  }
+  return out.lo.x <= out.hi.x && out.lo.y <= out.hi.y && out.lo.z <= out.hi.z;
+}
+
 class Builder {
  public:
-  Builder(const BvhBuildOptions& o, std::vector<Ref>& refs, BvhStats& stats)
-      : opt_(o), refs_(refs), stats_(stats) {
+  Builder(const BvhBuildOptions& o, const std::vector<gpu::GpuPrim>& prims, std::vector<Ref> refs,
+          BvhStats& stats)
+      : opt_(o), prims_(prims), refs_(std::move(refs)), stats_(stats) {
     bins_ = std::clamp(o.bins, 2, kMaxBins);
     leaf_ = static_cast<uint32_t>(std::max(1, o.maxLeafSize));
     maxDepth_ = std::max<uint32_t>(1, o.maxDepth);
+    size_t cap = size_t(gpu::kWideFirstMask) + 1;
+    double budget = std::max(0.0, static_cast<double>(o.spatialSplitBudget));
+    refLimit_ = std::min(cap, static_cast<size_t>(static_cast<double>(refs_.size()) * (1.0 + budget)));
+    refLimit_ = std::max(refLimit_, refs_.size());
+    Box root = bounds(0);
+    rootArea_ = root.area();
   }
 
   std::vector<gpu::GpuBvhNode> nodes;
+  std::vector<Ref> order;  // the refs in leaf order
 
   void build() {
     uint32_t n = static_cast<uint32_t>(refs_.size());
+    refCount_ = n;
     nodes.reserve(n / std::max<uint32_t>(1, leaf_ / 2) + 2);
+    order.reserve(n);
     nodes.emplace_back();
     if (n <= leaf_) {
-      Box b = bounds(0, n);
-      if (n > 0) setLeaf(0, 0, 0, n, b, 1);
+      Box b = bounds(0);
+      if (n > 0) setLeaf(0, 0, 0, b, 1);
       else setEmpty(0, 0);
       setEmpty(0, 1);
       return;
     }
-    Split s = findSplit(0, n, 1);
-    setChildren(0, 0, n, s, 1);
+    Split s = findSplit(0, 1);
+    refs_.clear();
+    setChildren(0, s, 1);
   }
 
  private:
@@ -86,9 +164,10 @@ class Builder {
     return levels;
   }
 
-  Box bounds(uint32_t begin, uint32_t end) const {
+  // The refs of the node being built are refs_[begin, end of refs_).
+  Box bounds(size_t begin) const {
     Box b;
-    for (uint32_t i = begin; i < end; ++i) b.grow(refs_[i].lo, refs_[i].hi);
+    for (size_t i = begin; i < refs_.size(); ++i) b.grow(refs_[i].lo, refs_[i].hi);
     return b;
   }
 
@@ -111,59 +190,198 @@ class Builder {
     setSlot(node, which, glm::vec3(ref::kEmptyBoxMin), glm::vec3(ref::kEmptyBoxMax), 0, 1);
   }
 
-  void setLeaf(uint32_t node, int which, uint32_t begin, uint32_t end, const Box& b, uint32_t depth) {
-    uint32_t count = end - begin;
-    setSlot(node, which, b.lo, b.hi, begin, count);
+  // A leaf of refs_[begin, ...), which move to `order`.
+  void setLeaf(uint32_t node, int which, size_t begin, const Box& b, uint32_t depth) {
+    uint32_t count = static_cast<uint32_t>(refs_.size() - begin);
+    setSlot(node, which, b.lo, b.hi, static_cast<uint32_t>(order.size()), count);
+    order.insert(order.end(), refs_.begin() + static_cast<std::ptrdiff_t>(begin), refs_.end());
+    refs_.resize(begin);
     ++stats_.leafCount;
     stats_.depth = std::max(stats_.depth, depth);
     if (stats_.leafSizes.size() <= count) stats_.leafSizes.resize(count + 1, 0);
     ++stats_.leafSizes[count];
   }
 
-  // Children of `node` are the two sides of split s of [begin, end), at depth `depth`.
-  void setChildren(uint32_t node, uint32_t begin, uint32_t end, const Split& s, uint32_t depth) {
-    setChild(node, 0, begin, s.mid, s.left, depth);
-    setChild(node, 1, s.mid, end, s.right, depth);
+  // Children of `node` are the two sides of split s, at depth `depth`. Each side's refs are
+  // put on top of refs_ while it is built (a subtree's refs are consumed before its sibling's).
+  void setChildren(uint32_t node, Split& s, uint32_t depth) {
+    std::vector<Ref> right = std::move(s.rightRefs);
+    size_t base = refs_.size();
+    refs_.insert(refs_.end(), s.leftRefs.begin(), s.leftRefs.end());
+    std::vector<Ref>().swap(s.leftRefs);
+    setChild(node, 0, base, s.left, depth);
+    refs_.insert(refs_.end(), right.begin(), right.end());
+    std::vector<Ref>().swap(right);
+    setChild(node, 1, base, s.right, depth);
   }
 
-  void setChild(uint32_t node, int which, uint32_t begin, uint32_t end, const Box& box, uint32_t depth) {
-    uint32_t n = end - begin;
+  void setChild(uint32_t node, int which, size_t begin, const Box& box, uint32_t depth) {
+    uint32_t n = static_cast<uint32_t>(refs_.size() - begin);
     if (n <= 1 || depth >= maxDepth_) {
-      setLeaf(node, which, begin, end, box, depth);
+      setLeaf(node, which, begin, box, depth);
       return;
     }
-    Split s = findSplit(begin, end, depth + 1);
+    Split s = findSplit(begin, depth + 1);
     if (n <= leaf_ && !s.median) {
       float area = box.area();
       float leafCost = opt_.intersectionCost * static_cast<float>(n);
       float splitCost = opt_.traversalCost;
       if (area > 0.0f)
         splitCost += opt_.intersectionCost *
-                     (s.left.area() * static_cast<float>(s.mid - begin) +
-                      s.right.area() * static_cast<float>(end - s.mid)) /
+                     (s.left.area() * static_cast<float>(s.leftRefs.size()) +
+                      s.right.area() * static_cast<float>(s.rightRefs.size())) /
                      area;
       if (leafCost <= splitCost) {
-        setLeaf(node, which, begin, end, box, depth);
+        setLeaf(node, which, begin, box, depth);
         return;
       }
     } else if (n <= leaf_) {
       // Coincident centroids: splitting by index gains nothing.
-      setLeaf(node, which, begin, end, box, depth);
+      setLeaf(node, which, begin, box, depth);
       return;
     }
+    if (s.spatial) {
+      refCount_ += s.leftRefs.size() + s.rightRefs.size() - n;
+      stats_.spatialSplits += 1;
+    }
+    refs_.resize(begin);
     uint32_t child = static_cast<uint32_t>(nodes.size());
     nodes.emplace_back();
     setSlot(node, which, box.lo, box.hi, child, 0);
-    setChildren(child, begin, end, s, depth + 1);
+    setChildren(child, s, depth + 1);
   }
 
-  // The best split of [begin, end) whose parts become children at depth childDepth.
-  Split findSplit(uint32_t begin, uint32_t end, uint32_t childDepth) {
-    uint32_t n = end - begin;
-    Box cb;
-    for (uint32_t i = begin; i < end; ++i) {
+  // A triangle's reference may be split: spheres and alpha-tested or blended triangles never
+  // are (a blended triangle's transmittance is multiplied into a shadow ray once per test).
+  bool splittable(const Ref& r) const {
+    const gpu::GpuPrim& p = prims_[r.prim];
+    return (p.kindMaterial >> 24) != gpu::kPrimSphere && (p.kindMaterial & gpu::kPrimFlagAlpha) == 0u;
+  }
+
+  // The best spatial split of refs_[begin, ...) over the node box nb: its SAH cost (area times
+  // count, as the object split's) and plane; +inf when none.
+  struct SpatialChoice {
+    float cost = std::numeric_limits<float>::infinity();
+    int axis = -1;
+    float pos = 0.0f;
+  };
+  SpatialChoice findSpatial(size_t begin, const Box& nb) const {
+    SpatialChoice best;
+    for (int a = 0; a < 3; ++a) {
+      float lo = nb.lo[a], ext = nb.hi[a] - nb.lo[a];
+      if (!(ext > 0.0f)) continue;
+      // Planes pos[0 .. bins]: bin k is [pos[k], pos[k + 1]).
+      float pos[kMaxBins + 1];
+      for (int k = 0; k <= bins_; ++k) pos[k] = lo + ext * static_cast<float>(k) / static_cast<float>(bins_);
+      pos[bins_] = nb.hi[a];
+      auto binOf = [&](float x) {
+        int k = std::clamp(static_cast<int>((x - lo) / ext * static_cast<float>(bins_)), 0, bins_ - 1);
+        while (k > 0 && x < pos[k]) --k;
+        while (k < bins_ - 1 && x >= pos[k + 1]) ++k;
+        return k;
+      };
+      Box box[kMaxBins];
+      uint32_t enter[kMaxBins] = {}, leave[kMaxBins] = {};
+      for (size_t i = begin; i < refs_.size(); ++i) {
+        const Ref& r = refs_[i];
+        int k0, k1;
+        if (!splittable(r)) {
+          k0 = k1 = binOf(r.centroid()[a]);
+        } else {
+          k0 = binOf(r.lo[a]);
+          k1 = binOf(r.hi[a]);
+        }
+        ++enter[k0];
+        ++leave[k1];
+        if (k0 == k1) {
+          box[k0].grow(r.lo, r.hi);
+          continue;
+        }
+        Box rb{r.lo, r.hi};
+        // The parts bin by bin, each cut from what lies above the previous plane.
+        Polygon rest = refPolygon(prims_[r.prim], r);
+        for (int k = k0; k <= k1 && !rest.empty(); ++k) {
+          Polygon part = k < k1 ? clipPolygon(rest, a, pos[k + 1], true) : rest;
+          if (k < k1) rest = clipPolygon(rest, a, pos[k + 1], false);
+          Box pb;
+          if (polygonBox(part, rb, pb)) {
+            pb.lo[a] = std::max(pb.lo[a], pos[k]);
+            pb.hi[a] = std::min(pb.hi[a], pos[k + 1]);
+            box[k].grow(pb);
+          }
+        }
+      }
+      float rightArea[kMaxBins];
+      uint32_t rightCount[kMaxBins];
+      Box acc;
+      uint32_t cnt = 0;
+      for (int k = bins_ - 1; k > 0; --k) {
+        acc.grow(box[k]);
+        cnt += leave[k];
+        rightArea[k] = acc.area();
+        rightCount[k] = cnt;
+      }
+      acc = Box();
+      cnt = 0;
+      for (int k = 0; k < bins_ - 1; ++k) {
+        acc.grow(box[k]);
+        cnt += enter[k];
+        if (cnt == 0 || rightCount[k + 1] == 0) continue;
+        float cost =
+            acc.area() * static_cast<float>(cnt) + rightArea[k + 1] * static_cast<float>(rightCount[k + 1]);
+        if (cost < best.cost) {
+          best.cost = cost;
+          best.axis = a;
+          best.pos = pos[k + 1];
+        }
+      }
+    }
+    return best;
+  }
+
+  // Distributes refs_[begin, ...) at the plane x[axis] = pos: a splittable ref that crosses it
+  // goes to both sides under the boxes of its two parts; the others by their centroid.
+  void spatialPartition(size_t begin, int axis, float pos, Split& s) const {
+    for (size_t i = begin; i < refs_.size(); ++i) {
+      const Ref& r = refs_[i];
+      bool left, right;
+      if (!splittable(r)) {
+        left = r.centroid()[axis] < pos;
+        right = !left;
+      } else {
+        left = r.lo[axis] < pos;
+        right = r.hi[axis] >= pos;
+      }
+      if (left && right) {
+        Box rb{r.lo, r.hi}, lb, hb;
+        Polygon poly = refPolygon(prims_[r.prim], r);
+        bool hasL = polygonBox(clipPolygon(poly, axis, pos, true), rb, lb);
+        bool hasR = polygonBox(clipPolygon(poly, axis, pos, false), rb, hb);
+        if (hasL) lb.hi[axis] = std::min(lb.hi[axis], pos);
+        if (hasR) hb.lo[axis] = std::max(hb.lo[axis], pos);
+        if (hasL && !(lb.lo[axis] <= lb.hi[axis])) hasL = false;
+        if (hasR && !(hb.lo[axis] <= hb.hi[axis])) hasR = false;
+        if (!hasL && !hasR) hasL = true, lb = rb;  // never lose a reference
+        if (hasL) s.leftRefs.push_back(Ref{lb.lo, r.prim, lb.hi, 0.0f});
+        if (hasR) s.rightRefs.push_back(Ref{hb.lo, r.prim, hb.hi, 0.0f});
+      } else if (left) {
+        s.leftRefs.push_back(r);
+      } else {
+        s.rightRefs.push_back(r);
+      }
+    }
+    for (const Ref& r : s.leftRefs) s.left.grow(r.lo, r.hi);
+    for (const Ref& r : s.rightRefs) s.right.grow(r.lo, r.hi);
+  }
+
+  // The best split of refs_[begin, ...) whose parts become children at depth childDepth.
+  Split findSplit(size_t begin, uint32_t childDepth) {
+    uint32_t n = static_cast<uint32_t>(refs_.size() - begin);
+    Box cb, nb;
+    for (size_t i = begin; i < refs_.size(); ++i) {
       glm::vec3 c = refs_[i].centroid();
       cb.grow(c, c);
+      nb.grow(refs_[i].lo, refs_[i].hi);
     }
     glm::vec3 ext = cb.hi - cb.lo;
     // Trivial members: only the bins in use are initialised (this runs once per node).
@@ -186,7 +404,7 @@ class Builder {
     float bestCost = std::numeric_limits<float>::infinity();
     int bestAxis = -1, bestBin = 0;
     if (any) {
-      for (uint32_t i = begin; i < end; ++i) {
+      for (size_t i = begin; i < refs_.size(); ++i) {
         const Ref& r = refs_[i];
         glm::vec3 c = r.centroid();
         for (int a = 0; a < 3; ++a) {
@@ -228,15 +446,32 @@ class Builder {
     }
     Split s;
     if (bestAxis >= 0) {
-      float lo = cb.lo[bestAxis], sc = scale[bestAxis];
-      int nb = bins_;
-      Ref* mid = std::partition(refs_.data() + begin, refs_.data() + end, [&](const Ref& r) {
-        float c = 0.5f * (r.lo[bestAxis] + r.hi[bestAxis]);
-        return std::min(nb - 1, static_cast<int>((c - lo) * sc)) <= bestBin;
-      });
-      s.mid = static_cast<uint32_t>(mid - refs_.data());
       for (int k = 0; k < bins_; ++k) (k <= bestBin ? s.left : s.right).grow(bins[bestAxis][k].box());
-      uint32_t big = std::max(s.mid - begin, end - s.mid);
+      // A spatial split is tried where the object split's children overlap by more than a
+      // fraction of the root's area (Stich et al.'s alpha), and while the reference budget lasts.
+      Box overlap{glm::max(s.left.lo, s.right.lo), glm::min(s.left.hi, s.right.hi)};
+      bool overlapping =
+          overlap.lo.x <= overlap.hi.x && overlap.lo.y <= overlap.hi.y && overlap.lo.z <= overlap.hi.z;
+      if (overlapping && overlap.area() > kSpatialAlpha * rootArea_ && refCount_ + n <= refLimit_) {
+        SpatialChoice sp = findSpatial(begin, nb);
+        if (sp.axis >= 0 && sp.cost < bestCost) {
+          Split t;
+          t.spatial = true;
+          spatialPartition(begin, sp.axis, sp.pos, t);
+          uint32_t big = static_cast<uint32_t>(std::max(t.leftRefs.size(), t.rightRefs.size()));
+          if (!t.leftRefs.empty() && !t.rightRefs.empty() && big < n && childDepth + needed(big) <= maxDepth_)
+            return t;
+        }
+      }
+      float lo = cb.lo[bestAxis], sc = scale[bestAxis];
+      int nb2 = bins_;
+      for (size_t i = begin; i < refs_.size(); ++i) {
+        const Ref& r = refs_[i];
+        float c = 0.5f * (r.lo[bestAxis] + r.hi[bestAxis]);
+        (std::min(nb2 - 1, static_cast<int>((c - lo) * sc)) <= bestBin ? s.leftRefs : s.rightRefs)
+            .push_back(r);
+      }
+      uint32_t big = static_cast<uint32_t>(std::max(s.leftRefs.size(), s.rightRefs.size()));
       if (childDepth + needed(big) <= maxDepth_) return s;
     }
     // Median split: by position along the widest centroid axis, or by index when all the
@@ -244,24 +479,33 @@ class Builder {
     ++stats_.medianSplits;
     s = Split();
     s.median = true;
-    s.mid = begin + n / 2;
+    size_t mid = begin + n / 2;
     if (any) {
       int axis = (ext.x >= ext.y && ext.x >= ext.z) ? 0 : (ext.y >= ext.z ? 1 : 2);
       std::nth_element(
-          refs_.begin() + begin, refs_.begin() + s.mid, refs_.begin() + end,
+          refs_.begin() + static_cast<std::ptrdiff_t>(begin),
+          refs_.begin() + static_cast<std::ptrdiff_t>(mid), refs_.end(),
           [axis](const Ref& x, const Ref& y) { return x.lo[axis] + x.hi[axis] < y.lo[axis] + y.hi[axis]; });
     }
-    s.left = bounds(begin, s.mid);
-    s.right = bounds(s.mid, end);
+    s.leftRefs.assign(refs_.begin() + static_cast<std::ptrdiff_t>(begin),
+                      refs_.begin() + static_cast<std::ptrdiff_t>(mid));
+    s.rightRefs.assign(refs_.begin() + static_cast<std::ptrdiff_t>(mid), refs_.end());
+    for (const Ref& r : s.leftRefs) s.left.grow(r.lo, r.hi);
+    for (const Ref& r : s.rightRefs) s.right.grow(r.lo, r.hi);
     return s;
   }
 
+  static constexpr float kSpatialAlpha = 1e-3f;
+
   const BvhBuildOptions& opt_;
-  std::vector<Ref>& refs_;
+  const std::vector<gpu::GpuPrim>& prims_;
+  std::vector<Ref> refs_;
   BvhStats& stats_;
   int bins_ = 16;
   uint32_t leaf_ = 4;
   uint32_t maxDepth_ = 46;
+  size_t refLimit_ = 0, refCount_ = 0;
+  float rootArea_ = 0.0f;
 };
 
 }  // namespace
@@ -286,11 +530,12 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
     refs[i].prim = static_cast<uint32_t>(i);
     refs[i].pad = 0.0f;
   }
-  Builder b(options, refs, bvh.stats);
+  Builder b(options, prims, std::move(refs), bvh.stats);
   b.build();
   bvh.nodes = std::move(b.nodes);
-  bvh.prims.resize(prims.size());
-  for (size_t i = 0; i < refs.size(); ++i) bvh.prims[i] = prims[refs[i].prim];
+  bvh.prims.resize(b.order.size());
+  for (size_t i = 0; i < b.order.size(); ++i) bvh.prims[i] = prims[b.order[i].prim];
+  bvh.stats.references = static_cast<uint32_t>(b.order.size());
   bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
   bvh.wide = collapseWide(bvh.nodes, &bvh.stats.wideDepth);
   bvh.stats.wideNodeCount = static_cast<uint32_t>(bvh.wide.size());

@@ -33,6 +33,11 @@ struct BvhBuildOptions {
   // switches to median splits (each halves the count), so the bound holds for up to
   // maxLeafSize * 2^(maxDepth - 1) primitives (~2.8e14 with the defaults).
   uint32_t maxDepth = gpu::kBvhMaxDepth;
+  // Spatial splits (Stich et al. 2009; build.cpp): the references they may add, as a fraction
+  // of the primitive count (0: none, a plain object-split tree). A triangle split by a plane
+  // is referenced from both sides, each reference the whole triangle under the box of its
+  // part, so Bvh::prims then holds it more than once.
+  float spatialSplitBudget = 0.0f;
 };
 
 struct BvhStats {
@@ -48,6 +53,8 @@ struct BvhStats {
   uint64_t primBytes = 0;
   uint32_t droppedTriangles = 0;  // zero-area triangles left out (primsFromScene)
   uint32_t medianSplits = 0;      // splits that fell back to the median
+  uint32_t spatialSplits = 0;     // nodes split by a plane (BvhBuildOptions::spatialSplitBudget)
+  uint32_t references = 0;        // primitive references in the leaves (Bvh::prims)
 };
 
 struct Bvh {

@@ -216,6 +216,10 @@ const std::vector<KnobInfo>& knobTable() {
        kKnobBvh, [](S& s, const K& k, const V& v) { return setInt(s.bvhBins, k, v); }},
       {"--bvh-leaf", "N", ints(1, 64), "4", "largest BVH leaf", kKnobBvh,
        [](S& s, const K& k, const V& v) { return setInt(s.bvhLeafSize, k, v); }},
+      {"--bvh-splits", "F", numbers(0.0, 4.0), "1",
+       "spatial splits: the primitive references they may add, as a fraction of the primitives (0: "
+       "none); build time and memory against tree quality",
+       kKnobBvh, [](S& s, const K& k, const V& v) { return setNumber(s.bvhSplits, k, v); }},
       {"--from",
        "x,y,z",
        {},

@@ -73,6 +73,7 @@ struct RenderSettings {
   PrimaryPass primaryPass = PrimaryPass::Auto;
   int bvhBins = 16;        // binned SAH: bins per axis
   int bvhLeafSize = 4;     // binned SAH: largest leaf
+  float bvhSplits = 1.0f;  // spatial splits: reference budget (bvh::BvhBuildOptions::spatialSplitBudget)
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel
   CameraOverride camera;
   SceneOverride scene;

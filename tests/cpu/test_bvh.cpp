@@ -308,6 +308,56 @@ TEST(Bvh, InvariantsAndTraversalOnGeneratedScenes) {
   }
 }
 
+// Spatial splits (BvhBuildOptions::spatialSplitBudget): long triangles that cross each
+// other's boxes get several references, each the whole triangle; the queries still agree with
+// brute force, and alpha-flagged triangles and spheres keep one reference.
+TEST(Bvh, SpatialSplitsKeepEveryHitAndReferenceTheWholeTriangle) {
+  Rng rng(7);
+  std::vector<gpu::GpuPrim> input = soup(rng, 1500, 60, 10.0f, 0.3f);
+  for (int i = 0; i < 300; ++i) {  // long slivers across the scene
+    vec3 a = rng.inBox(10.0f), b = rng.inBox(10.0f);
+    input.push_back(triangle(a, b, a + 0.4f * rng.dir(), static_cast<uint32_t>(input.size())));
+  }
+  for (int i = 0; i < 20; ++i) {  // alpha-tested slivers: never split
+    vec3 a = rng.inBox(10.0f), b = rng.inBox(10.0f);
+    gpu::GpuPrim p = triangle(a, b, a + 0.4f * rng.dir(), static_cast<uint32_t>(input.size()));
+    p.kindMaterial |= gpu::kPrimFlagAlpha;
+    input.push_back(p);
+  }
+  bvh::BvhBuildOptions opt;
+  opt.spatialSplitBudget = 0.5f;
+  bvh::Bvh b = bvh::buildBvh(input, opt);
+  EXPECT_GT(b.stats.spatialSplits, 0u);
+  EXPECT_GT(b.prims.size(), input.size());
+  EXPECT_LE(b.prims.size(), input.size() + input.size() / 2);
+  EXPECT_EQ(b.stats.references, b.prims.size());
+  std::vector<int> refs(input.size(), 0);
+  for (const gpu::GpuPrim& p : b.prims) {
+    ASSERT_LT(p.original, input.size());
+    ++refs[p.original];
+    EXPECT_EQ(std::memcmp(&p, &input[p.original], sizeof p), 0) << "a reference is the whole primitive";
+  }
+  for (size_t i = 0; i < input.size(); ++i) {
+    EXPECT_GE(refs[i], 1) << "primitive " << i << " lost";
+    bool single =
+        (input[i].kindMaterial >> 24) == gpu::kPrimSphere || (input[i].kindMaterial & gpu::kPrimFlagAlpha);
+    if (single) {
+      EXPECT_EQ(refs[i], 1) << "primitive " << i << " must not be split";
+    }
+  }
+  compareWithBruteForce(b, input, 10.0f, 3000, 77);
+  // The same hits (t) as the tree without splits, on the device's arrays too.
+  bvh::Bvh plain = bvh::buildBvh(input, {});
+  EXPECT_LT(b.stats.sahCost, plain.stats.sahCost);
+  Rng rays(78);
+  for (int i = 0; i < 2000; ++i) {
+    bvh::Ray r = randomRay(rays, 10.0f);
+    bvh::Hit x = bvh::closestHit(b.wide, b.prims, r, 0.0f, 3e38f), y = bvh::closestHit(plain, r, 0.0f, 3e38f);
+    ASSERT_EQ(x.hit, y.hit) << "ray " << i;
+    ASSERT_EQ(x.t, y.t) << "ray " << i;
+  }
+}
+
 TEST(Bvh, OptionsAreHonoured) {
   Rng rng(2);
   auto prims = soup(rng, 5000, 0, 10.0f, 0.2f);
