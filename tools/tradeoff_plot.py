@@ -177,6 +177,8 @@ def quarter_decades(lo, hi):
 def plot_bvh(data):
     rows = data["rows"]
     leaves = sorted({r["leaf"] for r in rows})
+    splits = sorted({r.get("splits", 0.0) for r in rows})
+    styles = ["-", "--", ":", "-."]
     fig = plt.figure(figsize=(11.0, 4.7))
     fig.text(0.07, 0.975, "%s: BVH builder settings" % data.get("stem", "?"), fontsize=13, weight="bold",
              va="top")
@@ -191,10 +193,12 @@ def plot_bvh(data):
         labels = []
         for j, leaf in enumerate(leaves):
             colour = LEAF_COLOURS[j % len(LEAF_COLOURS)]
-            series = sorted((r for r in rows if r["leaf"] == leaf), key=lambda r: r["bins"])
-            ax.plot([r["build_ms"] for r in series], [r[key] for r in series], "-o", color=colour,
-                    linewidth=1.2, markersize=5)
-            labels += [(r["build_ms"], r[key], "b%d" % r["bins"], colour) for r in series]
+            for m, sp in enumerate(splits):
+                series = sorted((r for r in rows if r["leaf"] == leaf and r.get("splits", 0.0) == sp),
+                                key=lambda r: r["bins"])
+                ax.plot([r["build_ms"] for r in series], [r[key] for r in series], styles[m % len(styles)],
+                        marker="o", color=colour, linewidth=1.2, markersize=5)
+                labels += [(r["build_ms"], r[key], "b%d" % r["bins"], colour) for r in series]
         best = min(rows, key=lambda r: r[key])  # the best configuration of this panel
         ax.plot(best["build_ms"], best[key], "o", markersize=14, markerfacecolor="none", markeredgecolor="#000000",
                 markeredgewidth=1.5)
@@ -203,6 +207,9 @@ def plot_bvh(data):
         place_labels(ax, labels, 7)
     handles = [Line2D([], [], color=LEAF_COLOURS[j % len(LEAF_COLOURS)], marker="o", markersize=5,
                       label="leaf %d" % leaf) for j, leaf in enumerate(leaves)]
+    if len(splits) > 1:
+        handles += [Line2D([], [], color="#444444", linestyle=styles[m % len(styles)], label="splits %g" % sp)
+                    for m, sp in enumerate(splits)]
     handles.append(Line2D([], [], linestyle="none", label="bN = N bins"))
     handles.append(Line2D([], [], linestyle="none", marker="o", markersize=14, markerfacecolor="none",
                           markeredgecolor="#000000", markeredgewidth=1.5, label="best"))
@@ -214,12 +221,13 @@ def plot_bvh(data):
 def markdown(data):
     lines = []
     if "rows" in data:
-        lines.append("| bins | leaf | build ms | trace ms | rebuild frame ms | SAH cost | nodes | Mrays/s |")
-        lines.append("|---:|---:|---:|---:|---:|---:|---:|---:|")
+        lines.append("| bins | leaf | splits | references | build ms | trace ms | rebuild frame ms | SAH cost | nodes "
+                     "| Mrays/s |")
+        lines.append("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for r in data["rows"]:
-            lines.append("| %d | %d | %.1f | %.2f | %.1f | %.2f | %d | %.2f |" % (
-                r["bins"], r["leaf"], r["build_ms"], r["trace_ms"], r["rebuild_frame_ms"], r["sah_cost"], r["nodes"],
-                r["mrays_per_s"]))
+            lines.append("| %d | %d | %g | %s | %.1f | %.2f | %.1f | %.2f | %d | %.2f |" % (
+                r["bins"], r["leaf"], r.get("splits", 0.0), r.get("references", "-"), r["build_ms"], r["trace_ms"],
+                r["rebuild_frame_ms"], r["sah_cost"], r["nodes"], r["mrays_per_s"]))
     else:
         lines.append("| point | ms (median) | ms (min) | rays | RMSE | PSNR dB | SSIM | Pareto |")
         lines.append("|---|---:|---:|---:|---:|---:|---:|:---:|")

@@ -21,6 +21,7 @@
 #include <sstream>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -328,28 +329,56 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
   return 0;
 }
 
-// --bins / --leaves: a comma-separated list of integers in [lo, hi].
-Status parseList(const std::string& flag, const std::string& v, int lo, int hi, std::vector<int>& dst) {
-  std::vector<int> out;
+// --bins / --leaves / --splits: a comma-separated list of values in [lo, hi] (integers for an
+// int list).
+template <class T>
+Status parseList(const std::string& flag, const std::string& v, double lo, double hi, std::vector<T>& dst) {
+  std::vector<T> out;
   std::stringstream ss(v);
   std::string part;
   while (std::getline(ss, part, ',')) {
-    auto x = parseInteger(flag, part, lo, hi);
+    Result<T> x = [&]() -> Result<T> {
+      if constexpr (std::is_integral_v<T>) {
+        auto i = parseInteger(flag, part, static_cast<long long>(lo), static_cast<long long>(hi));
+        if (!i) return i.error();
+        return static_cast<T>(*i);
+      } else {
+        auto d = parseNumber(flag, part, lo, hi);
+        if (!d) return d.error();
+        return static_cast<T>(*d);
+      }
+    }();
     if (!x) return Error{x.error().message + " (in the list '" + v + "')"};
-    out.push_back(static_cast<int>(*x));
+    out.push_back(*x);
   }
   if (out.empty()) return Error{flag + ": empty list"};
   dst = out;
   return okStatus();
 }
 
-std::string listText(const std::vector<int>& v) {
+template <class T>
+std::string listText(const std::vector<T>& v) {
   std::string s;
-  for (int x : v) {  // not `"," + std::to_string(x)`: GCC 12's -Wrestrict false positive (PR 105329)
+  for (T x : v) {  // not `"," + std::to_string(x)`: GCC 12's -Wrestrict false positive (PR 105329)
     if (!s.empty()) s += ',';
-    s += std::to_string(x);
+    if constexpr (std::is_integral_v<T>) s += std::to_string(x);
+    else s += numberText(x);
   }
   return s;
+}
+
+// One --bins / --leaves / --splits option: values of the knob `knobFlag`, within its range.
+template <class T>
+void addListOption(CLI::App& cmd, const char* flag, const char* knobFlag, std::vector<T>& list,
+                   const char* group) {
+  const KnobInfo& k = *std::find_if(knobTable().begin(), knobTable().end(),
+                                    [&](const KnobInfo& i) { return std::string(i.flag) == knobFlag; });
+  addParsed(
+      cmd, flag, std::is_integral_v<T> ? "N,..." : "F,...",
+      [flag, &k, &list](const std::string& v) { return parseList(flag, v, k.range.lo, k.range.hi, list); },
+      std::string("values of ") + knobFlag + " to sweep, each " + knobRangeText(k) + " (default " +
+          listText(list) + ")")
+      .group(group);
 }
 
 struct TradeoffArgs {
@@ -424,19 +453,9 @@ void addTradeoffCommand(CLI::App& app, Run& run) {
   addFlag(*cmd, "--bvh", opt.bvh, "sweep the BVH builder's bins and leaf sizes instead of the knobs")
       .group(bvh);
   // The lists take the values of the knobs they sweep.
-  for (auto [flag, knobFlag, list] :
-       {std::tuple{"--bins", "--bvh-bins", &opt.bins}, std::tuple{"--leaves", "--bvh-leaf", &opt.leaves}}) {
-    const KnobInfo& k = *std::find_if(knobTable().begin(), knobTable().end(),
-                                      [&](const KnobInfo& i) { return std::string(i.flag) == knobFlag; });
-    addParsed(
-        *cmd, flag, "N,...",
-        [flag, &k, list](const std::string& v) {
-          return parseList(flag, v, static_cast<int>(k.range.lo), static_cast<int>(k.range.hi), *list);
-        },
-        std::string("values of ") + knobFlag + " to sweep, each " + knobRangeText(k) + " (default " +
-            listText(*list) + ")")
-        .group(bvh);
-  }
+  addListOption(*cmd, "--bins", "--bvh-bins", opt.bins, bvh);
+  addListOption(*cmd, "--leaves", "--bvh-leaf", opt.leaves, bvh);
+  addListOption(*cmd, "--splits", "--bvh-splits", opt.splits, bvh);
   addInt(*cmd, "--build-runs", opt.buildRuns, 1, 100, "timed builds per point").group(bvh);
   addContextOptions(*cmd, a->o.context);
   addKnobs(*cmd, a->o.settings, kKnobAll);

@@ -29,6 +29,7 @@ struct TradeoffOptions {
   bool refCheck = true, bvh = false, images = false;
   std::string only;
   std::vector<int> bins = {4, 8, 16, 32, 64}, leaves = {1, 2, 4, 8, 16};
+  std::vector<double> splits = {0.0, 1.0};  // --bvh-splits values
 };
 
 // A scene on the device, compiled once per material variant (metal schlick changes the

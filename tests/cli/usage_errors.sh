@@ -50,6 +50,8 @@ expect 2 "\-\-kernel: expected mega or wavefront" bench "$scene" --kernel prod
 expect 2 "\-\-workgroup" bench "$scene" --workgroup 64x64
 expect 2 "unknown option --trace-kernel" bench "$scene" --trace-kernel prod
 expect 2 "\-\-bins" tradeoff "$scene" --bvh --bins 2,0
+expect 2 "\-\-splits" tradeoff "$scene" --bvh --splits 0,5
+expect 2 "\-\-bvh-splits" render "$scene" --bvh-splits -1
 expect 2 "\-\-ref-min-weight" tradeoff "$scene" --ref-min-weight 2
 expect 2 "unknown command 'frobnicate'" frobnicate
 expect 2 "unknown option --bogus" --bogus
