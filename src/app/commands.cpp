@@ -95,6 +95,8 @@ int info(const CommonOptions& o) {
   j["load_ms"] = loadMs;
   j["build_ms"] = compiled->buildMs;
   j["nodes"] = compiled->bvh.wide.size();
+  j["references"] = compiled->bvh.prims.size();
+  j["spatial_splits"] = st.spatialSplits;
   j["depth"] = st.depth;
   j["wide_depth"] = st.wideDepth;
   j["sah_cost"] = st.sahCost;
@@ -209,7 +211,8 @@ int render(const RenderArgs& args) {
     j["scene"] = o.scene;
     j["width"] = s.width;
     j["height"] = s.height;
-    j["primitives"] = compiled->bvh.prims.size();
+    j["primitives"] = bvh::uniquePrimitives(compiled->bvh).size();
+    j["references"] = compiled->bvh.prims.size();
     j["load_ms"] = loadMs;
     j["bvh_build_ms"] = compiled->buildMs;
     j["upload_ms"] = gpuScene->uploadMs;

@@ -547,6 +547,20 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   return bvh;
 }
 
+std::vector<gpu::GpuPrim> uniquePrimitives(const Bvh& bvh) {
+  std::vector<gpu::GpuPrim> out;
+  std::vector<bool> seen;
+  for (const gpu::GpuPrim& p : bvh.prims) {
+    if (p.original >= seen.size()) seen.resize(size_t(p.original) + 1, false);
+    if (seen[p.original]) continue;
+    seen[p.original] = true;
+    out.push_back(p);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const gpu::GpuPrim& a, const gpu::GpuPrim& b) { return a.original < b.original; });
+  return out;
+}
+
 double sahCost(const Bvh& bvh, const BvhBuildOptions& options) {
   if (bvh.nodes.empty()) return 0.0;
   auto area = [](glm::vec3 lo, glm::vec3 hi) {

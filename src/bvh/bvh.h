@@ -102,6 +102,10 @@ inline glm::uvec2 wideLeafSpan(uint32_t child) {
   return glm::uvec2(first, first + ((child >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1u);
 }
 
+// The primitives the tree references, each once (the first reference of every `original`),
+// in order of `original`: what a spatially split tree holds more than once.
+std::vector<gpu::GpuPrim> uniquePrimitives(const Bvh& bvh);
+
 // SAH cost of a flattened tree: sum over interior nodes of area/rootArea * traversalCost plus
 // sum over leaves of area/rootArea * count * intersectionCost (root area: union of the root's
 // child boxes; the root node counts 1 * traversalCost).
