@@ -41,12 +41,17 @@ struct Ref {
   glm::vec3 centroid() const { return 0.5f * (lo + hi); }
 };
 
-// The refs of a node's two children, their boxes, and how they were chosen.
+// A node's two children: their refs are Builder::refs_[lb, le) and [rb, re), their boxes, and
+// how they were chosen. An object or median split partitions the node's range in place
+// (re == rb's end of the node); a spatial split appends both children's refs at the end of the
+// array, and the builder drops them again once both subtrees are built.
 struct Split {
-  std::vector<Ref> leftRefs, rightRefs;
+  size_t lb = 0, le = 0, rb = 0, re = 0;
   Box left, right;
   bool median = false;
   bool spatial = false;
+  size_t leftCount() const { return le - lb; }
+  size_t rightCount() const { return re - rb; }
 };
 
 constexpr int kMaxBins = 64;
@@ -127,7 +132,7 @@ class Builder {
     double budget = std::max(0.0, static_cast<double>(o.spatialSplitBudget));
     refLimit_ = std::min(cap, static_cast<size_t>(static_cast<double>(refs_.size()) * (1.0 + budget)));
     refLimit_ = std::max(refLimit_, refs_.size());
-    Box root = bounds(0);
+    Box root = bounds(0, refs_.size());
     rootArea_ = root.area();
   }
 
@@ -138,18 +143,20 @@ class Builder {
     uint32_t n = static_cast<uint32_t>(refs_.size());
     refCount_ = n;
     nodes.reserve(n / std::max<uint32_t>(1, leaf_ / 2) + 2);
-    order.reserve(n);
+    order.reserve(refLimit_);
+    refs_.reserve(refs_.size() * 3);  // room for the spatial splits' copies along a path
     nodes.emplace_back();
     if (n <= leaf_) {
-      Box b = bounds(0);
-      if (n > 0) setLeaf(0, 0, 0, b, 1);
+      Box b = bounds(0, n);
+      if (n > 0) setLeaf(0, 0, 0, n, b, 1);
       else setEmpty(0, 0);
       setEmpty(0, 1);
       return;
     }
-    Split s = findSplit(0, 1);
-    refs_.clear();
+    size_t top = refs_.size();
+    Split s = findSplit(0, n, 1);
     setChildren(0, s, 1);
+    refs_.resize(top);
   }
 
  private:
@@ -164,10 +171,9 @@ class Builder {
     return levels;
   }
 
-  // The refs of the node being built are refs_[begin, end of refs_).
-  Box bounds(size_t begin) const {
+  Box bounds(size_t begin, size_t end) const {
     Box b;
-    for (size_t i = begin; i < refs_.size(); ++i) b.grow(refs_[i].lo, refs_[i].hi);
+    for (size_t i = begin; i < end; ++i) b.grow(refs_[i].lo, refs_[i].hi);
     return b;
   }
 
@@ -190,65 +196,61 @@ class Builder {
     setSlot(node, which, glm::vec3(ref::kEmptyBoxMin), glm::vec3(ref::kEmptyBoxMax), 0, 1);
   }
 
-  // A leaf of refs_[begin, ...), which move to `order`.
-  void setLeaf(uint32_t node, int which, size_t begin, const Box& b, uint32_t depth) {
-    uint32_t count = static_cast<uint32_t>(refs_.size() - begin);
+  // A leaf of refs_[begin, end), copied to `order` (leaves are made depth-first, so `order` is
+  // the leaf order).
+  void setLeaf(uint32_t node, int which, size_t begin, size_t end, const Box& b, uint32_t depth) {
+    uint32_t count = static_cast<uint32_t>(end - begin);
     setSlot(node, which, b.lo, b.hi, static_cast<uint32_t>(order.size()), count);
-    order.insert(order.end(), refs_.begin() + static_cast<std::ptrdiff_t>(begin), refs_.end());
-    refs_.resize(begin);
+    order.insert(order.end(), refs_.begin() + static_cast<std::ptrdiff_t>(begin),
+                 refs_.begin() + static_cast<std::ptrdiff_t>(end));
     ++stats_.leafCount;
     stats_.depth = std::max(stats_.depth, depth);
     if (stats_.leafSizes.size() <= count) stats_.leafSizes.resize(count + 1, 0);
     ++stats_.leafSizes[count];
   }
 
-  // Children of `node` are the two sides of split s, at depth `depth`. Each side's refs are
-  // put on top of refs_ while it is built (a subtree's refs are consumed before its sibling's).
-  void setChildren(uint32_t node, Split& s, uint32_t depth) {
-    std::vector<Ref> right = std::move(s.rightRefs);
-    size_t base = refs_.size();
-    refs_.insert(refs_.end(), s.leftRefs.begin(), s.leftRefs.end());
-    std::vector<Ref>().swap(s.leftRefs);
-    setChild(node, 0, base, s.left, depth);
-    refs_.insert(refs_.end(), right.begin(), right.end());
-    std::vector<Ref>().swap(right);
-    setChild(node, 1, base, s.right, depth);
+  // Children of `node` are the two sides of split s, at depth `depth`.
+  void setChildren(uint32_t node, const Split& s, uint32_t depth) {
+    setChild(node, 0, s.lb, s.le, s.left, depth);
+    setChild(node, 1, s.rb, s.re, s.right, depth);
   }
 
-  void setChild(uint32_t node, int which, size_t begin, const Box& box, uint32_t depth) {
-    uint32_t n = static_cast<uint32_t>(refs_.size() - begin);
+  void setChild(uint32_t node, int which, size_t begin, size_t end, const Box& box, uint32_t depth) {
+    uint32_t n = static_cast<uint32_t>(end - begin);
     if (n <= 1 || depth >= maxDepth_) {
-      setLeaf(node, which, begin, box, depth);
+      setLeaf(node, which, begin, end, box, depth);
       return;
     }
-    Split s = findSplit(begin, depth + 1);
+    size_t top = refs_.size();  // a spatial split's refs are appended above it
+    Split s = findSplit(begin, end, depth + 1);
+    bool leaf = false;
     if (n <= leaf_ && !s.median) {
       float area = box.area();
       float leafCost = opt_.intersectionCost * static_cast<float>(n);
       float splitCost = opt_.traversalCost;
       if (area > 0.0f)
         splitCost += opt_.intersectionCost *
-                     (s.left.area() * static_cast<float>(s.leftRefs.size()) +
-                      s.right.area() * static_cast<float>(s.rightRefs.size())) /
+                     (s.left.area() * static_cast<float>(s.leftCount()) +
+                      s.right.area() * static_cast<float>(s.rightCount())) /
                      area;
-      if (leafCost <= splitCost) {
-        setLeaf(node, which, begin, box, depth);
-        return;
-      }
+      leaf = leafCost <= splitCost;
     } else if (n <= leaf_) {
-      // Coincident centroids: splitting by index gains nothing.
-      setLeaf(node, which, begin, box, depth);
+      leaf = true;  // coincident centroids: splitting by index gains nothing
+    }
+    if (leaf) {
+      refs_.resize(top);
+      setLeaf(node, which, begin, end, box, depth);
       return;
     }
     if (s.spatial) {
-      refCount_ += s.leftRefs.size() + s.rightRefs.size() - n;
+      refCount_ += s.leftCount() + s.rightCount() - n;
       stats_.spatialSplits += 1;
     }
-    refs_.resize(begin);
     uint32_t child = static_cast<uint32_t>(nodes.size());
     nodes.emplace_back();
     setSlot(node, which, box.lo, box.hi, child, 0);
     setChildren(child, s, depth + 1);
+    refs_.resize(top);
   }
 
   // A triangle's reference may be split: spheres and alpha-tested or blended triangles never
@@ -265,7 +267,7 @@ class Builder {
     int axis = -1;
     float pos = 0.0f;
   };
-  SpatialChoice findSpatial(size_t begin, const Box& nb) const {
+  SpatialChoice findSpatial(size_t begin, size_t end, const Box& nb) const {
     SpatialChoice best;
     for (int a = 0; a < 3; ++a) {
       float lo = nb.lo[a], ext = nb.hi[a] - nb.lo[a];
@@ -282,7 +284,7 @@ class Builder {
       };
       Box box[kMaxBins];
       uint32_t enter[kMaxBins] = {}, leave[kMaxBins] = {};
-      for (size_t i = begin; i < refs_.size(); ++i) {
+      for (size_t i = begin; i < end; ++i) {
         const Ref& r = refs_[i];
         int k0, k1;
         if (!splittable(r)) {
@@ -339,20 +341,22 @@ class Builder {
     return best;
   }
 
-  // Distributes refs_[begin, ...) at the plane x[axis] = pos: a splittable ref that crosses it
-  // goes to both sides under the boxes of its two parts; the others by their centroid.
-  void spatialPartition(size_t begin, int axis, float pos, Split& s) const {
-    for (size_t i = begin; i < refs_.size(); ++i) {
+  // Distributes refs_[begin, end) at the plane x[axis] = pos into `left` and `right`: a
+  // splittable ref that crosses it goes to both sides under the boxes of its two parts; the
+  // others by their centroid.
+  void spatialPartition(size_t begin, size_t end, int axis, float pos, std::vector<Ref>& left,
+                        std::vector<Ref>& right) const {
+    for (size_t i = begin; i < end; ++i) {
       const Ref& r = refs_[i];
-      bool left, right;
+      bool toLeft, toRight;
       if (!splittable(r)) {
-        left = r.centroid()[axis] < pos;
-        right = !left;
+        toLeft = r.centroid()[axis] < pos;
+        toRight = !toLeft;
       } else {
-        left = r.lo[axis] < pos;
-        right = r.hi[axis] >= pos;
+        toLeft = r.lo[axis] < pos;
+        toRight = r.hi[axis] >= pos;
       }
-      if (left && right) {
+      if (toLeft && toRight) {
         Box rb{r.lo, r.hi}, lb, hb;
         Polygon poly = refPolygon(prims_[r.prim], r);
         bool hasL = polygonBox(clipPolygon(poly, axis, pos, true), rb, lb);
@@ -362,23 +366,21 @@ class Builder {
         if (hasL && !(lb.lo[axis] <= lb.hi[axis])) hasL = false;
         if (hasR && !(hb.lo[axis] <= hb.hi[axis])) hasR = false;
         if (!hasL && !hasR) hasL = true, lb = rb;  // never lose a reference
-        if (hasL) s.leftRefs.push_back(Ref{lb.lo, r.prim, lb.hi, 0.0f});
-        if (hasR) s.rightRefs.push_back(Ref{hb.lo, r.prim, hb.hi, 0.0f});
-      } else if (left) {
-        s.leftRefs.push_back(r);
+        if (hasL) left.push_back(Ref{lb.lo, r.prim, lb.hi, 0.0f});
+        if (hasR) right.push_back(Ref{hb.lo, r.prim, hb.hi, 0.0f});
+      } else if (toLeft) {
+        left.push_back(r);
       } else {
-        s.rightRefs.push_back(r);
+        right.push_back(r);
       }
     }
-    for (const Ref& r : s.leftRefs) s.left.grow(r.lo, r.hi);
-    for (const Ref& r : s.rightRefs) s.right.grow(r.lo, r.hi);
   }
 
-  // The best split of refs_[begin, ...) whose parts become children at depth childDepth.
-  Split findSplit(size_t begin, uint32_t childDepth) {
-    uint32_t n = static_cast<uint32_t>(refs_.size() - begin);
+  // The best split of refs_[begin, end) whose parts become children at depth childDepth.
+  Split findSplit(size_t begin, size_t end, uint32_t childDepth) {
+    uint32_t n = static_cast<uint32_t>(end - begin);
     Box cb, nb;
-    for (size_t i = begin; i < refs_.size(); ++i) {
+    for (size_t i = begin; i < end; ++i) {
       glm::vec3 c = refs_[i].centroid();
       cb.grow(c, c);
       nb.grow(refs_[i].lo, refs_[i].hi);
@@ -404,7 +406,7 @@ class Builder {
     float bestCost = std::numeric_limits<float>::infinity();
     int bestAxis = -1, bestBin = 0;
     if (any) {
-      for (size_t i = begin; i < refs_.size(); ++i) {
+      for (size_t i = begin; i < end; ++i) {
         const Ref& r = refs_[i];
         glm::vec3 c = r.centroid();
         for (int a = 0; a < 3; ++a) {
@@ -453,25 +455,35 @@ class Builder {
       bool overlapping =
           overlap.lo.x <= overlap.hi.x && overlap.lo.y <= overlap.hi.y && overlap.lo.z <= overlap.hi.z;
       if (overlapping && overlap.area() > kSpatialAlpha * rootArea_ && refCount_ + n <= refLimit_) {
-        SpatialChoice sp = findSpatial(begin, nb);
+        SpatialChoice sp = findSpatial(begin, end, nb);
         if (sp.axis >= 0 && sp.cost < bestCost) {
-          Split t;
-          t.spatial = true;
-          spatialPartition(begin, sp.axis, sp.pos, t);
-          uint32_t big = static_cast<uint32_t>(std::max(t.leftRefs.size(), t.rightRefs.size()));
-          if (!t.leftRefs.empty() && !t.rightRefs.empty() && big < n && childDepth + needed(big) <= maxDepth_)
+          std::vector<Ref> left, right;
+          spatialPartition(begin, end, sp.axis, sp.pos, left, right);
+          uint32_t big = static_cast<uint32_t>(std::max(left.size(), right.size()));
+          if (!left.empty() && !right.empty() && big < n && childDepth + needed(big) <= maxDepth_) {
+            Split t;
+            t.spatial = true;
+            t.lb = refs_.size();
+            refs_.insert(refs_.end(), left.begin(), left.end());
+            t.le = t.rb = refs_.size();
+            refs_.insert(refs_.end(), right.begin(), right.end());
+            t.re = refs_.size();
+            for (const Ref& r : left) t.left.grow(r.lo, r.hi);
+            for (const Ref& r : right) t.right.grow(r.lo, r.hi);
             return t;
+          }
         }
       }
       float lo = cb.lo[bestAxis], sc = scale[bestAxis];
       int nb2 = bins_;
-      for (size_t i = begin; i < refs_.size(); ++i) {
-        const Ref& r = refs_[i];
+      Ref* mid = std::partition(refs_.data() + begin, refs_.data() + end, [&](const Ref& r) {
         float c = 0.5f * (r.lo[bestAxis] + r.hi[bestAxis]);
-        (std::min(nb2 - 1, static_cast<int>((c - lo) * sc)) <= bestBin ? s.leftRefs : s.rightRefs)
-            .push_back(r);
-      }
-      uint32_t big = static_cast<uint32_t>(std::max(s.leftRefs.size(), s.rightRefs.size()));
+        return std::min(nb2 - 1, static_cast<int>((c - lo) * sc)) <= bestBin;
+      });
+      s.lb = begin;
+      s.le = s.rb = static_cast<size_t>(mid - refs_.data());
+      s.re = end;
+      uint32_t big = static_cast<uint32_t>(std::max(s.leftCount(), s.rightCount()));
       if (childDepth + needed(big) <= maxDepth_) return s;
     }
     // Median split: by position along the widest centroid axis, or by index when all the
@@ -484,14 +496,14 @@ class Builder {
       int axis = (ext.x >= ext.y && ext.x >= ext.z) ? 0 : (ext.y >= ext.z ? 1 : 2);
       std::nth_element(
           refs_.begin() + static_cast<std::ptrdiff_t>(begin),
-          refs_.begin() + static_cast<std::ptrdiff_t>(mid), refs_.end(),
+          refs_.begin() + static_cast<std::ptrdiff_t>(mid), refs_.begin() + static_cast<std::ptrdiff_t>(end),
           [axis](const Ref& x, const Ref& y) { return x.lo[axis] + x.hi[axis] < y.lo[axis] + y.hi[axis]; });
     }
-    s.leftRefs.assign(refs_.begin() + static_cast<std::ptrdiff_t>(begin),
-                      refs_.begin() + static_cast<std::ptrdiff_t>(mid));
-    s.rightRefs.assign(refs_.begin() + static_cast<std::ptrdiff_t>(mid), refs_.end());
-    for (const Ref& r : s.leftRefs) s.left.grow(r.lo, r.hi);
-    for (const Ref& r : s.rightRefs) s.right.grow(r.lo, r.hi);
+    s.lb = begin;
+    s.le = s.rb = mid;
+    s.re = end;
+    s.left = bounds(begin, mid);
+    s.right = bounds(mid, end);
     return s;
   }
 
