@@ -260,7 +260,7 @@ class Builder {
     return (p.kindMaterial >> 24) != gpu::kPrimSphere && (p.kindMaterial & gpu::kPrimFlagAlpha) == 0u;
   }
 
-  // The best spatial split of refs_[begin, ...) over the node box nb: its SAH cost (area times
+  // The best spatial split of refs_[begin, end) over the node box nb: its SAH cost (area times
   // count, as the object split's) and plane; +inf when none.
   struct SpatialChoice {
     float cost = std::numeric_limits<float>::infinity();
