@@ -78,12 +78,13 @@ struct GpuBench {
     if (!ts) return ts.error();
     vk::ComputePipeline& p = pipeline(shadow);
     VkDescriptorSet set = p.makeSet(ctx, {&*rayBuf, &*hitBuf, &scene.nodes, &scene.prims});
-    struct Push {
-      uint32_t nodes[2], prims[2];
+    struct Push {  // BenchPush of bench_trace.comp
+      gpu::uvec2 nodes, prims;
       uint32_t count, rowWidth, groupStride, pad1;
     } push{};
-    push.nodes[0] = uint32_t(scene.nodes.address), push.nodes[1] = uint32_t(scene.nodes.address >> 32);
-    push.prims[0] = uint32_t(scene.prims.address), push.prims[1] = uint32_t(scene.prims.address >> 32);
+    static_assert(sizeof(Push) == 32, "BenchPush is 8 words");
+    push.nodes = gpu::addressWords(scene.nodes.address);
+    push.prims = gpu::addressWords(scene.prims.address);
     push.count = uint32_t(rays.size());
     push.rowWidth = uint32_t(rowWidth);
     uint32_t rows = uint32_t((rays.size() + size_t(rowWidth) - 1) / size_t(rowWidth));
