@@ -135,13 +135,14 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   double embreeBuildMs = -1;
   std::string embreeVersion;
   int embreeThreads = 0;
+  // Each primitive once: a spatially split tree references some from several leaves.
+  const std::vector<gpu::GpuPrim> uniquePrims = bvh::uniquePrimitives(compiled->bvh);
 #ifdef WHITTED_HAVE_EMBREE
   std::unique_ptr<bench::EmbreeTracer> tracer;
   if (opt.embree) {
     std::string error;
     int threads = opt.threads > 0 ? opt.threads : int(std::max(1u, std::thread::hardware_concurrency()));
-    // Each primitive once: a spatially split tree references some from several leaves.
-    tracer = bench::EmbreeTracer::create(bvh::uniquePrimitives(compiled->bvh), threads, &error);
+    tracer = bench::EmbreeTracer::create(uniquePrims, threads, &error);
     if (!tracer) {
       std::fprintf(stderr, "whitted: %s: Embree: %s\n", path.c_str(), error.c_str());
       return 1;
@@ -237,7 +238,6 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   }
 
   const bvh::BvhStats& st = compiled->bvh.stats;
-  size_t uniquePrims = bvh::uniquePrimitives(compiled->bvh).size();
   size_t nodeBytes = st.nodeBytes;
   size_t primBytes = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
   std::string name =
@@ -248,7 +248,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   j["path"] = path;
   j["width"] = s.width;
   j["height"] = s.height;
-  j["primitives"] = uniquePrims;
+  j["primitives"] = uniquePrims.size();
   j["references"] = compiled->bvh.prims.size();
   j["triangles"] = scene->triangleCount();
   j["spheres"] = scene->spheres.size();
@@ -304,8 +304,8 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   std::fprintf(table,
                "\n%s: %zu prims (%zu references), %dx%d, build %.1f ms, SAH %.2f, depth %u, nodes %.2f MiB, "
                "prims %.2f MiB\n",
-               name.c_str(), uniquePrims, compiled->bvh.prims.size(), s.width, s.height, compiled->buildMs,
-               st.sahCost, st.depth, nodeBytes / 1048576.0, primBytes / 1048576.0);
+               name.c_str(), uniquePrims.size(), compiled->bvh.prims.size(), s.width, s.height,
+               compiled->buildMs, st.sahCost, st.depth, nodeBytes / 1048576.0, primBytes / 1048576.0);
   std::fprintf(table, "  %-10s %9s %10s %12s %12s %8s %10s\n", "rays", "count", "whitted", "embree-1",
                "embree-8", "ratio", "agree");
   for (const KindResult& k : kinds) {

@@ -211,7 +211,7 @@ int render(const RenderArgs& args) {
     j["scene"] = o.scene;
     j["width"] = s.width;
     j["height"] = s.height;
-    j["primitives"] = bvh::uniquePrimitives(compiled->bvh).size();
+    j["primitives"] = bvh::firstReferences(compiled->bvh).size();
     j["references"] = compiled->bvh.prims.size();
     j["load_ms"] = loadMs;
     j["bvh_build_ms"] = compiled->buildMs;

@@ -93,7 +93,8 @@ Polygon refPolygon(const gpu::GpuPrim& p, const Ref& r) {
   poly.v[2] = glm::dvec3(p.p2);
   poly.n = 3;
   // An unsplit reference's box is the triangle's own: nothing to clip.
-  glm::vec3 lo = glm::min(p.p0, glm::min(p.p1, p.p2)), hi = glm::max(p.p0, glm::max(p.p1, p.p2));
+  glm::vec3 lo, hi;
+  primBounds(p, lo, hi);
   if (r.lo == lo && r.hi == hi) return poly;
   for (int a = 0; a < 3 && !poly.empty(); ++a) {
     poly = clipPolygon(poly, a, r.lo[a], false);
@@ -102,8 +103,16 @@ Polygon refPolygon(const gpu::GpuPrim& p, const Ref& r) {
   return poly;
 }
 
+// Box b cut to lo <= x[axis] <= hi.
+Box slab(Box b, int axis, float lo, float hi) {
+  b.lo[axis] = std::max(b.lo[axis], lo);
+  b.hi[axis] = std::min(b.hi[axis], hi);
+  return b;
+}
+
 // A float box that contains `poly` (rounded outwards, then one float further for the error of
-// the clipping arithmetic), within `limit` (which contains it already). False when empty.
+// the clipping arithmetic), within `limit` (which contains it already: the reference's box, or
+// its slab on one side of a plane). False when empty.
 bool polygonBox(const Polygon& poly, const Box& limit, Box& out) {
   if (poly.empty()) return false;
   constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -118,6 +127,41 @@ bool polygonBox(const Polygon& poly, const Box& limit, Box& out) {
     out.hi[a] = std::min(h, limit.hi[a]);
   }
   return out.lo.x <= out.hi.x && out.lo.y <= out.hi.y && out.lo.z <= out.hi.z;
+}
+
+// The SAH sweep over `bins` bins (Wald 2007): bins [0, k] on the left, (k, bins) on the right,
+// cost = area(left) * left count + area(right) * right count. boxOf(k) is bin k's box,
+// enter(k) the refs counted on the left from bin k on, leave(k) those counted on the right up
+// to bin k (both the bin's count for an object split; a spatial split counts a straddling
+// reference where it enters and where it leaves). Returns the k of the cheapest split below
+// bestCost (which it lowers), or -1.
+template <class BoxOf, class Enter, class Leave>
+int sweepBins(int bins, BoxOf boxOf, Enter enter, Leave leave, float& bestCost) {
+  float rightArea[kMaxBins];
+  uint32_t rightCount[kMaxBins];
+  Box acc;
+  uint32_t cnt = 0;
+  for (int k = bins - 1; k > 0; --k) {
+    acc.grow(boxOf(k));
+    cnt += leave(k);
+    rightArea[k] = acc.area();
+    rightCount[k] = cnt;
+  }
+  acc = Box();
+  cnt = 0;
+  int best = -1;
+  for (int k = 0; k < bins - 1; ++k) {
+    acc.grow(boxOf(k));
+    cnt += enter(k);
+    if (cnt == 0 || rightCount[k + 1] == 0) continue;
+    float cost =
+        acc.area() * static_cast<float>(cnt) + rightArea[k + 1] * static_cast<float>(rightCount[k + 1]);
+    if (cost < bestCost) {
+      bestCost = cost;
+      best = k;
+    }
+  }
+  return best;
 }
 
 class Builder {
@@ -306,36 +350,15 @@ class Builder {
           Polygon part = k < k1 ? clipPolygon(rest, a, pos[k + 1], true) : rest;
           if (k < k1) rest = clipPolygon(rest, a, pos[k + 1], false);
           Box pb;
-          if (polygonBox(part, rb, pb)) {
-            pb.lo[a] = std::max(pb.lo[a], pos[k]);
-            pb.hi[a] = std::min(pb.hi[a], pos[k + 1]);
-            box[k].grow(pb);
-          }
+          if (polygonBox(part, slab(rb, a, pos[k], pos[k + 1]), pb)) box[k].grow(pb);
         }
       }
-      float rightArea[kMaxBins];
-      uint32_t rightCount[kMaxBins];
-      Box acc;
-      uint32_t cnt = 0;
-      for (int k = bins_ - 1; k > 0; --k) {
-        acc.grow(box[k]);
-        cnt += leave[k];
-        rightArea[k] = acc.area();
-        rightCount[k] = cnt;
-      }
-      acc = Box();
-      cnt = 0;
-      for (int k = 0; k < bins_ - 1; ++k) {
-        acc.grow(box[k]);
-        cnt += enter[k];
-        if (cnt == 0 || rightCount[k + 1] == 0) continue;
-        float cost =
-            acc.area() * static_cast<float>(cnt) + rightArea[k + 1] * static_cast<float>(rightCount[k + 1]);
-        if (cost < best.cost) {
-          best.cost = cost;
-          best.axis = a;
-          best.pos = pos[k + 1];
-        }
+      int k = sweepBins(
+          bins_, [&](int b) { return box[b]; }, [&](int b) { return enter[b]; },
+          [&](int b) { return leave[b]; }, best.cost);
+      if (k >= 0) {
+        best.axis = a;
+        best.pos = pos[k + 1];
       }
     }
     return best;
@@ -359,12 +382,9 @@ class Builder {
       if (toLeft && toRight) {
         Box rb{r.lo, r.hi}, lb, hb;
         Polygon poly = refPolygon(prims_[r.prim], r);
-        bool hasL = polygonBox(clipPolygon(poly, axis, pos, true), rb, lb);
-        bool hasR = polygonBox(clipPolygon(poly, axis, pos, false), rb, hb);
-        if (hasL) lb.hi[axis] = std::min(lb.hi[axis], pos);
-        if (hasR) hb.lo[axis] = std::max(hb.lo[axis], pos);
-        if (hasL && !(lb.lo[axis] <= lb.hi[axis])) hasL = false;
-        if (hasR && !(hb.lo[axis] <= hb.hi[axis])) hasR = false;
+        constexpr float kInf = std::numeric_limits<float>::infinity();
+        bool hasL = polygonBox(clipPolygon(poly, axis, pos, true), slab(rb, axis, -kInf, pos), lb);
+        bool hasR = polygonBox(clipPolygon(poly, axis, pos, false), slab(rb, axis, pos, kInf), hb);
         if (!hasL && !hasR) hasL = true, lb = rb;  // never lose a reference
         if (hasL) left.push_back(Ref{lb.lo, r.prim, lb.hi, 0.0f});
         if (hasR) right.push_back(Ref{hb.lo, r.prim, hb.hi, 0.0f});
@@ -420,29 +440,12 @@ class Builder {
       }
       for (int a = 0; a < 3; ++a) {
         if (scale[a] == 0.0f) continue;
-        float rightArea[kMaxBins];
-        uint32_t rightCount[kMaxBins];
-        Box acc;
-        uint32_t cnt = 0;
-        for (int k = bins_ - 1; k > 0; --k) {
-          acc.grow(bins[a][k].box());
-          cnt += bins[a][k].count;
-          rightArea[k] = acc.area();
-          rightCount[k] = cnt;
-        }
-        acc = Box();
-        cnt = 0;
-        for (int k = 0; k < bins_ - 1; ++k) {
-          acc.grow(bins[a][k].box());
-          cnt += bins[a][k].count;
-          if (cnt == 0 || rightCount[k + 1] == 0) continue;
-          float cost =
-              acc.area() * static_cast<float>(cnt) + rightArea[k + 1] * static_cast<float>(rightCount[k + 1]);
-          if (cost < bestCost) {
-            bestCost = cost;
-            bestAxis = a;
-            bestBin = k;
-          }
+        auto count = [&](int b) { return bins[a][b].count; };
+        int k = sweepBins(
+            bins_, [&](int b) { return bins[a][b].box(); }, count, count, bestCost);
+        if (k >= 0) {
+          bestAxis = a;
+          bestBin = k;
         }
       }
     }
@@ -559,15 +562,22 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   return bvh;
 }
 
+std::vector<uint32_t> firstReferences(const Bvh& bvh) {
+  std::vector<uint32_t> out;
+  std::vector<bool> seen;
+  for (uint32_t i = 0; i < bvh.prims.size(); ++i) {
+    uint32_t o = bvh.prims[i].original;
+    if (o >= seen.size()) seen.resize(size_t(o) + 1, false);
+    if (seen[o]) continue;
+    seen[o] = true;
+    out.push_back(i);
+  }
+  return out;
+}
+
 std::vector<gpu::GpuPrim> uniquePrimitives(const Bvh& bvh) {
   std::vector<gpu::GpuPrim> out;
-  std::vector<bool> seen;
-  for (const gpu::GpuPrim& p : bvh.prims) {
-    if (p.original >= seen.size()) seen.resize(size_t(p.original) + 1, false);
-    if (seen[p.original]) continue;
-    seen[p.original] = true;
-    out.push_back(p);
-  }
+  for (uint32_t i : firstReferences(bvh)) out.push_back(bvh.prims[i]);
   std::sort(out.begin(), out.end(),
             [](const gpu::GpuPrim& a, const gpu::GpuPrim& b) { return a.original < b.original; });
   return out;

@@ -102,8 +102,10 @@ inline glm::uvec2 wideLeafSpan(uint32_t child) {
   return glm::uvec2(first, first + ((child >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1u);
 }
 
-// The primitives the tree references, each once (the first reference of every `original`),
-// in order of `original`: what a spatially split tree holds more than once.
+// The leaf-order index (into Bvh::prims) of every primitive's first reference, ascending: each
+// primitive once, where a spatially split tree references some from several leaves.
+std::vector<uint32_t> firstReferences(const Bvh& bvh);
+// The primitives of firstReferences, in order of `original`.
 std::vector<gpu::GpuPrim> uniquePrimitives(const Bvh& bvh);
 
 // SAH cost of a flattened tree: sum over interior nodes of area/rootArea * traversalCost plus

@@ -371,14 +371,10 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
   }
   // Dielectric objects and their primitives, each once: a triangle that spatial splits
   // reference from several leaves must be counted once by mediaAt's crossing parity.
-  std::vector<bool> seen;
-  for (size_t i = 0; i < c.bvh.prims.size(); ++i) {
+  for (uint32_t i : bvh::firstReferences(c.bvh)) {
     const gpu::GpuPrim& p = c.bvh.prims[i];
     uint32_t mat = p.kindMaterial & 0xffffffu;
     if (mat >= scene.materials.size() || !makesMedium(scene.materials[mat])) continue;
-    if (p.original >= seen.size()) seen.resize(size_t(p.original) + 1, false);
-    if (seen[p.original]) continue;
-    seen[p.original] = true;
     uint32_t object = c.bvh.objects[i];
     auto it = std::find_if(c.media.begin(), c.media.end(),
                            [&](const CompiledScene::Medium& m) { return m.object == object; });
