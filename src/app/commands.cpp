@@ -13,6 +13,7 @@
 #include "render/gpu_scene.h"
 #include "render/passes.h"
 #include "render/renderer.h"
+#include "render/sequence.h"
 #include "util/cancel.h"
 #include "vk/buffer.h"
 #include "vk/pipeline.h"
@@ -28,6 +29,8 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 struct RenderArgs {
   CommonOptions o;
   std::string png, hdr, depth, normal, exr;
+  std::string timeRange;  // --time-range START:END, with --fps
+  double fps = 0.0;
   bool stats = false;
   bool progress = isatty(STDERR_FILENO) != 0;
 };
@@ -109,6 +112,17 @@ int info(const CommonOptions& o) {
   return 0;
 }
 
+// The frames a render makes: one at --time, or the sequence of --time-range and --fps.
+Result<std::vector<double>> renderTimes(const RenderArgs& a) {
+  if (a.timeRange.empty()) {
+    if (a.fps > 0.0) return Error{"--fps needs --time-range START:END"};
+    return std::vector<double>{a.o.settings.scene.time};
+  }
+  auto range = parseTimeRange("--time-range", a.timeRange, a.fps);
+  if (!range) return range.error();
+  return frameTimes(*range);
+}
+
 int render(const RenderArgs& args) {
   const CommonOptions& o = args.o;
   const std::string &png = args.png, &hdr = args.hdr, &depth = args.depth, &normal = args.normal,
@@ -116,32 +130,47 @@ int render(const RenderArgs& args) {
   const bool stats = args.stats, progress = args.progress;
   if (png.empty() && hdr.empty() && depth.empty() && normal.empty() && exr.empty() && !stats)
     return usageError("render: give at least one of -o, --hdr, --depth, --normal, --exr or --stats");
+  auto times = renderTimes(args);
+  if (!times) return usageError(times.error().message);
+  if (times->empty()) return usageError("--time-range " + args.timeRange + ": no frame");
+  const bool sequence = !args.timeRange.empty();
   for (const std::string* f : {&png, &hdr, &depth, &normal, &exr}) {
     if (f->empty()) continue;
     const char* want = f == &png ? ".png" : f == &exr ? ".exr" : ".pfm";
     if (f->size() < 4 || strcasecmp(f->c_str() + f->size() - 4, want) != 0)
       return usageError(*f + ": expected a " + want + " file name");
+    bool numbered = false;
+    std::string problem = framePatternProblem(*f, &numbered);
+    if (!problem.empty()) return usageError(problem);
+    if (times->size() > 1 && !numbered)
+      return usageError(*f + ": a sequence of " + std::to_string(times->size()) +
+                        " frames needs the frame number in every output name, e.g. frame_%04d" + want);
   }
 
+  RenderSettings s = o.settings;
+  s.scene.time = times->front();
   auto tLoad = std::chrono::steady_clock::now();
-  auto scene = loadSceneFor(o.scene, o.settings);
+  auto scene = loadSceneFor(o.scene, s);
   if (!scene) {
     std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str());
     return 1;
   }
   double loadMs = msSince(tLoad);
-  auto compiled = compileScene(*scene, o.settings);
+  auto compiled = compileScene(*scene, s);
   if (!compiled) {
     std::fprintf(stderr, "whitted: %s\n", compiled.error().message.c_str());
     return 1;
   }
-  auto camera = resolveCamera(*scene, *compiled, o.settings);
+  auto camera = resolveCamera(*scene, *compiled, s);
   if (!camera) {
     std::fprintf(stderr, "whitted: %s: %s\n", o.scene.c_str(), camera.error().message.c_str());
     return 1;
   }
-  glm::ivec2 size = resolveSize(*scene, o.settings);
-  RenderSettings s = o.settings;
+  // A scene without a camera is framed once, at the first frame, so that the view holds still
+  // while the scene moves; kept in world coordinates (a pose may move the scene's origin).
+  const glm::dvec3 framedFrom = glm::dvec3(camera->from) + scene->origin;
+  const glm::dvec3 framedAt = glm::dvec3(camera->at) + scene->origin;
+  glm::ivec2 size = resolveSize(*scene, s);
   s.width = size.x;
   s.height = size.y;
 
@@ -155,81 +184,113 @@ int render(const RenderArgs& args) {
     std::fprintf(stderr, "whitted: %s: %s\n", o.scene.c_str(), gpuScene.error().message.c_str());
     return validationVerdict(**ctx, 1);
   }
+  // One renderer for the whole sequence: its pipelines are compiled once. The feature mask
+  // only grows, so a frame that needs less reuses the kernels of the frames before it.
   Renderer renderer(**ctx, *compiled, *gpuScene);
-  bool aov = !depth.empty() || !normal.empty() || !exr.empty();
-  auto out = renderer.render(*camera, s, aov, [&](int done, int total) {
-    if (progress) std::fprintf(stderr, "\rwhitted: rendering %3d%%", done * 100 / total);
-    if (progress && done == total) std::fprintf(stderr, "\n");
-  });
-  if (!out) {
-    if (progress) std::fprintf(stderr, "\n");
-    std::fprintf(stderr, "whitted: %s\n", out.error().message.c_str());
-    return validationVerdict(**ctx, cancelRequested() ? 130 : 1);
-  }
-  if (out->rays.truncated > 0) {
-    std::fprintf(
-        stderr,
-        "whitted: %s: the driver cut %llu invocations short (its loop limit): the image is incomplete; "
-        "rerun with a smaller --loop-budget\n",
-        o.scene.c_str(), static_cast<unsigned long long>(out->rays.truncated));
-    return validationVerdict(**ctx, 1);
-  }
-  glm::ivec2 bad = findNonFinite(out->color);
-  if (bad.x >= 0) {
-    std::fprintf(stderr, "whitted: %s: the render has a non-finite value at pixel (%d, %d)\n",
-                 o.scene.c_str(), bad.x, bad.y);
-    return validationVerdict(**ctx, 1);
-  }
-  // The EXR file holds the beauty image and both AOVs, as layers of one part.
-  const std::vector<ExrLayer> exrLayers = {{&out->color, {"R", "G", "B"}},
-                                           {&out->depth, {"depth.Z"}},
-                                           {&out->normal, {"normal.X", "normal.Y", "normal.Z"}}};
-  enum class Format { Png, Pfm, Exr };
-  struct Job {
-    const std::string& path;
-    const Image& image;
-    Format format;
-  };
-  const Job jobs[] = {{png, out->color, Format::Png},
-                      {hdr, out->color, Format::Pfm},
-                      {depth, out->depth, Format::Pfm},
-                      {normal, out->normal, Format::Pfm},
-                      {exr, out->color, Format::Exr}};
-  for (const Job& j : jobs) {
-    if (j.path.empty()) continue;
-    Status st = j.format == Format::Png   ? writePng(j.path, j.image)
-                : j.format == Format::Pfm ? writePfm(j.path, j.image)
-                                          : writeExr(j.path, exrLayers);
-    if (!st) {
-      std::fprintf(stderr, "whitted: %s\n", st.error().message.c_str());
-      return validationVerdict(**ctx, 1);
+  const bool aov = !depth.empty() || !normal.empty() || !exr.empty();
+  const size_t frames = times->size();
+  for (size_t k = 0; k < frames; ++k) {
+    const double t = (*times)[k];
+    // Errors of a frame of a sequence name the frame and its time.
+    char at[96] = "";
+    if (sequence) std::snprintf(at, sizeof at, "frame %zu (time %.6g s): ", k, t);
+    auto fail = [&](const std::string& message, int rc = 1) {
+      if (progress) std::fprintf(stderr, "\n");
+      std::fprintf(stderr, "whitted: %s%s\n", at, message.c_str());
+      return validationVerdict(**ctx, rc);
+    };
+    double poseMs = 0.0;
+    if (k > 0) {
+      auto t0 = std::chrono::steady_clock::now();
+      uint32_t features = compiled->features;
+      Status st = poseSceneFor(*scene, t, s);
+      if (st) st = compileGeometry(*compiled, *scene, s);
+      if (!st) return fail(st.error().message);
+      compiled->features |= features;
+      st = uploadGeometry(**ctx, *gpuScene, *compiled);
+      if (!st) return fail(o.scene + ": " + st.error().message);
+      poseMs = msSince(t0);
+      if (scene->hasCamera) {
+        camera = resolveCamera(*scene, *compiled, s);
+      } else {
+        Camera c = *camera;
+        c.from = glm::vec3(framedFrom - scene->origin);
+        c.at = glm::vec3(framedAt - scene->origin);
+        camera = c;
+      }
+      if (!camera) return fail(o.scene + ": " + camera.error().message);
     }
-  }
-  if (stats) {
-    double ms = out->gpuMs > 0 ? out->gpuMs : out->wallMs;
-    nlohmann::ordered_json j;
-    j["scene"] = o.scene;
-    j["width"] = s.width;
-    j["height"] = s.height;
-    j["primitives"] = bvh::firstReferences(compiled->bvh).size();
-    j["references"] = compiled->bvh.prims.size();
-    j["load_ms"] = loadMs;
-    j["bvh_build_ms"] = compiled->buildMs;
-    j["upload_ms"] = gpuScene->uploadMs;
-    j["render_ms"] = out->gpuMs;
-    j["render_wall_ms"] = out->wallMs;
-    // Rays actually traced (a shadow or sky ray that needs no traversal is not counted).
-    j["rays"] = {{"primary", out->rays.primary},
-                 {"shadow", out->rays.shadow},
-                 {"reflection", out->rays.reflection},
-                 {"refraction", out->rays.refraction},
-                 {"other", out->rays.other}};
-    j["mrays_per_s"] = double(out->rays.total()) / (ms * 1e3);
-    j["warmup_ms"] = out->warmupMs;
-    j["resume_submissions"] = out->resumeSubmissions;
-    j["truncated_invocations"] = out->rays.truncated;
-    j["device"] = (*ctx)->deviceName();
-    std::printf("%s\n", j.dump().c_str());
+    auto out = renderer.render(*camera, s, aov, [&](int done, int total) {
+      if (!progress) return;
+      if (sequence)
+        std::fprintf(stderr, "\rwhitted: frame %zu/%zu, %3d%% of the sequence", k + 1, frames,
+                     static_cast<int>((double(k) + double(done) / total) * 100.0 / double(frames)));
+      else
+        std::fprintf(stderr, "\rwhitted: rendering %3d%%", done * 100 / total);
+      if (done == total && k + 1 == frames) std::fprintf(stderr, "\n");
+    });
+    if (!out) return fail(out.error().message, cancelRequested() ? 130 : 1);
+    if (out->rays.truncated > 0)
+      return fail(o.scene + ": the driver cut " + std::to_string(out->rays.truncated) +
+                  " invocations short (its loop limit): the image is incomplete; rerun with a smaller "
+                  "--loop-budget");
+    glm::ivec2 bad = findNonFinite(out->color);
+    if (bad.x >= 0)
+      return fail(o.scene + ": the render has a non-finite value at pixel (" + std::to_string(bad.x) + ", " +
+                  std::to_string(bad.y) + ")");
+    // The EXR file holds the beauty image and both AOVs, as layers of one part.
+    const std::vector<ExrLayer> exrLayers = {{&out->color, {"R", "G", "B"}},
+                                             {&out->depth, {"depth.Z"}},
+                                             {&out->normal, {"normal.X", "normal.Y", "normal.Z"}}};
+    enum class Format { Png, Pfm, Exr };
+    struct Job {
+      const std::string& path;
+      const Image& image;
+      Format format;
+    };
+    const Job jobs[] = {{png, out->color, Format::Png},
+                        {hdr, out->color, Format::Pfm},
+                        {depth, out->depth, Format::Pfm},
+                        {normal, out->normal, Format::Pfm},
+                        {exr, out->color, Format::Exr}};
+    for (const Job& j : jobs) {
+      if (j.path.empty()) continue;
+      const std::string path = framePath(j.path, static_cast<long long>(k));
+      Status st = j.format == Format::Png   ? writePng(path, j.image)
+                  : j.format == Format::Pfm ? writePfm(path, j.image)
+                                            : writeExr(path, exrLayers);
+      if (!st) return fail(st.error().message);
+    }
+    if (stats) {
+      double ms = out->gpuMs > 0 ? out->gpuMs : out->wallMs;
+      nlohmann::ordered_json j;
+      j["scene"] = o.scene;
+      if (sequence) j["frame"] = k;
+      j["time"] = t;
+      j["width"] = s.width;
+      j["height"] = s.height;
+      j["primitives"] = bvh::firstReferences(compiled->bvh).size();
+      j["references"] = compiled->bvh.prims.size();
+      if (k == 0) j["load_ms"] = loadMs;
+      if (k > 0) j["pose_ms"] = poseMs;  // pose, BVH build and upload of this frame
+      j["bvh_build_ms"] = compiled->buildMs;
+      j["upload_ms"] = gpuScene->uploadMs;
+      j["render_ms"] = out->gpuMs;
+      j["render_wall_ms"] = out->wallMs;
+      // Rays actually traced (a shadow or sky ray that needs no traversal is not counted).
+      j["rays"] = {{"primary", out->rays.primary},
+                   {"shadow", out->rays.shadow},
+                   {"reflection", out->rays.reflection},
+                   {"refraction", out->rays.refraction},
+                   {"other", out->rays.other}};
+      j["mrays_per_s"] = double(out->rays.total()) / (ms * 1e3);
+      j["warmup_ms"] = out->warmupMs;
+      j["resume_submissions"] = out->resumeSubmissions;
+      j["truncated_invocations"] = out->rays.truncated;
+      j["device"] = (*ctx)->deviceName();
+      std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
+      std::fflush(stdout);
+    }
   }
   return validationVerdict(**ctx, 0);
 }
@@ -267,7 +328,18 @@ void addRenderCommand(CLI::App& app, Run& run) {
   addFile(*cmd, "--exr", a->exr, "FILE.exr",
           "one OpenEXR file with the beauty image (R, G, B), depth.Z and normal.X/Y/Z")
       .group(out);
-  addFlag(*cmd, "--stats", a->stats, "print one JSON line of timings and ray counts").group(out);
+  addFlag(*cmd, "--stats", a->stats, "print one JSON line of timings and ray counts (one per frame)").group(out);
+  const char* seq = "Sequence";
+  addParsed(
+      *cmd, "--time-range", "START:END",
+      [r = &a->timeRange](const std::string& v) {
+        *r = v;
+        return okStatus();
+      },
+      "render the frames at START + k/F for every k with START + k/F < END (seconds; needs --fps); each "
+      "output name takes the frame number k as a printf pattern, e.g. -o out/frame_%04d.png")
+      .group(seq);
+  addNumber(*cmd, "--fps", a->fps, 1e-6, 1e6, "frames per second of --time-range", "none").group(seq);
   addFlag(*cmd, "--progress", a->progress, "a percentage on stderr (default when stderr is a terminal)")
       .group(out);
   addFlag(

@@ -268,11 +268,26 @@ Scene rebased(const Scene& scene, glm::dvec3 origin) {
   return out;
 }
 
+// The materials and textures of a compiled scene (they do not move with the scene's pose).
+void compileMaterials(CompiledScene& c, const Scene& scene, const RenderSettings& settings);
+// Lights, the dielectric objects and the environment of a compiled scene's BVH.
+void compileLightsAndMedia(CompiledScene& c, const Scene& scene);
+
 }  // namespace
 
 Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& settings) {
-  auto t0 = std::chrono::steady_clock::now();
   CompiledScene c;
+  Status st = compileGeometry(c, world, settings);
+  if (!st) return st.error();
+  auto t0 = std::chrono::steady_clock::now();
+  compileMaterials(c, world, settings);
+  c.buildMs += msSince(t0);
+  return c;
+}
+
+Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSettings& settings) {
+  auto t0 = std::chrono::steady_clock::now();
+  c.origin = glm::dvec3(0.0);
   sceneBounds(world, c.boundsMin, c.boundsMax);
   // A scene far from the origin for its size is rebased on its bounds centre, so that the
   // device's float coordinates keep their precision where the geometry is (robustness: at
@@ -300,10 +315,21 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
     o.spatialSplitBudget = settings.bvhSplits;
     c.bvh = bvh::buildSceneBvh(scene, o);
     c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading);
+    compileLightsAndMedia(c, scene);
   } catch (const std::bad_alloc&) {
     return Error{world.source + ": out of memory while building the BVH"};
   }
-  const Scene& scene = *scenePtr;
+  c.buildMs = msSince(t0);
+  return okStatus();
+}
+
+namespace {
+
+void compileMaterials(CompiledScene& c, const Scene& scene, const RenderSettings& settings) {
+  c.texels.clear();
+  c.textures.clear();
+  c.materials.clear();
+  c.pbrMaterials.clear();
 
   // Textures: each a run of GpuTexture records, one per mip level. The texel array is sized
   // once: grown level by level it was copied again at every reallocation (DamagedHelmet's
@@ -359,6 +385,11 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
     c.materials.push_back(g);
   }
   if (c.materials.empty()) c.materials.push_back(toGpu(Material{}, textureBase));
+}
+
+void compileLightsAndMedia(CompiledScene& c, const Scene& scene) {
+  c.lights.clear();
+  c.media.clear();
   for (const Light& l : scene.lights) {
     gpu::GpuLight g{l.position, l.radius, l.color, -2.0f, glm::vec3(0.0f, 0.0f, -1.0f), 1.0f};
     if (l.spot) {
@@ -396,9 +427,9 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
   c.ambient = scene.ambient;
   c.background = scene.background;
   c.backgroundSky = scene.backgroundSky;
-  c.buildMs = msSince(t0);
-  return c;
 }
+
+}  // namespace
 
 std::vector<uint32_t> mediaAt(const CompiledScene& c, glm::vec3 point) {
   std::vector<const CompiledScene::Medium*> inside;
@@ -428,6 +459,36 @@ std::vector<uint32_t> mediaAt(const CompiledScene& c, glm::vec3 point) {
   return out;
 }
 
+namespace {
+
+// One array of the scene on the device, and the format of its texel view: 16-byte records as
+// RGBA32UI, texels as R32UI.
+struct SceneArray {
+  vk::Buffer* dst;
+  const void* data;
+  size_t bytes;
+  VkFormat format;
+};
+constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_UINT;
+
+// Creates each array's buffer and texel view (replacing what `dst` held) and uploads it; the
+// scene keeps texelAccess only while every view covers its whole array.
+template <size_t N>
+Status uploadArrays(vk::Context& ctx, GpuScene& g, const SceneArray (&items)[N]) {
+  for (const SceneArray& it : items) {
+    auto b = vk::createBuffer(ctx, it.bytes, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
+                              vk::MemoryKind::DeviceLocal);
+    if (!b) return b.error();
+    vk::uploadBytes(ctx, *b, it.data, it.bytes);
+    bool whole = vk::createTexelView(ctx, *b, it.format, it.format == kRecord ? 16 : 4);
+    g.texelAccess = g.texelAccess && whole;
+    *it.dst = std::move(b.value());
+  }
+  return okStatus();
+}
+
+}  // namespace
+
 Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
   auto t0 = std::chrono::steady_clock::now();
   // Refuse up front what cannot fit: the largest device-local heap bounds the scene.
@@ -440,6 +501,10 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
     return Error{"the scene needs " + std::to_string(need >> 20) + " MiB of device memory, " +
                  ctx.deviceName() + " has " + std::to_string(heap >> 20) + " MiB"};
   GpuScene g;
+  // WHITTED_SCENE_ACCESS=address forces the address path (for measurements and its tests).
+  const char* access = std::getenv("WHITTED_SCENE_ACCESS");
+  g.texelAccess = vk::supportsSceneTexelFormat(ctx, kRecord) && vk::supportsSceneTexelFormat(ctx, kWord) &&
+                  !(access && std::string(access) == "address");
   // The material array: the GpuMaterial records, then the GpuPbrMaterial records.
   std::vector<uint8_t> materialBytes(c.materials.size() * sizeof(gpu::GpuMaterial) +
                                      c.pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial));
@@ -447,38 +512,31 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
   if (!c.pbrMaterials.empty())
     std::memcpy(materialBytes.data() + c.materials.size() * sizeof(gpu::GpuMaterial), c.pbrMaterials.data(),
                 c.pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial));
-  struct Item {
-    vk::Buffer* dst;
-    const void* data;
-    size_t bytes;
-    VkFormat format;  // of the texel view: 16-byte records as RGBA32UI, texels as R32UI
+  const SceneArray items[] = {
+      {&g.materials, materialBytes.data(), materialBytes.size(), kRecord},
+      {&g.textures, c.textures.data(), c.textures.size() * sizeof(gpu::GpuTexture), kRecord},
+      {&g.texels, c.texels.data(), c.texels.size() * 4, kWord},
   };
-  constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_UINT;
-  const Item items[] = {
+  Status st = uploadArrays(ctx, g, items);
+  if (!st) return st.error();
+  st = uploadGeometry(ctx, g, c);
+  if (!st) return st.error();
+  g.uploadMs = msSince(t0);
+  return g;
+}
+
+Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {
+  auto t0 = std::chrono::steady_clock::now();
+  const SceneArray items[] = {
       {&g.nodes, c.bvh.wide.data(), c.bvh.wide.size() * sizeof(gpu::GpuWideNode), kRecord},
       {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord},
       {&g.shading, c.bvh.shading.data(), c.bvh.shading.size() * sizeof(gpu::GpuTriShading), kRecord},
-      {&g.materials, materialBytes.data(), materialBytes.size(), kRecord},
       {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
-      {&g.textures, c.textures.data(), c.textures.size() * sizeof(gpu::GpuTexture), kRecord},
-      {&g.texels, c.texels.data(), c.texels.size() * 4, kWord},
       {&g.objects, c.bvh.objects.data(), c.bvh.objects.size() * 4, kWord},
   };
-  // WHITTED_SCENE_ACCESS=address forces the address path (for measurements and its tests).
-  const char* access = std::getenv("WHITTED_SCENE_ACCESS");
-  g.texelAccess = vk::supportsSceneTexelFormat(ctx, kRecord) && vk::supportsSceneTexelFormat(ctx, kWord) &&
-                  !(access && std::string(access) == "address");
-  for (const Item& it : items) {
-    auto b = vk::createBuffer(ctx, it.bytes, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
-                              vk::MemoryKind::DeviceLocal);
-    if (!b) return b.error();
-    vk::uploadBytes(ctx, *b, it.data, it.bytes);
-    bool whole = vk::createTexelView(ctx, *b, it.format, it.format == kRecord ? 16 : 4);
-    g.texelAccess = g.texelAccess && whole;
-    *it.dst = std::move(b.value());
-  }
+  Status st = uploadArrays(ctx, g, items);
   g.uploadMs = msSince(t0);
-  return g;
+  return st;
 }
 
 Result<Camera> resolveCamera(const Scene& scene, const CompiledScene& c, const RenderSettings& s) {

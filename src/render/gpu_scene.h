@@ -53,6 +53,10 @@ struct CompiledScene {
 };
 
 Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& settings);
+// Compiles again what moves with the scene's pose (scene/animation.h): the bounds and origin,
+// the BVH, the feature mask, the lights and the media; the materials and textures of `c` are
+// kept. `scene` must have the materials `c` was compiled with. buildMs is this step's time.
+Status compileGeometry(CompiledScene& c, const Scene& scene, const RenderSettings& settings);
 
 // The dielectric objects a point (device coordinates) is inside, outermost first, as a
 // primitive of each (at most gpu::kMaxMedia): spheres by distance, meshes by the parity of
@@ -73,6 +77,10 @@ struct GpuScene {
 
 // Uploads the arrays; a scene larger than the device's memory is an error naming the sizes.
 Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& compiled);
+// Uploads again the arrays compileGeometry makes (nodes, primitives, shading, lights, objects)
+// into new buffers, keeping the materials and textures; the device must not be using the old
+// ones. A renderer of this GpuScene makes its descriptor sets anew for each render().
+Status uploadGeometry(vk::Context& ctx, GpuScene& gpu, const CompiledScene& compiled);
 
 // The camera the render uses: the scene's, else one framing the scene's bounds, with the
 // settings' overrides applied. Fails for a degenerate camera.

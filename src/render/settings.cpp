@@ -3,6 +3,7 @@
 #include <cctype>
 #include <sstream>
 
+#include "scene/animation.h"
 #include "util/parse.h"
 
 namespace whitted {
@@ -107,6 +108,15 @@ Status setLightRadius(S& s, const K& k, const V& v) {
   Status st = setNumber(r, k, v);
   if (st) s.scene.lightRadius = r;
   return st;
+}
+
+Status setAnimation(S& s, const K& k, const V& v) {
+  s.scene.animation = -1;
+  return setIndexOrName(s.scene.animation, s.scene.animationName, k, v);
+}
+
+Status setTime(S& s, const K& k, const V& v) {
+  return store(s.scene.time, parseNumber(k.flag, v, k.range.lo, k.range.hi));
 }
 
 Status setFov(S& s, const K& k, const V& v) {
@@ -253,6 +263,12 @@ const std::vector<KnobInfo>& knobTable() {
       {"--light-radius", "R", numbers(0.0, 3.0e38, false, false, "R >= 0, finite"), "the file's",
        "radius of every light whose radius is 0 (any format): soft shadows from point lights", kKnobScene,
        setLightRadius},
+      {"--time", "SECONDS", numbers(-1.0e9, 1.0e9), "0",
+       "pose the scene at this time: glTF animations, skins and morph targets, JSON motion (held before the "
+       "first and after the last key)",
+       kKnobScene, setTime},
+      {"--animation", "N|NAME", described("index >= 0, or a name"), "every animation together",
+       "glTF: the one animation that plays (digits are an index)", kKnobScene, setAnimation},
   };
   return table;
 }
@@ -274,6 +290,16 @@ Status applyKnob(RenderSettings& s, const std::string& flag, const std::string& 
   return Error{"unknown option " + flag};
 }
 
+namespace {
+
+void applyLightRadius(Scene& scene, const SceneOverride& o) {
+  if (o.lightRadius)
+    for (Light& l : scene.lights)
+      if (l.radius == 0.0f) l.radius = *o.lightRadius;
+}
+
+}  // namespace
+
 Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s) {
   const SceneOverride& o = s.scene;
   LoadOptions lo;
@@ -281,12 +307,16 @@ Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s) {
   lo.gltfSceneName = o.gltfSceneName;
   lo.gltfCamera = o.gltfCamera;
   lo.gltfCameraName = o.gltfCameraName;
-  if (o.gltfScene >= 0 || !o.gltfSceneName.empty() || o.cameraChosen) {
+  lo.time = o.time;
+  lo.animation = o.animation;
+  lo.animationName = o.animationName;
+  const bool animationChosen = o.animation >= 0 || !o.animationName.empty();
+  if (o.gltfScene >= 0 || !o.gltfSceneName.empty() || o.cameraChosen || animationChosen) {
     size_t dot = path.find_last_of('.');
     std::string ext = dot == std::string::npos ? "" : path.substr(dot);
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (ext != ".gltf" && ext != ".glb")
-      return Error{path + ": " + (o.cameraChosen ? "--camera" : "--scene") +
+      return Error{path + ": " + (o.cameraChosen ? "--camera" : animationChosen ? "--animation" : "--scene") +
                    " chooses within a glTF file (.gltf, .glb) only"};
   }
   auto r = loadScene(path, lo);
@@ -300,12 +330,21 @@ Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s) {
     scene.background = *o.background;
     scene.backgroundSky = false;
   }
-  if (o.lightRadius)
-    for (Light& l : scene.lights)
-      if (l.radius == 0.0f) l.radius = *o.lightRadius;
+  applyLightRadius(scene, o);
   Status st = validateScene(scene);
   if (!st) return st.error();
   return scene;
+}
+
+Status poseSceneFor(Scene& scene, double time, const RenderSettings& s) {
+  if (!scene.animator) {
+    scene.time = time;
+    return okStatus();
+  }
+  Status st = scene.animator->pose(scene, time);
+  if (!st) return st;
+  applyLightRadius(scene, s.scene);
+  return validateScene(scene);
 }
 
 std::string describe(const SceneOverride& o) {
@@ -322,6 +361,9 @@ std::string describe(const SceneOverride& o) {
   else if (o.background)
     sep() << "background " << o.background->x << "," << o.background->y << "," << o.background->z;
   if (o.lightRadius) sep() << "light-radius " << *o.lightRadius;
+  if (!o.animationName.empty()) sep() << "animation '" << o.animationName << "'";
+  else if (o.animation >= 0) sep() << "animation " << o.animation;
+  if (o.time != 0.0) sep() << "time " << o.time;
   return d.str();
 }
 

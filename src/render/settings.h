@@ -37,6 +37,9 @@ struct SceneOverride {
   std::optional<glm::vec3> background;  // --background R,G,B
   bool backgroundSky = false;           // --background sky
   std::optional<float> lightRadius;     // --light-radius R (lights of radius 0)
+  double time = 0.0;                    // --time SECONDS: the pose of the scene's animations
+  int animation = -1;                   // --animation N (-1: every animation plays)
+  std::string animationName;            // --animation NAME
   bool operator==(const SceneOverride&) const = default;
 };
 
@@ -123,6 +126,9 @@ Status applyKnob(RenderSettings& s, const std::string& flag, const std::string& 
 // only, else an error), --background and --light-radius then change the loaded scene (any
 // format). Errors name the file, as loadScene's.
 Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s);
+// Poses a scene loaded by loadSceneFor at `time` (its animator; a scene without one only
+// records the time), with the scene knobs of `s` applied again. Errors name the file.
+Status poseSceneFor(Scene& scene, double time, const RenderSettings& s);
 // The scene knobs that differ from the defaults, e.g. "scene 1, background sky"; "" for none.
 std::string describe(const SceneOverride& o);
 

@@ -8,8 +8,24 @@
 // EXT_mesh_gpu_instancing is expanded. Every triangle primitive (mode 4, strips 5 and fans 6
 // converted; indexed or not) becomes one Mesh; points and lines are skipped. Sparse and
 // normalized-integer accessors (KHR_mesh_quantization) are decoded. Missing or zero normals
-// are replaced by area-weighted vertex normals. Skins, morph targets and animations are
-// ignored (the rest pose is loaded).
+// are replaced by area-weighted vertex normals (after morphing and skinning).
+// Animation (glTF 2.0 "Animations", scene/animation.h): the file is posed at LoadOptions::time.
+//   Every animation plays (LoadOptions::animation / animationName: one of them), each channel
+//   sampled at the same time, held before its first and after its last key. Channels target a
+//   node's translation, rotation, scale or morph weights; a channel without a target node, or
+//   with another path (KHR_animation_pointer), is ignored. Animating a node that has a matrix
+//   is an error (the specification forbids it), as are samplers whose input and output counts
+//   differ, times that do not increase, non-finite keys and out-of-range indices.
+//   Morph targets: POSITION, NORMAL and TANGENT targets, weighted by the node's animated
+//   weights, else node.weights, else mesh.weights (else 0), added before skinning.
+//   Skins: JOINTS_n / WEIGHTS_n for every n the primitive has (4 joints a set, any number of
+//   joints in the skin), inverse bind matrices (identity when the skin has none); a skinned
+//   vertex is the weighted sum of jointWorld * inverseBind applied to it, and the skinned
+//   node's own transform is not applied (as the specification says). Skinned normals by the
+//   inverse transpose of the blended matrix, tangents by the matrix. A vertex whose weights
+//   sum to zero takes the node's transform. EXT_mesh_gpu_instancing on a skinned node is not
+//   applied to it.
+//   Cameras and lights under animated nodes move with them.
 // Vertex attributes: TEXCOORD_0 -> Mesh::uvs, TEXCOORD_1 -> Mesh::uvs1 (other sets are not
 //   read); COLOR_0 (float or normalized unsigned byte/short; VEC3 gets alpha 1) -> Mesh::colors,
 //   linear, clamped to [0,1]; TANGENT -> Mesh::tangents: xyz by the node's world matrix
@@ -93,6 +109,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "scene/animation.h"
 #include "scene/scene_internal.h"
 
 namespace whitted::scene_detail {
@@ -429,8 +446,143 @@ struct GltfLoader {
   std::map<int, int> decodedImage;  // image -> the first Scene::textures index holding its pixels
   std::vector<CameraNode> cameras;
   std::vector<LightNode> lights;
+  // Posing a loaded scene again (GltfAnimator): the materials are given, no texture is decoded.
+  bool posing = false;
 
   GltfLoader(const tinygltf::Model& m, const LoadOptions& o) : model(m), options(o) {}
+
+  // ---- Animation: each node's pose at options.time, where a channel targets it.
+  struct NodePose {
+    bool hasT = false, hasR = false, hasS = false, hasW = false;
+    glm::dvec3 translation{0.0};
+    glm::dquat rotation{1.0, 0.0, 0.0, 0.0};
+    glm::dvec3 scale{1.0};
+    std::vector<float> weights;
+  };
+  std::vector<NodePose> poses;
+  std::vector<std::string> playing;  // the animations that play
+  double animStart = 0.0, animEnd = 0.0;
+  std::vector<glm::dmat4> worlds;  // every node's world transform (skins), made on first use
+
+  std::string animationName(size_t i) const {
+    return "animation " + std::to_string(i) + quoted(model.animations[i].name);
+  }
+
+  // The animations that play: all, or the one LoadOptions names.
+  std::vector<size_t> chosenAnimations() const {
+    std::vector<size_t> all;
+    for (size_t i = 0; i < model.animations.size(); ++i) all.push_back(i);
+    std::vector<std::string> names;
+    for (size_t i : all) names.push_back(std::to_string(i) + quoted(model.animations[i].name));
+    if (!options.animationName.empty()) {
+      for (size_t i : all)
+        if (model.animations[i].name == options.animationName) return {i};
+      fail("no animation is named '" + options.animationName + "' (the file's animations: " + listOf(names) + ")");
+    }
+    if (options.animation < 0) return all;
+    if (static_cast<size_t>(options.animation) >= all.size())
+      fail("animation " + std::to_string(options.animation) + " does not exist (the file's animations: " +
+           listOf(names) + ")");
+    return {static_cast<size_t>(options.animation)};
+  }
+
+  size_t morphTargets(int node) const {
+    int mesh = model.nodes[static_cast<size_t>(node)].mesh;
+    if (mesh < 0 || static_cast<size_t>(mesh) >= model.meshes.size()) return 0;
+    const tinygltf::Mesh& m = model.meshes[static_cast<size_t>(mesh)];
+    return m.primitives.empty() ? 0 : m.primitives[0].targets.size();
+  }
+
+  // Every channel of every animation is read and checked; those that play are sampled at
+  // options.time into `poses`.
+  void animate() {
+    poses.assign(model.nodes.size(), NodePose{});
+    std::vector<size_t> chosen = chosenAnimations();
+    std::vector<char> plays(model.animations.size(), 0);
+    for (size_t i : chosen) plays[i] = 1;
+    bool any = false;
+    for (size_t ai = 0; ai < model.animations.size(); ++ai) {
+      const tinygltf::Animation& anim = model.animations[ai];
+      const std::string aw = animationName(ai);
+      if (plays[ai]) playing.push_back(aw);
+      for (size_t ci = 0; ci < anim.channels.size(); ++ci) {
+        const tinygltf::AnimationChannel& ch = anim.channels[ci];
+        const std::string what = aw + " channel " + std::to_string(ci);
+        const std::string& path = ch.target_path;
+        bool known = path == "translation" || path == "rotation" || path == "scale" || path == "weights";
+        if (ch.target_node < 0 || !known) continue;  // no target, or KHR_animation_pointer
+        if (static_cast<size_t>(ch.target_node) >= model.nodes.size())
+          fail(what + ": target node " + std::to_string(ch.target_node) + " does not exist");
+        const tinygltf::Node& node = model.nodes[static_cast<size_t>(ch.target_node)];
+        if (path != "weights" && !node.matrix.empty())
+          fail(what + ": node " + std::to_string(ch.target_node) + " has a matrix and cannot be animated");
+        if (ch.sampler < 0 || static_cast<size_t>(ch.sampler) >= anim.samplers.size())
+          fail(what + ": sampler " + std::to_string(ch.sampler) + " does not exist");
+        const tinygltf::AnimationSampler& smp = anim.samplers[static_cast<size_t>(ch.sampler)];
+        KeyframeTrack k;
+        const std::string interp = smp.interpolation.empty() ? "LINEAR" : smp.interpolation;
+        if (interp == "STEP") k.interpolation = Interpolation::Step;
+        else if (interp == "LINEAR") k.interpolation = Interpolation::Linear;
+        else if (interp == "CUBICSPLINE") k.interpolation = Interpolation::CubicSpline;
+        else fail(what + ": unknown interpolation '" + interp + "'");
+        k.times = readFloats(model, smp.input, TINYGLTF_TYPE_SCALAR, what + " input");
+        int type = TINYGLTF_TYPE_VEC3;
+        k.comps = 3;
+        if (path == "rotation") type = TINYGLTF_TYPE_VEC4, k.comps = 4, k.rotation = true;
+        if (path == "weights") {
+          type = TINYGLTF_TYPE_SCALAR;
+          size_t targets = morphTargets(ch.target_node);
+          if (targets == 0)
+            fail(what + ": animates the weights of node " + std::to_string(ch.target_node) +
+                 ", whose mesh has no morph targets");
+          k.comps = static_cast<int>(targets);
+        }
+        k.values = readFloats(model, smp.output, type, what + " output");
+        std::string problem = trackProblem(k);
+        if (!problem.empty()) fail(what + ": " + problem);
+        if (!plays[ai]) continue;
+        double t0 = k.times.front(), t1 = k.times.back();
+        animStart = any ? std::min(animStart, t0) : t0;
+        animEnd = any ? std::max(animEnd, t1) : t1;
+        any = true;
+        std::vector<float> v(size_t(k.comps));
+        sampleTrack(k, options.time, v.data());
+        NodePose& p = poses[static_cast<size_t>(ch.target_node)];
+        if (path == "translation") p.hasT = true, p.translation = glm::dvec3(v[0], v[1], v[2]);
+        else if (path == "rotation") p.hasR = true, p.rotation = glm::dquat(v[3], v[0], v[1], v[2]);
+        else if (path == "scale") p.hasS = true, p.scale = glm::dvec3(v[0], v[1], v[2]);
+        else p.hasW = true, p.weights = v;
+      }
+    }
+  }
+
+  // The world transform of node `index` (in double), through its parents.
+  const glm::dmat4& worldOf(int index) {
+    const size_t n = model.nodes.size();
+    if (worlds.empty()) {
+      std::vector<int> parent(n, -1);
+      for (size_t i = 0; i < n; ++i)
+        for (int c : model.nodes[i].children)
+          if (c >= 0 && static_cast<size_t>(c) < n) parent[static_cast<size_t>(c)] = static_cast<int>(i);
+      worlds.assign(n, glm::dmat4(1.0));
+      std::vector<char> done(n, 0);
+      std::vector<int> chain;
+      for (size_t i = 0; i < n; ++i) {
+        chain.clear();
+        for (int j = static_cast<int>(i); j >= 0 && !done[static_cast<size_t>(j)]; j = parent[static_cast<size_t>(j)]) {
+          if (chain.size() >= n) fail("node " + std::to_string(i) + ": a cycle in the node hierarchy");
+          chain.push_back(j);
+        }
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+          size_t j = static_cast<size_t>(*it);
+          int p = parent[j];
+          worlds[j] = (p >= 0 ? worlds[static_cast<size_t>(p)] : glm::dmat4(1.0)) * localMatrix(*it);
+          done[j] = 1;
+        }
+      }
+    }
+    return worlds[static_cast<size_t>(index)];
+  }
 
   // The Scene texture of glTF texture `index` as a slot of `srgb` encoding reads it: one per
   // (image, sampler state, encoding); -1 when the texture has no image whitted can read.
@@ -672,7 +824,9 @@ struct GltfLoader {
     if (n > 0) std::memcpy(out.data(), f.data(), n * sizeof(V));
   }
 
-  void primitive(const tinygltf::Primitive& p, const std::string& what, const glm::mat4& world) {
+  // One triangle primitive of mesh `meshIndex`, drawn by node `nodeIndex` (-1: no node).
+  void primitive(const tinygltf::Primitive& p, const std::string& what, const glm::mat4& world, int nodeIndex,
+                 int meshIndex) {
     int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
     if (mode >= TINYGLTF_MODE_POINTS && mode <= TINYGLTF_MODE_LINE_STRIP) return;
     if (mode > TINYGLTF_MODE_TRIANGLE_FAN) fail(what + ": invalid primitive mode " + std::to_string(mode));
@@ -717,7 +871,13 @@ struct GltfLoader {
              " vertices)");
     mesh.indices = assemble(idx, mode);
     mesh.material = materialIndex(p.material);
-    transformMesh(mesh, world);  // tangents: xyz by the world matrix, w flipped by a mirror
+    morph(p, mesh, nodeIndex, meshIndex, what);
+    if (nodeIndex >= 0 && model.nodes[static_cast<size_t>(nodeIndex)].skin >= 0) {
+      skin(p, mesh, nodeIndex, what, world);  // into placed world space
+      transformMesh(mesh, glm::mat4(1.0f));   // normals and tangents renormalised
+    } else {
+      transformMesh(mesh, world);  // tangents: xyz by the world matrix, w flipped by a mirror
+    }
     fixNormals(mesh, true);
     // A normal texture needs tangents: without TANGENT, MikkTSpace-convention ones from the
     // coordinate set the normal texture reads (world space: the gradients transform alike).
@@ -785,26 +945,149 @@ struct GltfLoader {
     return glm::dquat(w / l, x / l, y / l, z / l);
   }
 
-  // The node's local transform in double (the file's numbers are doubles).
-  static glm::dmat4 localMatrix(const tinygltf::Node& n, const std::string& what) {
+  // The node's local transform in double (the file's numbers are doubles), with the
+  // animated translation, rotation and scale in place of the file's where channels set them.
+  glm::dmat4 localMatrix(int index) const {
+    const tinygltf::Node& n = model.nodes[static_cast<size_t>(index)];
+    const std::string what = "node " + std::to_string(index);
+    static const NodePose kRest;
+    const NodePose& p = static_cast<size_t>(index) < poses.size() ? poses[static_cast<size_t>(index)] : kRest;
     if (!n.matrix.empty()) {
       if (n.matrix.size() != 16) fail(what + ": matrix must have 16 numbers");
       return glm::make_mat4(n.matrix.data());
     }
     glm::dmat4 m(1.0);
-    if (!n.translation.empty()) {
+    if (p.hasT) {
+      m = glm::translate(m, p.translation);
+    } else if (!n.translation.empty()) {
       if (n.translation.size() != 3) fail(what + ": translation must have 3 numbers");
       m = glm::translate(m, glm::make_vec3(n.translation.data()));
     }
-    if (!n.rotation.empty()) {
+    if (p.hasR) {
+      m *= glm::mat4_cast(normalized(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z, what));
+    } else if (!n.rotation.empty()) {
       if (n.rotation.size() != 4) fail(what + ": rotation must have 4 numbers");
       m *= glm::mat4_cast(normalized(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2], what));
     }
-    if (!n.scale.empty()) {
+    if (p.hasS) {
+      m = glm::scale(m, p.scale);
+    } else if (!n.scale.empty()) {
       if (n.scale.size() != 3) fail(what + ": scale must have 3 numbers");
       m = glm::scale(m, glm::make_vec3(n.scale.data()));
     }
     return m;
+  }
+
+  // The morph weights of a primitive of mesh `meshIndex` drawn by node `nodeIndex` (-1: none):
+  // animated, else node.weights, else mesh.weights, else none.
+  std::vector<float> morphWeights(int nodeIndex, int meshIndex, size_t targets, const std::string& what) const {
+    std::vector<float> w;
+    const std::vector<double>* given = nullptr;
+    if (nodeIndex >= 0 && static_cast<size_t>(nodeIndex) < poses.size() && poses[size_t(nodeIndex)].hasW) {
+      w = poses[static_cast<size_t>(nodeIndex)].weights;
+    } else if (nodeIndex >= 0 && !model.nodes[static_cast<size_t>(nodeIndex)].weights.empty()) {
+      given = &model.nodes[static_cast<size_t>(nodeIndex)].weights;
+    } else if (!model.meshes[static_cast<size_t>(meshIndex)].weights.empty()) {
+      given = &model.meshes[static_cast<size_t>(meshIndex)].weights;
+    }
+    if (given) w.assign(given->begin(), given->end());
+    if (!w.empty() && w.size() != targets)
+      fail(what + ": " + std::to_string(w.size()) + " morph weights for " + std::to_string(targets) + " targets");
+    for (float x : w)
+      if (!std::isfinite(x)) fail(what + ": a morph weight is not finite");
+    return w;
+  }
+
+  // Adds the weighted morph targets (POSITION, NORMAL, TANGENT) to the mesh's attributes.
+  void morph(const tinygltf::Primitive& p, Mesh& mesh, int nodeIndex, int meshIndex, const std::string& what) {
+    if (p.targets.empty()) return;
+    std::vector<float> w = morphWeights(nodeIndex, meshIndex, p.targets.size(), what);
+    const size_t n = mesh.positions.size();
+    for (size_t t = 0; t < w.size(); ++t) {
+      if (w[t] == 0.0f) continue;
+      const std::string tw = what + " morph target " + std::to_string(t);
+      auto add = [&](const char* attr, auto& dst) {
+        auto it = p.targets[t].find(attr);
+        if (it == p.targets[t].end() || dst.empty()) return;
+        std::vector<float> d = readFloats(model, it->second, TINYGLTF_TYPE_VEC3, tw + " " + attr);
+        if (d.size() / 3 != n) fail(tw + ": " + attr + " and POSITION counts differ");
+        for (size_t v = 0; v < n; ++v)
+          for (int c = 0; c < 3; ++c) dst[v][c] += w[t] * d[3 * v + size_t(c)];
+      };
+      add("POSITION", mesh.positions);
+      add("NORMAL", mesh.normals);
+      add("TANGENT", mesh.tangents);
+    }
+  }
+
+  // Skins the mesh (its own space) into placed world space: each vertex by the weighted sum
+  // of jointWorld * inverseBind over its JOINTS_n / WEIGHTS_n sets; `world` where the
+  // weights sum to zero.
+  void skin(const tinygltf::Primitive& p, Mesh& mesh, int nodeIndex, const std::string& what,
+            const glm::mat4& world) {
+    const tinygltf::Node& node = model.nodes[static_cast<size_t>(nodeIndex)];
+    const std::string sw = "skin " + std::to_string(node.skin);
+    if (static_cast<size_t>(node.skin) >= model.skins.size())
+      fail("node " + std::to_string(nodeIndex) + ": " + sw + " does not exist");
+    const tinygltf::Skin& sk = model.skins[static_cast<size_t>(node.skin)];
+    if (sk.joints.empty()) fail(sw + ": no joints");
+    std::vector<float> ibm;
+    if (sk.inverseBindMatrices >= 0) {
+      ibm = readFloats(model, sk.inverseBindMatrices, TINYGLTF_TYPE_MAT4, sw + " inverseBindMatrices");
+      if (ibm.size() / 16 < sk.joints.size())
+        fail(sw + ": " + std::to_string(ibm.size() / 16) + " inverse bind matrices for " +
+             std::to_string(sk.joints.size()) + " joints");
+      for (float x : ibm)
+        if (!std::isfinite(x)) fail(sw + ": an inverse bind matrix is not finite");
+    }
+    std::vector<glm::mat4> joint(sk.joints.size());
+    for (size_t j = 0; j < sk.joints.size(); ++j) {
+      int jn = sk.joints[j];
+      if (jn < 0 || static_cast<size_t>(jn) >= model.nodes.size())
+        fail(sw + ": joint node " + std::to_string(jn) + " does not exist");
+      glm::dmat4 inv = ibm.empty() ? glm::dmat4(1.0) : glm::dmat4(glm::make_mat4(&ibm[16 * j]));
+      joint[j] = placer.relative(worldOf(jn) * inv);
+    }
+    const size_t n = mesh.positions.size();
+    std::vector<glm::mat4> blend(n, glm::mat4(0.0f));
+    std::vector<float> sum(n, 0.0f);
+    int sets = 0;
+    for (;; ++sets) {
+      std::string js = "JOINTS_" + std::to_string(sets), ws = "WEIGHTS_" + std::to_string(sets);
+      auto ji = p.attributes.find(js), wi = p.attributes.find(ws);
+      if (ji == p.attributes.end() && wi == p.attributes.end()) break;
+      if (ji == p.attributes.end() || wi == p.attributes.end())
+        fail(what + ": " + (ji == p.attributes.end() ? ws + " without " + js : js + " without " + ws));
+      int jt = accessorAt(model, ji->second, what + " " + js).componentType;
+      if (jt != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && jt != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)
+        fail(what + ": " + js + " must be unsigned byte or unsigned short");
+      std::vector<float> J = readFloats(model, ji->second, TINYGLTF_TYPE_VEC4, what + " " + js);
+      std::vector<float> W = readFloats(model, wi->second, TINYGLTF_TYPE_VEC4, what + " " + ws);
+      if (J.size() / 4 != n || W.size() / 4 != n) fail(what + ": " + js + ", " + ws + " and POSITION counts differ");
+      for (size_t v = 0; v < n; ++v)
+        for (size_t c = 0; c < 4; ++c) {
+          float wt = W[4 * v + c];
+          if (!std::isfinite(wt) || wt < 0.0f) fail(what + ": " + ws + " has a negative or non-finite weight");
+          if (wt == 0.0f) continue;
+          size_t j = static_cast<size_t>(J[4 * v + c]);
+          if (j >= joint.size())
+            fail(what + ": " + js + " names joint " + std::to_string(j) + ", " + sw + " has " +
+                 std::to_string(joint.size()));
+          blend[v] += wt * joint[j];
+          sum[v] += wt;
+        }
+    }
+    if (sets == 0) fail(what + ": node " + std::to_string(nodeIndex) + " has a skin but no JOINTS_0 / WEIGHTS_0");
+    for (size_t v = 0; v < n; ++v) {
+      const glm::mat4& m = sum[v] > 0.0f ? blend[v] : world;
+      mesh.positions[v] = glm::vec3(m * glm::vec4(mesh.positions[v], 1.0f));
+      glm::mat3 l(m);
+      if (!mesh.normals.empty()) mesh.normals[v] = glm::transpose(glm::inverse(l)) * mesh.normals[v];
+      if (!mesh.tangents.empty()) {
+        glm::vec3 t = l * glm::vec3(mesh.tangents[v]);
+        mesh.tangents[v] = glm::vec4(t, mesh.tangents[v].w);
+      }
+    }
   }
 
   void visit(int index, const glm::dmat4& worldD) {
@@ -835,7 +1118,7 @@ struct GltfLoader {
     for (const glm::dmat4& inst : instances(node, what))
       for (size_t p = 0; p < mesh.primitives.size(); ++p)
         primitive(mesh.primitives[p], name + " primitive " + std::to_string(p),
-                  placer.relative(worldD * inst));
+                  placer.relative(worldD * inst), index, node.mesh);
   }
 
   std::vector<int> roots(const tinygltf::Scene*& chosen) {
@@ -894,7 +1177,7 @@ struct GltfLoader {
       if (seen[static_cast<size_t>(index)]++)
         fail("node " + std::to_string(index) + " is reached twice (a cycle in the node hierarchy)");
       const tinygltf::Node& node = model.nodes[static_cast<size_t>(index)];
-      glm::dmat4 world = parent * localMatrix(node, "node " + std::to_string(index));
+      glm::dmat4 world = parent * localMatrix(index);
       visit(index, world);
       for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.push_back({*c, world});
     }
@@ -1021,14 +1304,17 @@ struct GltfLoader {
   void run() {
     checkRequiredExtensions(model);
     scene.backgroundSky = true;  // glTF states no background: misses see the ambient sky
-    for (size_t i = 0; i < model.materials.size(); ++i)
-      scene.materials.push_back(material(model.materials[i], i));
+    if (!posing)
+      for (size_t i = 0; i < model.materials.size(); ++i)
+        scene.materials.push_back(material(model.materials[i], i));
+    animate();
     const tinygltf::Scene* chosen = nullptr;
     if (options.gltfAllMeshes) {
       for (size_t i = 0; i < model.meshes.size(); ++i)
         for (size_t p = 0; p < model.meshes[i].primitives.size(); ++p)
           primitive(model.meshes[i].primitives[p],
-                    "mesh " + std::to_string(i) + " primitive " + std::to_string(p), glm::mat4(1.0f));
+                    "mesh " + std::to_string(i) + " primitive " + std::to_string(p), glm::mat4(1.0f), -1,
+                    static_cast<int>(i));
     } else {
       traverse(roots(chosen));
     }
@@ -1043,12 +1329,65 @@ struct GltfLoader {
 
 }  // namespace
 
+namespace {
+
+// Poses a loaded glTF scene again: the same loader over the kept model, at another time, with
+// the scene's materials (no texture decoded again).
+class GltfAnimator final : public SceneAnimator {
+ public:
+  GltfAnimator(std::shared_ptr<const tinygltf::Model> model, LoadOptions options, std::string source,
+               int defaultMaterial)
+      : model_(std::move(model)), options_(std::move(options)), source_(std::move(source)),
+        defaultMaterial_(defaultMaterial) {}
+
+  Status pose(Scene& scene, double time) const override {
+    try {
+      LoadOptions o = options_;
+      o.time = time;
+      GltfLoader loader(*model_, o);
+      loader.posing = true;
+      loader.scene.materials = scene.materials;
+      loader.defaultMaterial = defaultMaterial_;
+      loader.run();
+      scene.meshes = std::move(loader.scene.meshes);
+      scene.lights = std::move(loader.scene.lights);
+      scene.camera = loader.scene.camera;
+      scene.hasCamera = loader.scene.hasCamera;
+      scene.origin = loader.scene.origin;
+      scene.time = time;
+      return okStatus();
+    } catch (const SceneError& e) {
+      return Error{source_ + ": at time " + std::to_string(time) + ": " + e.what()};
+    } catch (const std::bad_alloc&) {
+      return Error{source_ + ": out of memory while posing the scene at time " + std::to_string(time)};
+    }
+  }
+
+ private:
+  std::shared_ptr<const tinygltf::Model> model_;
+  LoadOptions options_;
+  std::string source_;
+  int defaultMaterial_;
+};
+
+}  // namespace
+
 Scene loadGltfBytes(const std::string& bytes, bool binary, const SourceInfo& src,
                     const LoadOptions& options) {
-  tinygltf::Model model = parseModel(bytes, binary, src);
-  GltfLoader loader(model, options);
+  auto model = std::make_shared<tinygltf::Model>(parseModel(bytes, binary, src));
+  GltfLoader loader(*model, options);
   loader.run();
-  return std::move(loader.scene);
+  Scene scene = std::move(loader.scene);
+  scene.time = options.time;
+  if (!model->animations.empty() && !options.gltfAllMeshes && !loader.playing.empty()) {
+    for (tinygltf::Image& image : model->images) std::vector<unsigned char>().swap(image.image);  // not posed
+    auto animator = std::make_shared<GltfAnimator>(model, options, src.name, loader.defaultMaterial);
+    animator->start = loader.animStart;
+    animator->end = loader.animEnd;
+    animator->names = loader.playing;
+    scene.animator = std::move(animator);
+  }
+  return scene;
 }
 
 }  // namespace whitted::scene_detail

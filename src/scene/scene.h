@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -146,6 +147,8 @@ struct Camera {
   float fovY = 45.0f;
 };
 
+class SceneAnimator;  // scene/animation.h
+
 struct Scene {
   std::string source;  // the file it came from, for messages
   std::vector<Material> materials;
@@ -167,6 +170,10 @@ struct Scene {
   glm::dvec3 origin{0.0};
   int width = 0;  // preferred image size from the file, 0 = unspecified
   int height = 0;
+  // Set when the file animates anything (glTF animations, JSON motion): poses the scene at
+  // any time (scene/animation.h). `time` is the time the geometry above is posed at.
+  std::shared_ptr<const SceneAnimator> animator;
+  double time = 0.0;
 
   size_t triangleCount() const {
     size_t n = 0;
@@ -181,6 +188,9 @@ struct LoadOptions {
   std::string gltfSceneName;   // glTF: the scene of this name (overrides gltfScene when set)
   std::string gltfCameraName;  // glTF: the camera (node or camera name; overrides gltfCamera)
   bool gltfAllMeshes = false;  // glTF: every mesh once, untransformed, ignoring the nodes (tools, tests)
+  double time = 0.0;           // the time (seconds) the animations are posed at
+  int animation = -1;          // glTF: the one animation that plays (-1: all of them together)
+  std::string animationName;   // glTF: the animation of this name (overrides `animation` when set)
 };
 
 // Loads a scene chosen by extension (.gltf, .glb, .nff, .json). On failure the error message
