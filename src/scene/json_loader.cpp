@@ -23,6 +23,22 @@
 //     {"type": "mesh",      "file": "relative/path.glb", "material": "glass"}
 //   ]
 // }
+// Motion: every object and light takes an optional "motion" (scene/animation.h; posed at
+// --time, played by the viewer):
+//   "motion": {"translate": {"times": [t0, ..], "values": [[x,y,z], ..], "interpolation": "linear"},
+//              "rotate":    {"times": [..], "values": [[axis_x, axis_y, axis_z, degrees], ..]},
+//              "scale":     {"times": [..], "values": [s or [sx,sy,sz], ..]},
+//              "bounce":    {"height": h, "period": p | "gravity": g, "phase": 0, "up": [0,1,0]},
+//              "pivot":     [x,y,z]}
+//   interpolation is "step", "linear" (the default; rotations by slerp) or "cubicspline", whose
+//   values are three per key: in-tangent, value, out-tangent (rotate: quaternions [x,y,z,w],
+//   as glTF stores them). Times in seconds, strictly increasing; before the first key and after
+//   the last the end values hold. translate is an offset from where the file puts the object;
+//   rotate and scale turn and scale it about the pivot (default: the centre of its bounds; a
+//   light's position). bounce adds a ballistic hop along up: height h at the top, back on its
+//   rest position every period p (or p = 2 sqrt(2 h / g)), phase shifting it in seconds.
+//   Spheres need uniform scale keys. The object at time t: translate(pivot + T(t) + bounce(t))
+//   * R(t) * S(t) * translate(-pivot) applied to its geometry as the file places it.
 // absorption is Beer's kappa per unit distance. triangles, quad, box and mesh take an optional
 // "transform": {"translate": [..], "rotate": [axis_x, axis_y, axis_z, degrees],
 // "scale": s or [..], "matrix": [16 numbers, column-major]}, applied as
@@ -32,12 +48,16 @@
 // relative to the scene file. Textures are decoded with stb_image; quads and boxes carry
 // texture coordinates (0..1 across each face).
 #include <cmath>
+#include <limits>
 #include <map>
+#include <optional>
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
 
+#include "scene/animation.h"
 #include "scene/scene_internal.h"
 
 namespace whitted::scene_detail {
@@ -153,6 +173,94 @@ std::vector<glm::vec3> vec3List(const json& v, const std::string& path) {
   return out;
 }
 
+// The motion of one object or light (the file's "motion").
+struct Motion {
+  std::optional<KeyframeTrack> translate, rotate, scale;
+  bool bounce = false;
+  float height = 0.0f, period = 1.0f, phase = 0.0f;
+  glm::vec3 up{0.0f, 1.0f, 0.0f};
+  std::optional<glm::vec3> pivot;
+
+  // translate(pivot + T + bounce) * R * S * translate(-pivot) at time t.
+  glm::mat4 at(double t, const glm::vec3& p) const {
+    glm::vec3 offset(0.0f);
+    float v[4];
+    if (translate) sampleTrack(*translate, t, v), offset = glm::vec3(v[0], v[1], v[2]);
+    if (bounce) {
+      double tau = std::fmod(t + phase, double(period));
+      if (tau < 0.0) tau += period;
+      double x = tau / period;
+      offset += up * static_cast<float>(4.0 * height * x * (1.0 - x));
+    }
+    glm::mat4 m = glm::translate(glm::mat4(1.0f), p + offset);
+    if (rotate) {
+      sampleTrack(*rotate, t, v);
+      m *= glm::mat4_cast(glm::quat(v[3], v[0], v[1], v[2]));
+    }
+    if (scale) sampleTrack(*scale, t, v), m = glm::scale(m, glm::vec3(v[0], v[1], v[2]));
+    return glm::translate(m, -p);
+  }
+  // Every scale key (and tangent) the same in x, y and z.
+  bool uniformScale() const {
+    if (!scale) return true;
+    for (size_t i = 0; i + 2 < scale->values.size(); i += 3)
+      if (scale->values[i] != scale->values[i + 1] || scale->values[i] != scale->values[i + 2]) return false;
+    return true;
+  }
+};
+
+// What a moving object made: its meshes and spheres (ranges of the scene's arrays) or its light,
+// as the file places them, and its motion.
+struct MovingObject {
+  size_t meshBegin = 0, meshEnd = 0, sphereBegin = 0, sphereEnd = 0;
+  int light = -1;
+  std::vector<Mesh> meshes;
+  std::vector<Sphere> spheres;
+  Light restLight;
+  glm::vec3 pivot{0.0f};
+  Motion motion;
+};
+
+// Poses a JSON scene: each moving object's rest geometry by its motion's matrix at the time.
+class JsonAnimator final : public SceneAnimator {
+ public:
+  JsonAnimator(std::vector<MovingObject> objects, std::string source)
+      : objects_(std::move(objects)), source_(std::move(source)) {}
+
+  Status pose(Scene& scene, double time) const override {
+    try {
+      for (const MovingObject& o : objects_) {
+        glm::mat4 m = o.motion.at(time, o.pivot);
+        for (size_t i = o.meshBegin; i < o.meshEnd; ++i) {
+          Mesh mesh = o.meshes[i - o.meshBegin];
+          transformMesh(mesh, m);
+          scene.meshes.at(i) = std::move(mesh);
+        }
+        float s = glm::length(glm::vec3(m[0]));
+        for (size_t i = o.sphereBegin; i < o.sphereEnd; ++i) {
+          Sphere sp = o.spheres[i - o.sphereBegin];
+          sp.center = glm::vec3(m * glm::vec4(sp.center, 1.0f));
+          sp.radius *= s;
+          scene.spheres.at(i) = sp;
+        }
+        if (o.light >= 0) {
+          Light l = scene.lights.at(size_t(o.light));
+          l.position = glm::vec3(m * glm::vec4(o.restLight.position, 1.0f));
+          scene.lights[size_t(o.light)] = l;
+        }
+      }
+      scene.time = time;
+      return okStatus();
+    } catch (const std::exception& e) {
+      return Error{source_ + ": posing the scene at time " + std::to_string(time) + ": " + e.what()};
+    }
+  }
+
+ private:
+  std::vector<MovingObject> objects_;
+  std::string source_;
+};
+
 struct JsonLoader {
   SourceInfo src;
   LoadOptions options;
@@ -171,6 +279,108 @@ struct JsonLoader {
   std::map<std::string, uint32_t> materialByName;
   std::map<std::string, int> textureByFile;
   int defaultMaterial = -1;
+  std::vector<MovingObject> moving;
+  double motionStart = 0.0, motionEnd = 0.0;
+  bool anyKeys = false, periodic = false;
+
+  // One "translate" / "rotate" / "scale" track of a motion.
+  KeyframeTrack track(const json& t, const std::string& path, const char* kind) {
+    checkKeys(t, path, {"times", "values", "interpolation"});
+    KeyframeTrack k;
+    if (const json* v = find(t, "interpolation")) {
+      std::string name = string(*v, child(path, "interpolation"));
+      if (!parseInterpolation(name, k.interpolation))
+        fail(child(path, "interpolation") + ": unknown interpolation '" + name +
+             "' (expected step, linear or cubicspline)");
+    }
+    const json& times = require(t, "times", path);
+    if (!times.is_array()) fail(child(path, "times") + ": expected an array of seconds");
+    for (size_t i = 0; i < times.size(); ++i) k.times.push_back(number(times[i], element(child(path, "times"), i)));
+    const json& values = require(t, "values", path);
+    const std::string vp = child(path, "values");
+    if (!values.is_array()) fail(vp + ": expected an array");
+    const bool cubic = k.interpolation == Interpolation::CubicSpline;
+    const std::string what(kind);
+    k.comps = what == "rotate" ? 4 : 3;
+    k.rotation = what == "rotate";
+    for (size_t i = 0; i < values.size(); ++i) {
+      const json& e = values[i];
+      const std::string ep = element(vp, i);
+      if (what == "scale" && e.is_number()) {
+        float x = number(e, ep);
+        k.values.insert(k.values.end(), {x, x, x});
+      } else if (what == "rotate" && !cubic) {
+        if (!e.is_array() || e.size() != 4) fail(ep + ": expected [axis_x, axis_y, axis_z, degrees]");
+        glm::vec3 axis = vec3(json::array({e[0], e[1], e[2]}), ep);
+        if (!(glm::length(axis) > 0.0f)) fail(ep + ": zero rotation axis");
+        glm::quat q = glm::angleAxis(glm::radians(number(e[3], element(ep, 3))), glm::normalize(axis));
+        k.values.insert(k.values.end(), {q.x, q.y, q.z, q.w});
+      } else if (what == "rotate") {
+        if (!e.is_array() || e.size() != 4) fail(ep + ": expected a quaternion [x, y, z, w]");
+        for (size_t c = 0; c < 4; ++c) k.values.push_back(number(e[c], element(ep, c)));
+      } else {
+        glm::vec3 v = vec3(e, ep);
+        k.values.insert(k.values.end(), {v.x, v.y, v.z});
+      }
+    }
+    std::string problem = trackProblem(k);
+    if (!problem.empty()) fail(path + ": " + problem);
+    motionStart = anyKeys ? std::min(motionStart, double(k.times.front())) : k.times.front();
+    motionEnd = anyKeys ? std::max(motionEnd, double(k.times.back())) : k.times.back();
+    anyKeys = true;
+    return k;
+  }
+
+  Motion motion(const json& m, const std::string& path) {
+    checkKeys(m, path, {"translate", "rotate", "scale", "bounce", "pivot"});
+    Motion out;
+    if (const json* v = find(m, "translate")) out.translate = track(*v, child(path, "translate"), "translate");
+    if (const json* v = find(m, "rotate")) out.rotate = track(*v, child(path, "rotate"), "rotate");
+    if (const json* v = find(m, "scale")) out.scale = track(*v, child(path, "scale"), "scale");
+    if (const json* v = find(m, "pivot")) out.pivot = placer.place(dvec3(*v, child(path, "pivot")));
+    if (const json* b = find(m, "bounce")) {
+      const std::string bp = child(path, "bounce");
+      checkKeys(*b, bp, {"height", "period", "gravity", "phase", "up"});
+      out.bounce = true;
+      out.height = positive(require(*b, "height", bp), child(bp, "height"));
+      const json* period = find(*b, "period");
+      const json* gravity = find(*b, "gravity");
+      if ((period != nullptr) == (gravity != nullptr)) fail(bp + ": give one of period and gravity");
+      out.period = period ? positive(*period, child(bp, "period"))
+                          : 2.0f * std::sqrt(2.0f * out.height / positive(*gravity, child(bp, "gravity")));
+      if (!(out.period > 0.0f) || !std::isfinite(out.period)) fail(bp + ": the period is out of range");
+      if (const json* v = find(*b, "phase")) out.phase = number(*v, child(bp, "phase"));
+      if (const json* v = find(*b, "up")) {
+        glm::vec3 up = vec3(*v, child(bp, "up"));
+        if (!(glm::length(up) > 0.0f)) fail(child(bp, "up") + ": zero direction");
+        out.up = glm::normalize(up);
+      }
+      periodic = true;
+    }
+    return out;
+  }
+
+  // Records the object that made meshes [m0, end) and spheres [s0, end) as moving, when it
+  // has a "motion".
+  void recordMotion(const json& o, const std::string& p, size_t m0, size_t s0) {
+    const json* mv = find(o, "motion");
+    if (!mv) return;
+    MovingObject mo;
+    mo.motion = motion(*mv, child(p, "motion"));
+    mo.meshBegin = m0, mo.meshEnd = scene.meshes.size();
+    mo.sphereBegin = s0, mo.sphereEnd = scene.spheres.size();
+    mo.meshes.assign(scene.meshes.begin() + long(m0), scene.meshes.end());
+    mo.spheres.assign(scene.spheres.begin() + long(s0), scene.spheres.end());
+    if (mo.sphereEnd > mo.sphereBegin && !mo.motion.uniformScale())
+      fail(child(p, "motion.scale") + ": spheres need a uniform scale");
+    glm::vec3 lo(INFINITY), hi(-INFINITY);
+    for (const Mesh& m : mo.meshes)
+      for (const glm::vec3& q : m.positions) lo = glm::min(lo, q), hi = glm::max(hi, q);
+    for (const Sphere& sp : mo.spheres)
+      lo = glm::min(lo, sp.center - sp.radius), hi = glm::max(hi, sp.center + sp.radius);
+    mo.pivot = mo.motion.pivot ? *mo.motion.pivot : lo.x <= hi.x ? 0.5f * (lo + hi) : glm::vec3(0.0f);
+    moving.push_back(std::move(mo));
+  }
 
   int texture(const json& v, const std::string& path) {
     std::string file = string(v, path);
@@ -262,7 +472,7 @@ struct JsonLoader {
     if (!l.is_array()) fail("lights: expected an array");
     for (size_t i = 0; i < l.size(); ++i) {
       std::string p = element("lights", i);
-      checkKeys(l[i], p, {"position", "color", "radius"});
+      checkKeys(l[i], p, {"position", "color", "radius", "motion"});
       Light light;
       light.position = placer.place(dvec3(require(l[i], "position", p), child(p, "position")));
       if (const json* v = find(l[i], "color")) light.color = color(*v, child(p, "color"));
@@ -271,6 +481,14 @@ struct JsonLoader {
         if (light.radius < 0.0f) fail(child(p, "radius") + ": must be >= 0");
       }
       scene.lights.push_back(light);
+      if (const json* mv = find(l[i], "motion")) {
+        MovingObject mo;
+        mo.motion = motion(*mv, child(p, "motion"));
+        mo.light = static_cast<int>(scene.lights.size()) - 1;
+        mo.restLight = light;
+        mo.pivot = mo.motion.pivot ? *mo.motion.pivot : light.position;
+        moving.push_back(std::move(mo));
+      }
     }
   }
 
@@ -290,7 +508,7 @@ struct JsonLoader {
   }
 
   void sphere(const json& o, const std::string& p) {
-    checkKeys(o, p, {"type", "center", "radius", "material"});
+    checkKeys(o, p, {"type", "center", "radius", "material", "motion"});
     Sphere s;
     s.center = placer.place(dvec3(require(o, "center", p), child(p, "center")));
     s.radius = positive(require(o, "radius", p), child(p, "radius"));
@@ -299,7 +517,7 @@ struct JsonLoader {
   }
 
   void triangles(const json& o, const std::string& p) {
-    checkKeys(o, p, {"type", "positions", "indices", "normals", "uvs", "material", "transform"});
+    checkKeys(o, p, {"type", "positions", "indices", "normals", "uvs", "material", "transform", "motion"});
     Mesh mesh;
     mesh.name = p;
     const json& positions = require(o, "positions", p);
@@ -353,7 +571,7 @@ struct JsonLoader {
   }
 
   void quad(const json& o, const std::string& p) {
-    checkKeys(o, p, {"type", "corner", "edge1", "edge2", "material", "transform"});
+    checkKeys(o, p, {"type", "corner", "edge1", "edge2", "material", "transform", "motion"});
     glm::vec3 c = point(o, require(o, "corner", p), child(p, "corner"));
     glm::vec3 e1 = vec3(require(o, "edge1", p), child(p, "edge1"));
     glm::vec3 e2 = vec3(require(o, "edge2", p), child(p, "edge2"));
@@ -365,7 +583,7 @@ struct JsonLoader {
   }
 
   void box(const json& o, const std::string& p) {
-    checkKeys(o, p, {"type", "min", "max", "material", "transform"});
+    checkKeys(o, p, {"type", "min", "max", "material", "transform", "motion"});
     glm::dvec3 loD = dvec3(require(o, "min", p), child(p, "min"));
     glm::dvec3 hiD = dvec3(require(o, "max", p), child(p, "max"));
     if (!(loD.x < hiD.x && loD.y < hiD.y && loD.z < hiD.z))
@@ -385,7 +603,7 @@ struct JsonLoader {
   }
 
   void meshFile(const json& o, const std::string& p) {
-    checkKeys(o, p, {"type", "file", "material", "transform"});
+    checkKeys(o, p, {"type", "file", "material", "transform", "motion"});
     std::string fp = child(p, "file");
     std::string file = string(require(o, "file", p), fp);
     std::string ext = lowerExtension(file);
@@ -443,6 +661,7 @@ struct JsonLoader {
       const json& o = list[i];
       if (!o.is_object()) fail(p + ": expected an object");
       std::string type = string(require(o, "type", p), child(p, "type"));
+      const size_t m0 = scene.meshes.size(), s0 = scene.spheres.size();
       if (type == "sphere") sphere(o, p);
       else if (type == "triangles") triangles(o, p);
       else if (type == "quad") quad(o, p);
@@ -451,6 +670,7 @@ struct JsonLoader {
       else
         fail(child(p, "type") + ": unknown object type '" + type +
              "' (expected sphere, triangles, quad, box or mesh)");
+      recordMotion(o, p, m0, s0);
     }
   }
 
@@ -492,7 +712,18 @@ Scene loadJsonBytes(const std::string& bytes, const SourceInfo& src, const LoadO
   loader.src = src;
   loader.options = options;
   loader.run(root);
-  return std::move(loader.scene);
+  Scene scene = std::move(loader.scene);
+  scene.time = options.time;
+  if (!loader.moving.empty()) {
+    auto animator = std::make_shared<JsonAnimator>(std::move(loader.moving), src.name);
+    animator->start = loader.anyKeys ? loader.motionStart : 0.0;
+    animator->end = loader.periodic ? std::numeric_limits<double>::infinity() : loader.motionEnd;
+    animator->names = {"motion"};
+    Status st = animator->pose(scene, options.time);
+    if (!st) fail(st.error().message);
+    scene.animator = std::move(animator);
+  }
+  return scene;
 }
 
 }  // namespace whitted::scene_detail

@@ -301,3 +301,90 @@ TEST(AnimationInput, UnknownAnimationsAreListed) {
 }
 
 }  // namespace
+
+// ---- JSON motion.
+
+namespace {
+
+std::string withObjects(const std::string& objects, const std::string& lights = "[]") {
+  return R"({"lights": )" + lights + R"(, "materials": {"m": {"class": "diffuse"}}, "objects": [)" + objects + "]}";
+}
+
+whitted::Result<whitted::Scene> load(const std::string& text, double t) {
+  return whitted::test::loadSceneText("whitted_anim", "motion.json", text, {.time = t});
+}
+
+TEST(JsonMotion, BounceIsBallisticAndPeriodic) {
+  const std::string text = withObjects(
+      R"({"type": "sphere", "center": [1, 0.5, 0], "radius": 0.5, "material": "m",
+          "motion": {"bounce": {"height": 2, "period": 1, "phase": 0.25}}})");
+  for (double t : {0.0, 0.25, 0.5, 1.75, -0.6}) {
+    auto s = load(text, t);
+    ASSERT_TRUE(s) << s.error().message;
+    double x = std::fmod(t + 0.25, 1.0);
+    if (x < 0) x += 1.0;
+    EXPECT_NEAR(s->spheres[0].center.y, 0.5 + 4 * 2 * x * (1 - x), 1e-5) << "t = " << t;
+    EXPECT_FLOAT_EQ(s->spheres[0].center.x, 1.0f);
+  }
+  auto s = load(text, 0.0);
+  ASSERT_TRUE(s->animator);
+  EXPECT_TRUE(std::isinf(s->animator->end));
+  // Gravity instead of the period: p = 2 sqrt(2 h / g), the top reached at p / 2.
+  auto g = load(withObjects(R"({"type": "sphere", "center": [0, 1, 0], "radius": 1, "material": "m",
+                                "motion": {"bounce": {"height": 4.905, "gravity": 9.81}}})"),
+                1.0);
+  ASSERT_TRUE(g) << g.error().message;
+  EXPECT_NEAR(g->spheres[0].center.y, 1.0 + 4.905, 1e-4);
+}
+
+TEST(JsonMotion, KeyframesMoveTurnAndScaleAboutThePivot) {
+  const std::string text = withObjects(
+      R"({"type": "box", "min": [-1, -1, -1], "max": [1, 1, 1], "material": "m",
+          "motion": {"translate": {"times": [0, 2], "values": [[0, 0, 0], [4, 0, 0]]},
+                     "rotate": {"times": [0, 2], "values": [[0, 0, 1, 0], [0, 0, 1, 180]]},
+                     "scale": {"times": [0, 1], "values": [1, 3], "interpolation": "step"}}})",
+      R"([{"position": [0, 5, 0], "motion": {"translate": {"times": [0, 1], "values": [[0, 0, 0], [0, 0, 2]]}}}])");
+  auto s = load(text, 1.0);  // translate 2, rotate 90 degrees about z, scale 3 (step)
+  ASSERT_TRUE(s) << s.error().message;
+  glm::vec3 lo(1e9f), hi(-1e9f);
+  for (const glm::vec3& p : s->meshes[0].positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  EXPECT_NEAR(lo.x, 2 - 3, 1e-5);
+  EXPECT_NEAR(hi.x, 2 + 3, 1e-5);
+  EXPECT_NEAR(hi.z, 3, 1e-5);
+  EXPECT_NEAR(s->lights[0].position.z, 2.0f, 1e-6);
+  EXPECT_EQ(s->animator->end, 2.0);
+}
+
+TEST(JsonMotion, BadMotionIsNamed) {
+  auto expectError = [](const std::string& motion, const std::string& want) {
+    auto s = load(withObjects(R"({"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "m", "motion": )" +
+                              motion + "}"),
+                  0.0);
+    ASSERT_FALSE(s) << motion;
+    EXPECT_NE(s.error().message.find(want), std::string::npos) << s.error().message;
+    EXPECT_EQ(s.error().message.find('\n'), std::string::npos);
+  };
+  expectError(R"({"translate": {"times": [0, 0], "values": [[0,0,0], [1,0,0]]}})",
+              "objects[0].motion.translate: keyframe times do not increase");
+  expectError(R"({"translate": {"times": [0, 1], "values": [[0,0,0]]}})", "2 input keys but 1 output values");
+  expectError(R"({"scale": {"times": [0, 1], "values": [1, [1, 2, 1]]}})", "spheres need a uniform scale");
+  expectError(R"({"bounce": {"height": 1}})", "give one of period and gravity");
+  expectError(R"({"bounce": {"height": -1, "period": 1}})", "height: must be > 0");
+  expectError(R"({"spin": 1})", "objects[0].motion.spin: unknown key 'spin'");
+  expectError(R"({"rotate": {"times": [0], "values": [[0, 0, 0, 90]]}})", "zero rotation axis");
+  expectError(R"({"translate": {"times": [0], "values": [[0,0,0]], "interpolation": "bezier"}})",
+              "unknown interpolation 'bezier'");
+}
+
+TEST(JsonMotion, TheBouncingBallsSceneMoves) {
+  const std::string path = (fs::path(WHITTED_SOURCE_DIR) / "scenes" / "bouncing_balls.json").string();
+  auto a = whitted::loadScene(path, {.time = 0.0});
+  auto b = whitted::loadScene(path, {.time = 0.4});
+  ASSERT_TRUE(a && b);
+  ASSERT_TRUE(a->animator);
+  ASSERT_EQ(a->spheres.size(), b->spheres.size());
+  for (size_t i = 0; i < a->spheres.size(); ++i)
+    EXPECT_NE(a->spheres[i].center, b->spheres[i].center) << "sphere " << i;
+}
+
+}  // namespace
