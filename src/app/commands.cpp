@@ -13,6 +13,7 @@
 #include "render/gpu_scene.h"
 #include "render/passes.h"
 #include "render/renderer.h"
+#include "render/scene_player.h"
 #include "render/sequence.h"
 #include "util/cancel.h"
 #include "vk/buffer.h"
@@ -187,6 +188,7 @@ int render(const RenderArgs& args) {
   // One renderer for the whole sequence: its pipelines are compiled once. The feature mask
   // only grows, so a frame that needs less reuses the kernels of the frames before it.
   Renderer renderer(**ctx, *compiled, *gpuScene);
+  ScenePlayer player(**ctx, *scene, *compiled, *gpuScene, s);
   const bool aov = !depth.empty() || !normal.empty() || !exr.empty();
   const size_t frames = times->size();
   for (size_t k = 0; k < frames; ++k) {
@@ -199,17 +201,9 @@ int render(const RenderArgs& args) {
       std::fprintf(stderr, "whitted: %s%s\n", at, message.c_str());
       return validationVerdict(**ctx, rc);
     };
-    double poseMs = 0.0;
     if (k > 0) {
-      auto t0 = std::chrono::steady_clock::now();
-      uint32_t features = compiled->features;
-      Status st = poseSceneFor(*scene, t, s);
-      if (st) st = compileGeometry(*compiled, *scene, s);
+      Status st = player.poseAt(t);
       if (!st) return fail(st.error().message);
-      compiled->features |= features;
-      st = uploadGeometry(**ctx, *gpuScene, *compiled);
-      if (!st) return fail(o.scene + ": " + st.error().message);
-      poseMs = msSince(t0);
       if (scene->hasCamera) {
         camera = resolveCamera(*scene, *compiled, s);
       } else {
@@ -272,7 +266,7 @@ int render(const RenderArgs& args) {
       j["primitives"] = bvh::firstReferences(compiled->bvh).size();
       j["references"] = compiled->bvh.prims.size();
       if (k == 0) j["load_ms"] = loadMs;
-      if (k > 0) j["pose_ms"] = poseMs;  // pose, BVH build and upload of this frame
+      if (k > 0) j["pose_ms"] = player.lastPoseMs();  // pose, BVH build and upload of this frame
       j["bvh_build_ms"] = compiled->buildMs;
       j["upload_ms"] = gpuScene->uploadMs;
       j["render_ms"] = out->gpuMs;

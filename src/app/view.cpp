@@ -84,7 +84,8 @@ int view(ViewArgs& args) {
     if (!st) return fail(st.error().message);
     return validationVerdict(c, 0);
   }
-  auto rc = viewer::runWindow(c, display, renderer, rig, s, o, sceneName);
+  ScenePlayer player(c, *scene, *compiled, *gpuScene, s);
+  auto rc = viewer::runWindow(c, display, renderer, &player, rig, s, o, sceneName);
   if (!rc) return validationVerdict(c, fail(rc.error().message));
   return validationVerdict(c, *rc);
 }
@@ -123,6 +124,8 @@ void addViewCommand(CLI::App& app, Run& run) {
   addNumber(*cmd, "--scale", o.scale, 0.25, 1.0, "render at this fraction of the window, nearest upscale")
       .group(group);
   addFlag(*cmd, "--frameless", o.frameless, "start in frameless mode").group(group);
+  addFlag(*cmd, "--paused", o.paused, "an animated scene starts paused (Space plays; it plays from --time)")
+      .group(group);
   addNumber(*cmd, "--blend", o.blend, 0.0, 1.0, "frameless: 0 accumulates, else the exponential decay weight")
       .group(group);
   addNumber(*cmd, "--target-ms", o.targetMs, 1.0, 10000.0,

@@ -476,6 +476,12 @@ constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_
 template <size_t N>
 Status uploadArrays(vk::Context& ctx, GpuScene& g, const SceneArray (&items)[N]) {
   for (const SceneArray& it : items) {
+    // A pose's arrays (uploadGeometry) go into the buffer they replace when it is mapped and
+    // large enough: its view and address stay valid, and kernels read only within the counts.
+    if (*it.dst && it.dst->mapped && it.dst->size >= it.bytes) {
+      vk::uploadBytes(ctx, *it.dst, it.data, it.bytes);
+      continue;
+    }
     auto b = vk::createBuffer(ctx, it.bytes, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                               vk::MemoryKind::DeviceLocal);
     if (!b) return b.error();

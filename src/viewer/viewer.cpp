@@ -56,12 +56,13 @@ struct FrameSlot {
 
 class Viewer {
  public:
-  Viewer(vk::Context& ctx, vk::Swapchain& swapchain, Renderer& renderer, Display& display,
+  Viewer(vk::Context& ctx, vk::Swapchain& swapchain, Renderer& renderer, ScenePlayer* player, Display& display,
          const CameraRig& rig, const RenderSettings& settings, const ViewOptions& options,
          std::string sceneName)
       : ctx_(ctx),
         swapchain_(swapchain),
         renderer_(renderer),
+        player_(player && player->animated() ? player : nullptr),
         display_(display),
         window_(display.window()),
         events_(display.events()),
@@ -76,6 +77,8 @@ class Viewer {
       if (std::abs(kScales[i] - options.scale) < 1e-3f) scaleIndex_ = i;
     scale_ = options.scale;
     if (!scripted_) settings_.spp = std::clamp(settings_.spp, 1, kMaxSppPerFrame);
+    playing_ = player_ && !options.paused;
+    if (player_) time_ = firstTime_ = player_->time();
   }
 
   ~Viewer() {
@@ -139,6 +142,7 @@ class Viewer {
       float dt = static_cast<float>(std::min(msBetween(last, now), 250.0) * 1e-3);
       last = now;
       handleInput(dt);
+      if (playing_) playDt_ += dt;
       if (events_.resized) {
         events_.resized = false;
         if (!recreate()) break;
@@ -165,6 +169,9 @@ class Viewer {
           captureSlot_ < 0)
         capturePath_ = options_.screenshot;
       bool capture = !capturePath_.empty() && captureSlot_ < 0;
+      // The animation moves on by the time since the last frame was recorded.
+      if (playing_) advance(playDt_);
+      playDt_ = 0.0;
       record(f, image, capture);
       if (capture) captureSlot_ = static_cast<int>(slot_);
       submit(f, image);
@@ -218,6 +225,9 @@ class Viewer {
           double(rays_.total()) / std::max(frame_, 1) / (avg * 1e3),
           vk::presentModeName(swapchain_.presentMode()));
       if (frameless_) std::printf("whitted view: frameless, %u pixels per frame at the end\n", perFrame_);
+      if (poses_ > 0)
+        std::printf("whitted view: animation played from %.3f to %.3f s, %d poses, %.2f ms per pose (pose, BVH, upload)\n",
+                    firstTime_, time_, poses_, poseTotalMs_ / poses_);
     }
     return rc;
   }
@@ -336,6 +346,34 @@ class Viewer {
 
   void restart() { restart_ = true; }
 
+  // Playback: the scene's time moves on by dt (looping over the keyframes' span when it has an
+  // end), or to `time` when stepping.
+  void advance(double dt) {
+    double t = time_ + dt;
+    double a = player_->start(), b = player_->end();
+    if (std::isfinite(b) && b > a && t > b) t = a + std::fmod(t - a, b - a);
+    poseAt(t);
+  }
+
+  // Poses the scene at t: the frames in flight finish first (they read the geometry buffers
+  // that the pose replaces), the target's descriptor sets are made anew, accumulation
+  // restarts, and the camera follows the scene's until the user moves it.
+  void poseAt(double t) {
+    if (!player_ || t == time_) return;
+    vkDeviceWaitIdle(ctx_.device);
+    for (FrameSlot& f : slots_) waitSlot(f);
+    Status st = player_->poseAt(t);
+    if (!st) throw std::runtime_error(st.error().message);
+    renderer_.releaseTarget(target_);
+    time_ = t;
+    poseMs_ = player_->lastPoseMs();
+    poseTotalMs_ += poseMs_;
+    ++poses_;
+    const Scene& scene = player_->scene();
+    if (followCamera_ && scene.hasCamera) rig_.camera = rig_.home = scene.camera;
+    restart();
+  }
+
   void handleInput(float dt) {
     std::vector<int> keys;
     keys.swap(events_.keys);
@@ -379,12 +417,22 @@ class Viewer {
           break;
         case GLFW_KEY_F: rig_.frameAll(float(target_.width) / float(target_.height)), changed = true; break;
         case GLFW_KEY_R: rig_.camera = rig_.home, changed = true; break;
+        case GLFW_KEY_SPACE:
+          if (player_) playing_ = !playing_;
+          break;
+        case GLFW_KEY_LEFT:
+        case GLFW_KEY_RIGHT:
+          if (player_) {
+            playing_ = false;
+            poseAt(time_ + (key == GLFW_KEY_RIGHT ? 1.0 : -1.0) / kStepFps);
+          }
+          break;
         default: break;
       }
     }
 
     // The camera: mouse drags since the last frame, scroll, the fly keys.
-    if (rig_.apply(display_.rigInput(), dt)) changed = true;
+    if (rig_.apply(display_.rigInput(), dt)) changed = true, followCamera_ = false;
     if (changed) restart();
   }
 
@@ -496,6 +544,11 @@ class Viewer {
     if (scale_ < 1.0f) title += " (x" + std::to_string(scale_).substr(0, 4) + ")";
     if (frameless_) title += " - frameless " + std::to_string(perFrame_) + " px/frame";
     else title += " - " + std::to_string(samples_) + " spp";
+    if (player_) {
+      char t[96];
+      std::snprintf(t, sizeof t, " - t %.2f s%s (pose %.1f ms)", time_, playing_ ? "" : " paused", poseMs_);
+      title += t;
+    }
     title += " - " + describe(settings_);
     glfwSetWindowTitle(window_, title.c_str());
   }
@@ -504,6 +557,14 @@ class Viewer {
   vk::Context& ctx_;
   vk::Swapchain& swapchain_;
   Renderer& renderer_;
+  ScenePlayer* player_;  // null for a scene that does not move
+  bool playing_ = false;
+  bool followCamera_ = true;  // the camera follows the scene's (an animated glTF camera)
+  double time_ = 0.0;
+  double poseMs_ = 0.0, poseTotalMs_ = 0.0, firstTime_ = 0.0;
+  double playDt_ = 0.0;  // playing: seconds since the last frame's pose
+  int poses_ = 0;
+  static constexpr double kStepFps = 30.0;  // the arrow keys step 1 / kStepFps seconds
   Display& display_;
   GLFWwindow* window_;
   InputEvents& events_;  // the display's, filled by its callbacks
@@ -565,12 +626,14 @@ std::vector<std::pair<std::string, std::string>> keyBindings() {
       {", .", "resolution scale down / up (" + scales.str() + ")"},
       {"M", "frameless mode on / off"},
       {"P", "screenshot (whitted-DATE-TIME.png)"},
+      {"Space", "play / pause the scene's animation (glTF animations, JSON motion)"},
+      {"Left / Right", "pause and step the animation one frame (1/30 s) back / on"},
       {"Esc", "quit"},
   };
 }
 
-Result<int> runWindow(vk::Context& ctx, Display& display, Renderer& renderer, const CameraRig& rig,
-                      const RenderSettings& settings, const ViewOptions& options,
+Result<int> runWindow(vk::Context& ctx, Display& display, Renderer& renderer, ScenePlayer* player,
+                      const CameraRig& rig, const RenderSettings& settings, const ViewOptions& options,
                       const std::string& sceneName) {
   auto surface =
       display.createWindow(ctx.instance, settings.width, settings.height, "whitted - " + sceneName);
@@ -582,7 +645,7 @@ Result<int> runWindow(vk::Context& ctx, Display& display, Renderer& renderer, co
   auto swapchain = vk::Swapchain::create(
       ctx, *surface, {static_cast<uint32_t>(std::max(fbw, 1)), static_cast<uint32_t>(std::max(fbh, 1))}, so);
   if (!swapchain) return Error{"view: " + swapchain.error().message};
-  Viewer viewer(ctx, **swapchain, renderer, display, rig, settings, options, sceneName);
+  Viewer viewer(ctx, **swapchain, renderer, player, display, rig, settings, options, sceneName);
   Status st = viewer.init();
   if (!st) return Error{"view: " + st.error().message};
   return viewer.run();

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "render/renderer.h"
+#include "render/scene_player.h"
 #include "render/settings.h"
 #include "util/result.h"
 #include "viewer/camera_rig.h"
@@ -35,6 +36,7 @@ struct ViewOptions {
   std::string study;
   double studyMs = 2000.0;
   int studyRefSpp = 64;
+  bool paused = false;  // an animated scene starts paused (Space plays)
 };
 
 // The key bindings as --help and the README state them (the frame loop implements them).
@@ -44,8 +46,9 @@ std::vector<std::pair<std::string, std::string>> keyBindings();
 // size, its swapchain and the present pass, and runs the frame loop until the window closes,
 // Esc, a signal or options.frames. The exit code: 0, or 1 when a screenshot failed; an error
 // when the window, the swapchain or the pass could not be created.
-Result<int> runWindow(vk::Context& ctx, Display& display, Renderer& renderer, const CameraRig& rig,
-                      const RenderSettings& settings, const ViewOptions& options,
+// `player` (null, or one that is not animated: a still scene) plays the scene's animation.
+Result<int> runWindow(vk::Context& ctx, Display& display, Renderer& renderer, ScenePlayer* player,
+                      const CameraRig& rig, const RenderSettings& settings, const ViewOptions& options,
                       const std::string& sceneName);
 
 }  // namespace whitted::viewer

@@ -11,97 +11,11 @@ if [ ! -e /usr/lib/x86_64-linux-gnu/libXtst.so.6 ] && ! ldconfig -p 2>/dev/null 
   echo "FAIL: libXtst.so.6 is missing (apt-get install libxtst6)"; exit 1
 fi
 cat >"$tmp/drive.py" <<'PY'
-import ctypes, subprocess, sys, time
-
-cmd = sys.argv[1:]
-x11 = ctypes.CDLL("libX11.so.6")
-xtst = ctypes.CDLL("libXtst.so.6")
-Display = ctypes.c_void_p
-Window = ctypes.c_ulong
-x11.XOpenDisplay.restype = Display
-x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
-x11.XDefaultRootWindow.restype = Window
-x11.XDefaultRootWindow.argtypes = [Display]
-x11.XQueryTree.argtypes = [Display, Window, ctypes.POINTER(Window), ctypes.POINTER(Window),
-                           ctypes.POINTER(ctypes.POINTER(Window)), ctypes.POINTER(ctypes.c_uint)]
-x11.XFetchName.argtypes = [Display, Window, ctypes.POINTER(ctypes.c_char_p)]
-x11.XStringToKeysym.restype = ctypes.c_ulong
-x11.XStringToKeysym.argtypes = [ctypes.c_char_p]
-x11.XKeysymToKeycode.restype = ctypes.c_ubyte
-x11.XKeysymToKeycode.argtypes = [Display, ctypes.c_ulong]
-x11.XFlush.argtypes = [Display]
-x11.XResizeWindow.argtypes = [Display, Window, ctypes.c_uint, ctypes.c_uint]
-xtst.XTestFakeKeyEvent.argtypes = [Display, ctypes.c_uint, ctypes.c_int, ctypes.c_ulong]
-xtst.XTestFakeButtonEvent.argtypes = [Display, ctypes.c_uint, ctypes.c_int, ctypes.c_ulong]
-xtst.XTestFakeMotionEvent.argtypes = [Display, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_ulong]
-
-d = x11.XOpenDisplay(None)
-if not d:
-    sys.exit("FAIL: cannot open the display")
-viewer = subprocess.Popen(cmd)
-
-def find_window():
-    root, parent = Window(), Window()
-    children, n = ctypes.POINTER(Window)(), ctypes.c_uint()
-    x11.XQueryTree(d, x11.XDefaultRootWindow(d), ctypes.byref(root), ctypes.byref(parent),
-                   ctypes.byref(children), ctypes.byref(n))
-    for i in range(n.value):
-        name = ctypes.c_char_p()
-        if x11.XFetchName(d, children[i], ctypes.byref(name)) and name.value and name.value.startswith(b"whitted"):
-            return children[i]
-    return None
-
-def alive():
-    return viewer.poll() is None
-
-window = None
-for _ in range(600):  # up to 60 s: scene load, device, first kernel compilation
-    window = find_window()
-    if window or not alive():
-        break
-    time.sleep(0.1)
-if not window:
-    viewer.kill()
-    sys.exit("FAIL: the viewer window never appeared (exit %s)" % viewer.poll())
-
-def pause(s=0.4):
-    x11.XFlush(d)
-    time.sleep(s)
-
-def key(name, hold=0.05):
-    code = x11.XKeysymToKeycode(d, x11.XStringToKeysym(name.encode()))
-    xtst.XTestFakeKeyEvent(d, code, 1, 0)
-    pause(hold)
-    xtst.XTestFakeKeyEvent(d, code, 0, 0)
-    pause()
-
-def drag(button, dx, dy):
-    xtst.XTestFakeMotionEvent(d, -1, 60, 60, 0)
-    pause(0.1)
-    xtst.XTestFakeButtonEvent(d, button, 1, 0)
-    for i in range(1, 6):
-        xtst.XTestFakeMotionEvent(d, -1, 60 + dx * i // 5, 60 + dy * i // 5, 0)
-        pause(0.1)
-    xtst.XTestFakeButtonEvent(d, button, 0, 0)
-    pause()
-
-def title():
-    name = ctypes.c_char_p()
-    x11.XFetchName(d, window, ctypes.byref(name))
-    return (name.value or b"").decode()
-
-def expect_title(text):
-    # The title bar shows the settings, refreshed every half second, between frames: up to 30 s,
-    # as a frame under ASan on a loaded 2-core machine takes up to 8 s.
-    for _ in range(300):
-        if text in title():
-            return
-        time.sleep(0.1)
-    viewer.kill()
-    sys.exit("FAIL: the title never showed '%s'; it reads '%s'" % (text, title()))
-
-xtst.XTestFakeMotionEvent(d, -1, 60, 60, 0)  # focus follows the pointer without a window manager
-pause(1.0)
+import os, sys
+sys.path.insert(0, os.environ["XDRIVE_DIR"])
+import xdrive
+from xdrive import *
+start(sys.argv[1:])
 key("3")
 expect_title("shadows area")
 key("7")
@@ -122,20 +36,14 @@ for button in (4, 5, 4):  # scroll
     pause(0.2)
 key("a", hold=0.2)
 key("e", hold=0.2)
-x11.XResizeWindow(d, window, 200, 150)
+x11.XResizeWindow(d, xdrive.window, 200, 150)
 pause(2.0)
 key("p")
 pause(2.0)
-key("Escape")
-try:
-    rc = viewer.wait(timeout=60)
-except subprocess.TimeoutExpired:
-    viewer.kill()
-    sys.exit("FAIL: the viewer did not quit on Esc")
-sys.exit(rc)
+sys.exit(finish())
 PY
 cd "$tmp" || exit 1
-if ! "$root/tools/xvfb-run.sh" python3 "$tmp/drive.py" "$whitted" view "$root/scenes/default.json" --width 160 \
+if ! XDRIVE_DIR="$root/tests/cli" "$root/tools/xvfb-run.sh" python3 "$tmp/drive.py" "$whitted" view "$root/scenes/default.json" --width 160 \
     --height 120 ${VIEWER_TEST_VALIDATION:---validation} >"$tmp/log" 2>&1; then
   echo "FAIL: the interactive session failed:"; cat "$tmp/log"; exit 1
 fi
