@@ -108,6 +108,14 @@ int info(const CommonOptions& o) {
   j["prim_bytes"] = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
   j["device_bytes"] = compiled->deviceBytes();
   j["features"] = compiled->features;
+  if (scene->animator) {
+    j["time"] = scene->time;
+    j["animations"] = scene->animator->names;
+    j["animation_start"] = scene->animator->start;
+    // JSON's null for a periodic motion without a last key (+infinity)
+    if (std::isfinite(scene->animator->end)) j["animation_end"] = scene->animator->end;
+    else j["animation_end"] = nullptr;
+  }
   // A path that is not UTF-8 must not throw: its bad bytes become U+FFFD.
   std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
   return 0;

@@ -1,10 +1,13 @@
 // libFuzzer target: the glTF loader on arbitrary bytes, as .glb when they start with the GLB
 // magic, else as .gltf; every mesh is also loaded without the node hierarchy, so accessor
-// decoding is reached even when the input has no valid scene.
+// decoding is reached even when the input has no valid scene. The scene is loaded posed at a
+// time, and an animated one is posed again at another (the animation paths: samplers, morph
+// targets, skins).
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
+#include "scene/animation.h"
 #include "scene/scene.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -15,8 +18,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (bool all : {false, true}) {
     whitted::LoadOptions options;
     options.gltfAllMeshes = all;
+    options.time = 0.7;
     whitted::Result<whitted::Scene> r = whitted::loadSceneFromMemory(bytes, ext, name, options);
     if (r.ok() && !whitted::validateScene(*r).ok()) __builtin_trap();
+    // (a pose may leave the finite range, e.g. a huge scale key: poseSceneFor validates it)
+    if (r.ok() && r->animator && r->animator->pose(*r, 1.9).ok()) (void)whitted::validateScene(*r);
   }
   return 0;
 }
