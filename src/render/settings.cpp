@@ -267,7 +267,7 @@ const std::vector<KnobInfo>& knobTable() {
        "pose the scene at this time: glTF animations, skins and morph targets, JSON motion (held before the "
        "first and after the last key)",
        kKnobScene, setTime},
-      {"--animation", "N|NAME", described("index >= 0, or a name"), "every animation together",
+      {"--animation", "N|NAME", described("index >= 0, or a name"), "the file's animations, all together",
        "glTF: the one animation that plays (digits are an index)", kKnobScene, setAnimation},
   };
   return table;
