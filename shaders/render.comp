@@ -536,8 +536,8 @@ Sample newSample() {
 void aovPass() {
   uvec2 pixel = uvec2(push.tileX, push.tileY) + gl_GlobalInvocationID.xy;
   bool onImage = gl_GlobalInvocationID.x < frame.tileWidth && gl_GlobalInvocationID.y < frame.tileHeight &&
-                 pixel.x < frame.width && pixel.y < frame.height;
-  if (onImage) PixelBuffer(frame.aov).px[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
+                 inRegion(pixel);
+  if (onImage) PixelBuffer(frame.aov).px[regionIndex(pixel)] = pixelCentreAov(pixel);
 }
 
 void main() {
@@ -620,8 +620,8 @@ void main() {
       uint packed = onImage ? pixelList[push.listOffset + i] : 0u;
       pixel = uvec2(packed & 0xffffu, packed >> 16u);
     }
-    onImage = onImage && pixel.x < frame.width && pixel.y < frame.height;
-    target = pixel.y * frame.width + pixel.x;
+    onImage = onImage && inRegion(pixel);
+    target = regionIndex(pixel);
     gPixel = pixel;
     gSample = push.sampleBase;
     st = newSample();

@@ -123,7 +123,7 @@ void generateMain() {
 
   if ((frame.flags & kFrameFlagWriteAov) != 0u && push.sampleIndex == 0u) {
     bindScene();
-    PixelBuffer(frame.aov).px[pixel.y * frame.width + pixel.x] = pixelCentreAov(pixel);
+    PixelBuffer(frame.aov).px[regionIndex(pixel)] = pixelCentreAov(pixel);
   }
 }
 
@@ -305,7 +305,7 @@ void resolveMain() {
   uvec2 pixel = pixelOf(local);
   vec3 sum = vec3(uintBitsToFloat(radiance[local * 4u]), uintBitsToFloat(radiance[local * 4u + 1u]),
                   uintBitsToFloat(radiance[local * 4u + 2u]));
-  PixelBuffer(frame.accum).px[pixel.y * frame.width + pixel.x] += vec4(finiteOrZero(sum), 1.0);
+  PixelBuffer(frame.accum).px[regionIndex(pixel)] += vec4(finiteOrZero(sum), 1.0);
 }
 
 void main() {

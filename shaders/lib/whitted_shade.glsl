@@ -39,6 +39,14 @@ void bindScene() {
   gObjects = ObjectBuffer(frame.objects);
 }
 
+// Whether a pixel of the image lies in the target's rectangle, and its accumulation index
+// there (GpuFrame::region*).
+bool inRegion(uvec2 pixel) {
+  return pixel.x >= frame.regionX && pixel.y >= frame.regionY && pixel.x - frame.regionX < frame.regionWidth &&
+         pixel.y - frame.regionY < frame.regionHeight;
+}
+uint regionIndex(uvec2 pixel) { return (pixel.y - frame.regionY) * frame.regionWidth + (pixel.x - frame.regionX); }
+
 vec3 cameraRay(vec2 pixelPos) {
   // README, "Camera convention".
   vec2 ndc = 2.0 * pixelPos / vec2(frame.width, frame.height) - 1.0;

@@ -350,6 +350,13 @@ struct GpuFrame {
   // binding is clipped and the pixels past it would be lost without a word.
   uvec2 accum;
   uvec2 aov;
+  // The rectangle of the image that the target holds (render --region; the whole image
+  // otherwise): pixel coordinates, the camera and the random streams are the whole image's
+  // (width x height), and pixel (x, y) accumulates at (y - regionY) * regionWidth + x - regionX.
+  uint regionX;
+  uint regionY;
+  uint regionWidth;
+  uint regionHeight;
 };
 // Push constants of the render kernel: the tile and the samples this dispatch adds.
 // In pixel-list mode (kFrameFlagPixelList, the viewer's frameless rendering) invocation i of a

@@ -16,6 +16,7 @@
 #include "render/scene_player.h"
 #include "render/sequence.h"
 #include "util/cancel.h"
+#include "util/parse.h"
 #include "vk/buffer.h"
 #include "vk/pipeline.h"
 
@@ -121,6 +122,23 @@ int info(const CommonOptions& o) {
   return 0;
 }
 
+// --region X0,Y0,X1,Y1: four integers (checked against the image size once it is known).
+Status parseRegion(const std::string& flag, const std::string& v, glm::ivec4& out) {
+  glm::ivec4 r;
+  size_t at = 0;
+  for (int i = 0; i < 4; ++i) {
+    size_t comma = i < 3 ? v.find(',', at) : v.size();
+    if (comma == std::string::npos) return Error{flag + ": expected X0,Y0,X1,Y1, got '" + v + "'"};
+    auto n = parseInteger(flag, v.substr(at, comma - at), 0, 16384);
+    if (!n) return n.error();
+    r[i] = static_cast<int>(*n);
+    at = comma + 1;
+  }
+  if (!(r.x < r.z && r.y < r.w)) return Error{flag + ": expected X0 < X1 and Y0 < Y1, got '" + v + "'"};
+  out = r;
+  return okStatus();
+}
+
 // The frames a render makes: one at --time, or the sequence of --time-range and --fps.
 Result<std::vector<double>> renderTimes(const RenderArgs& a) {
   if (a.timeRange.empty()) {
@@ -182,6 +200,7 @@ int render(const RenderArgs& args) {
   glm::ivec2 size = resolveSize(*scene, s);
   s.width = size.x;
   s.height = size.y;
+  if (std::string problem = regionProblem(s); !problem.empty()) return usageError(problem);
 
   auto ctx = vk::createContext(o.context);
   if (!ctx) {
@@ -342,6 +361,13 @@ void addRenderCommand(CLI::App& app, Run& run) {
       "output name takes the frame number k as a printf pattern, e.g. -o out/frame_%04d.png")
       .group(seq);
   addNumber(*cmd, "--fps", a->fps, 1e-6, 1e6, "frames per second of --time-range", "none").group(seq);
+  addParsed(
+      *cmd, "--region", "X0,Y0,X1,Y1",
+      [r = &a->o.settings.region](const std::string& v) { return parseRegion("--region", v, *r); },
+      "render only the pixels [X0, X1) x [Y0, Y1) of the image (its size, camera and per-pixel random "
+      "streams unchanged): the outputs are that rectangle, and rectangles put together equal the whole "
+      "render bit for bit")
+      .group(out);
   addFlag(*cmd, "--progress", a->progress, "a percentage on stderr (default when stderr is a terminal)")
       .group(out);
   addFlag(

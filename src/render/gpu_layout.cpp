@@ -28,5 +28,6 @@ static_assert(offsetof(GpuFrame, ambientSamples) == 128 && offsetof(GpuFrame, fl
 static_assert(offsetof(GpuFrame, nodes) == 160 && offsetof(GpuFrame, texels) == 208);
 static_assert(offsetof(GpuFrame, objects) == 224 && offsetof(GpuFrame, cameraMedia) == 240);
 static_assert(offsetof(GpuFrame, accum) == 256 && offsetof(GpuFrame, aov) == 264);
-static_assert(sizeof(GpuFrame) == 272);
+static_assert(offsetof(GpuFrame, regionX) == 272 && offsetof(GpuFrame, regionHeight) == 284);
+static_assert(sizeof(GpuFrame) == 288);
 }  // namespace gpu

@@ -80,6 +80,9 @@ std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const Re
       tilesY = (int(frame.height) + s.tileSize - 1) / s.tileSize;
   std::vector<uint8_t> plan(size_t(tilesX) * tilesY, usesPrimaryPass(s) ? 1 : 0);
   if (s.primaryPass != PrimaryPass::Auto || s.tileSize > kRecordTile) return plan;
+  // A region's tiles are not the image's: the inline kernel everywhere (the same image).
+  if (frame.regionWidth != frame.width || frame.regionHeight != frame.height) return std::vector<uint8_t>(
+      size_t((frame.regionWidth + s.tileSize - 1) / s.tileSize) * ((frame.regionHeight + s.tileSize - 1) / s.tileSize), 0);
   ScreenCamera cam{frame.camOrigin, frame.camU, frame.camV, frame.camW, int(frame.width), int(frame.height)};
   std::vector<float> covered = tileCoverage(compiled_.bvh.wide, compiled_.bvh.prims, cam, s.tileSize);
   for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
@@ -210,6 +213,12 @@ gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int
   f.cameraMediaCount = static_cast<uint32_t>(media.size());
   for (size_t i = 0; i < media.size(); ++i) f.cameraMedia[static_cast<int>(i)] = media[i];
   f.loopBudget = static_cast<uint32_t>(std::max(64, s.loopBudget));
+  // The target's rectangle: the settings' region of this image, else all of it.
+  glm::ivec4 r = s.region.z > 0 ? s.region : glm::ivec4(0, 0, width, height);
+  f.regionX = static_cast<uint32_t>(r.x);
+  f.regionY = static_cast<uint32_t>(r.y);
+  f.regionWidth = static_cast<uint32_t>(r.z - r.x);
+  f.regionHeight = static_cast<uint32_t>(r.w - r.y);
   return f;
 }
 
@@ -339,6 +348,7 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
   int tile = s.tileSize;
   int tilesX = (t.width + tile - 1) / tile;
   int tx = tileIndex % tilesX, ty = tileIndex / tilesX;
+  const glm::ivec2 region = s.region.z > 0 ? glm::ivec2(s.region) : glm::ivec2(0);  // the target's origin
   uint32_t gx = (static_cast<uint32_t>(std::min(tile, t.width - tx * tile)) + local - 1) / local;
   uint32_t gy = (static_cast<uint32_t>(std::min(tile, t.height - ty * tile)) + local - 1) / local;
   if (resumeRounds == kAutoResume) resumeRounds = resumeSeen_ || primary ? kResumeRounds : 0;
@@ -348,8 +358,8 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
     vk::ComputePipeline* a = pipelineFor(aovKeyFor(s));
     a->bind(cmd, setFor(t, a, slot));
     gpu::GpuRenderPush push{};
-    push.tileX = static_cast<uint32_t>(tx * tile);
-    push.tileY = static_cast<uint32_t>(ty * tile);
+    push.tileX = static_cast<uint32_t>(region.x + tx * tile);
+    push.tileY = static_cast<uint32_t>(region.y + ty * tile);
     a->push(cmd, &push, sizeof(push));
     vkCmdDispatch(cmd, gx, gy, 1);
     vk::computeBarrier(cmd);
@@ -360,8 +370,8 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
     recordArgs(cmd, t, 1, 0);
     p->bind(cmd, setFor(t, p, slot));
     gpu::GpuRenderPush push{};
-    push.tileX = static_cast<uint32_t>(tx * tile);
-    push.tileY = static_cast<uint32_t>(ty * tile);
+    push.tileX = static_cast<uint32_t>(region.x + tx * tile);
+    push.tileY = static_cast<uint32_t>(region.y + ty * tile);
     push.sampleBase = sampleBase + k;
     push.groupStride = groupStrideFor(gy);
     p->push(cmd, &push, sizeof(push));
@@ -411,13 +421,15 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
                                       const std::function<void(int, int)>& progress) {
   if (s.wavefront) return renderWavefront(ctx_, *this, camera, s, aov, progress);
   auto wall0 = std::chrono::steady_clock::now();
-  int width = s.width, height = s.height;
-  if (width <= 0 || height <= 0) return Error{"render: image size not resolved"};
+  if (s.width <= 0 || s.height <= 0) return Error{"render: image size not resolved"};
+  if (std::string problem = regionProblem(s); !problem.empty()) return Error{problem};
+  const glm::ivec4 region = imageRegion(s);
+  int width = region.z - region.x, height = region.w - region.y;  // the target: the region
   size_t pixels = size_t(width) * height;
 
   auto target = createTarget(width, height, aov);
   if (!target) return target.error();
-  gpu::GpuFrame frame = frameFor(camera, s, width, height);
+  gpu::GpuFrame frame = frameFor(camera, s, s.width, s.height);
   setFrame(*target, 0, frame);  // (the AOVs are the target's: recordTile's AOV pass)
   auto timestamps = vk::Timestamps::create(ctx_, 2);
   if (!timestamps) return timestamps.error();

@@ -367,6 +367,16 @@ std::string describe(const SceneOverride& o) {
   return d.str();
 }
 
+std::string regionProblem(const RenderSettings& s) {
+  if (s.region.z == 0) return "";
+  const glm::ivec4 r = s.region;
+  if (!(r.x >= 0 && r.y >= 0 && r.x < r.z && r.y < r.w && r.z <= s.width && r.w <= s.height))
+    return "--region " + std::to_string(r.x) + "," + std::to_string(r.y) + "," + std::to_string(r.z) + "," +
+           std::to_string(r.w) + ": must satisfy 0 <= X0 < X1 <= width and 0 <= Y0 < Y1 <= height (the image is " +
+           std::to_string(s.width) + "x" + std::to_string(s.height) + ")";
+  return "";
+}
+
 RenderSettings referenceSettings(RenderSettings s) {
   s.spp = 64;
   s.shadows = ShadowMode::Area;

@@ -78,6 +78,10 @@ struct RenderSettings {
   int bvhLeafSize = 4;     // binned SAH: largest leaf
   float bvhSplits = 1.0f;  // spatial splits: reference budget (bvh::BvhBuildOptions::spatialSplitBudget)
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel
+  // render --region X0,Y0,X1,Y1: only that rectangle [X0, X1) x [Y0, Y1) of the width x height
+  // image, with the whole image's camera and per-pixel random streams (tiles of a farm compose
+  // into the whole render bit for bit). X1 == 0: the whole image.
+  glm::ivec4 region{0};
   CameraOverride camera;
   SceneOverride scene;
   bool operator==(const RenderSettings&) const = default;
@@ -131,6 +135,14 @@ Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s);
 Status poseSceneFor(Scene& scene, double time, const RenderSettings& s);
 // The scene knobs that differ from the defaults, e.g. "scene 1, background sky"; "" for none.
 std::string describe(const SceneOverride& o);
+
+// The rectangle (x0, y0, x1, y1) a render of `s` makes: s.region, or the whole s.width x
+// s.height image.
+inline glm::ivec4 imageRegion(const RenderSettings& s) {
+  return s.region.z > 0 ? s.region : glm::ivec4(0, 0, s.width, s.height);
+}
+// "" when s.region fits the image (x0 < x1 <= width, y0 < y1 <= height), else what is wrong.
+std::string regionProblem(const RenderSettings& s);
 
 // The accurate end of every knob: the reference renders of the speed/accuracy sweep.
 RenderSettings referenceSettings(RenderSettings base);

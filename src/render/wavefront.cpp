@@ -83,14 +83,16 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
                                      const std::function<void(int, int)>& progress, WavefrontInfo* infoOut,
                                      uint32_t queueFactor) {
   auto wall0 = std::chrono::steady_clock::now();
-  int width = s.width, height = s.height;
-  if (width <= 0 || height <= 0) return Error{"render: image size not resolved"};
+  if (s.width <= 0 || s.height <= 0) return Error{"render: image size not resolved"};
+  if (std::string problem = regionProblem(s); !problem.empty()) return Error{problem};
+  const glm::ivec4 region = imageRegion(s);
+  int width = region.z - region.x, height = region.w - region.y;  // the target: the region
   size_t pixels = size_t(width) * height;
   WavefrontInfo info;
 
   auto target = renderer.createTarget(width, height, aov);
   if (!target) return target.error();
-  gpu::GpuFrame frame = renderer.frameFor(camera, s, width, height);
+  gpu::GpuFrame frame = renderer.frameFor(camera, s, s.width, s.height);
   if (aov) frame.flags |= gpu::kFrameFlagWriteAov;
   renderer.setFrame(*target, 0, frame);
 
@@ -186,9 +188,11 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
   auto* counters = static_cast<uint32_t*>(passStats->mapped);
   for (int t = 0; t < total; ++t) {
     if (cancelRequested()) return Error{"render interrupted"};
-    uint32_t tx = static_cast<uint32_t>((t % tilesX) * tile), ty = static_cast<uint32_t>((t / tilesX) * tile);
-    uint32_t tw = static_cast<uint32_t>(std::min(tile, width - int(tx)));
-    uint32_t th = static_cast<uint32_t>(std::min(tile, height - int(ty)));
+    // Tile origins in the image's pixels (the region's tiles).
+    uint32_t tx = static_cast<uint32_t>(region.x + (t % tilesX) * tile);
+    uint32_t ty = static_cast<uint32_t>(region.y + (t / tilesX) * tile);
+    uint32_t tw = static_cast<uint32_t>(std::min(tile, region.z - int(tx)));
+    uint32_t th = static_cast<uint32_t>(std::min(tile, region.w - int(ty)));
     std::deque<Pass> work;
     for (int k = 0; k < s.spp; ++k) work.push_back({0, tw * th, static_cast<uint32_t>(k), false});
     bool lastTile = t + 1 == total;

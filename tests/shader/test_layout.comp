@@ -29,7 +29,7 @@ void put(vec4 v) { put(v.xyz); put(v.w); }
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= harness.count) return;
-  o = i * 160u;
+  o = i * 164u;
   LayoutIn v = inputs[i];
   put(v.node.loX); put(v.node.loY); put(v.node.loZ); put(v.node.hiX); put(v.node.hiY);
   put(v.node.hiZ); put(v.node.child);
@@ -43,7 +43,7 @@ void main() {
   put(v.light.direction); put(v.light.cosInner);
   put(v.texture.offset); put(v.texture.width); put(v.texture.height); put(v.texture.flags);
   put(v.shading.n0u0); put(v.shading.n1v0); put(v.shading.n2u1); put(v.shading.v1u2v2);
-  // The 68 words of GpuFrame (read through a buffer reference, as std430 equals std140 here).
+  // The 72 words of GpuFrame (read through a buffer reference, as std430 equals std140 here).
   GpuFrame f = FrameRef(harness.extra[0]).frame;
   put(f.camOrigin); put(f.width); put(f.camU); put(f.height); put(f.camV); put(f.spp);
   put(f.camW); put(f.frameSeed); put(f.ambientUp); put(f.maxDepth); put(f.ambientSky);
@@ -53,4 +53,5 @@ void main() {
   put(f.nodes); put(f.prims); put(f.shading); put(f.materials); put(f.lights); put(f.textures);
   put(f.texels); put(f.loopBudget); put(f.contCapacity); put(f.objects);
   put(f.cameraMediaCount); put(f.coneSpread); put(f.cameraMedia); put(f.accum); put(f.aov);
+  put(f.regionX); put(f.regionY); put(f.regionWidth); put(f.regionHeight);
 }

@@ -17,7 +17,7 @@ struct LayoutIn {
 };
 constexpr size_t kInWords = sizeof(LayoutIn) / 4;
 constexpr size_t kFrameWords = sizeof(gpu::GpuFrame) / 4;
-constexpr size_t kOutWords = 160;
+constexpr size_t kOutWords = 164;
 static_assert(kInWords + kFrameWords == kOutWords);
 
 struct LayoutOut {
