@@ -7,6 +7,7 @@ tools/gltf_pose.py (an independent sampler), and prints the PSNR of the two line
 Usage: tools/anim_check.py WHITTED [--times 0,0.4,...] [--size WxH] [--min-db 60] FILE.gltf...
 """
 import argparse
+import json
 import math
 import os
 import struct
@@ -26,6 +27,12 @@ def read_pfm(path):
         data = f.read()
     fmt = ("<" if scale < 0 else ">") + "%df" % (w * h * comps)
     return list(struct.unpack(fmt, data[: 4 * w * h * comps]))
+
+
+def has_camera(path):
+    with open(path) as f:
+        doc = json.load(f)
+    return any("camera" in n for n in doc.get("nodes", []))
 
 
 def psnr(a, b, peak=None):
@@ -59,10 +66,20 @@ def main():
                 subprocess.run([sys.executable, os.path.join(HERE, "gltf_pose.py"), path, repr(t), static],
                                check=True)
                 images = {}
+                # One camera for both (a file without one is framed differently at each time):
+                # the file's, or one framing the posed scene's bounds.
+                info = json.loads(subprocess.run([args.whitted, "info", static], check=True,
+                                                 capture_output=True, text=True).stdout)
+                lo, hi = info["bounds_min"], info["bounds_max"]
+                centre = [(a + b) / 2 for a, b in zip(lo, hi)]
+                radius = max(1e-3, math.dist(lo, hi) / 2)
+                eye = [centre[0], centre[1] + 0.9 * radius, centre[2] + 2.6 * radius]
+                view = [] if has_camera(path) else ["--from", ",".join(map(repr, eye)), "--at",
+                                                    ",".join(map(repr, centre))]
                 for name, src, extra in (("anim", path, ["--time", repr(t)]), ("static", static, [])):
                     hdr, depth = os.path.join(tmp, name + ".pfm"), os.path.join(tmp, name + "_d.pfm")
                     cmd = [args.whitted, "render", src, "--width", w, "--height", h, "--hdr", hdr, "--depth",
-                           depth, "--no-progress"] + extra + args.whitted_args.split()
+                           depth, "--no-progress"] + extra + view + args.whitted_args.split()
                     subprocess.run(cmd, check=True)
                     images[name] = (read_pfm(hdr), read_pfm(depth))
                 beauty = psnr(images["anim"][0], images["static"][0], peak=1.0)

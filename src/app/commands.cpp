@@ -109,6 +109,10 @@ int info(const CommonOptions& o) {
   j["prim_bytes"] = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
   j["device_bytes"] = compiled->deviceBytes();
   j["features"] = compiled->features;
+  // World coordinates of the geometry's bounds (as --from and --at take them).
+  glm::dvec3 lo = glm::dvec3(compiled->boundsMin) + scene->origin, hi = glm::dvec3(compiled->boundsMax) + scene->origin;
+  j["bounds_min"] = {lo.x, lo.y, lo.z};
+  j["bounds_max"] = {hi.x, hi.y, hi.z};
   if (scene->animator) {
     j["time"] = scene->time;
     j["animations"] = scene->animator->names;
@@ -193,10 +197,6 @@ int render(const RenderArgs& args) {
     std::fprintf(stderr, "whitted: %s: %s\n", o.scene.c_str(), camera.error().message.c_str());
     return 1;
   }
-  // A scene without a camera is framed once, at the first frame, so that the view holds still
-  // while the scene moves; kept in world coordinates (a pose may move the scene's origin).
-  const glm::dvec3 framedFrom = glm::dvec3(camera->from) + scene->origin;
-  const glm::dvec3 framedAt = glm::dvec3(camera->at) + scene->origin;
   glm::ivec2 size = resolveSize(*scene, s);
   s.width = size.x;
   s.height = size.y;
@@ -231,14 +231,8 @@ int render(const RenderArgs& args) {
     if (k > 0) {
       Status st = player.poseAt(t);
       if (!st) return fail(st.error().message);
-      if (scene->hasCamera) {
-        camera = resolveCamera(*scene, *compiled, s);
-      } else {
-        Camera c = *camera;
-        c.from = glm::vec3(framedFrom - scene->origin);
-        c.at = glm::vec3(framedAt - scene->origin);
-        camera = c;
-      }
+      // (A scene without a camera is framed as at its animation's start: every frame alike.)
+      camera = resolveCamera(*scene, *compiled, s);
       if (!camera) return fail(o.scene + ": " + camera.error().message);
     }
     auto out = renderer.render(*camera, s, aov, [&](int done, int total) {

@@ -1,6 +1,7 @@
 #include "render/gpu_scene.h"
 
 #include "ref/geometry.h"
+#include "scene/animation.h"
 
 #include <algorithm>
 #include <array>
@@ -545,13 +546,40 @@ Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {
   return st;
 }
 
+namespace {
+
+// The bounds a scene without a camera is framed by: its own, or an animated scene's at the
+// start of its animation (in the scene's coordinates), so that every frame of it is framed
+// alike: render --time t, each frame of a sequence, each unit of the farm.
+void framingBounds(const Scene& scene, const CompiledScene& c, glm::vec3& lo, glm::vec3& hi) {
+  lo = c.boundsMin;
+  hi = c.boundsMax;
+  if (!scene.animator || scene.time == scene.animator->start) return;
+  Scene g;  // the geometry only (no textures): what a pose needs
+  g.source = scene.source;
+  g.materials = scene.materials;
+  g.meshes = scene.meshes;
+  g.spheres = scene.spheres;
+  g.lights = scene.lights;
+  g.origin = scene.origin;
+  if (!scene.animator->pose(g, scene.animator->start)) return;
+  sceneBounds(g, lo, hi);
+  glm::vec3 shift(g.origin - scene.origin);
+  lo += shift;
+  hi += shift;
+}
+
+}  // namespace
+
 Result<Camera> resolveCamera(const Scene& scene, const CompiledScene& c, const RenderSettings& s) {
   Camera cam = scene.camera;
   if (!scene.hasCamera) {
     // Frame the bounds: look at the centre from the +z side, slightly above, so that the
     // bounding sphere fits the vertical field of view.
-    glm::vec3 centre = 0.5f * (c.boundsMin + c.boundsMax);
-    float radius = std::max(0.5f * glm::length(c.boundsMax - c.boundsMin), 1e-3f);
+    glm::vec3 lo, hi;
+    framingBounds(scene, c, lo, hi);
+    glm::vec3 centre = 0.5f * (lo + hi);
+    float radius = std::max(0.5f * glm::length(hi - lo), 1e-3f);
     cam.fovY = 45.0f;
     float dist = radius / std::sin(glm::radians(cam.fovY) * 0.5f);
     cam.at = centre;

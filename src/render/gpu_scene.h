@@ -82,7 +82,8 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& compiled);
 // ones. A renderer of this GpuScene makes its descriptor sets anew for each render().
 Status uploadGeometry(vk::Context& ctx, GpuScene& gpu, const CompiledScene& compiled);
 
-// The camera the render uses: the scene's, else one framing the scene's bounds, with the
+// The camera the render uses: the scene's, else one framing the scene's bounds (an animated
+// scene's at the start of its animation, whatever the time it is posed at), with the
 // settings' overrides applied. Fails for a degenerate camera.
 Result<Camera> resolveCamera(const Scene& scene, const CompiledScene& compiled, const RenderSettings& s);
 
