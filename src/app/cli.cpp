@@ -117,14 +117,25 @@ CLI::App* addCommand(CLI::App& app, const std::string& name, const std::string& 
 
 void setFooter(CLI::App& cmd, const std::string& text) { cmd.footer(text); }
 
-void addKnobs(CLI::App& cmd, RenderSettings& s, unsigned use) {
+void addKnobs(CLI::App& cmd, RenderSettings& s, unsigned use, std::vector<std::string>* given) {
   for (const KnobInfo& k : knobTable()) {
     if ((k.use & use) == 0) continue;
     addValue(
-        cmd, k.flag, k.value, [&s, &k](const std::string& v) { return k.apply(s, k, v); },
+        cmd, k.flag, k.value,
+        [&s, &k, given](const std::string& v) {
+          Status st = k.apply(s, k, v);
+          if (st && given) given->insert(given->end(), {k.flag, v});
+          return st;
+        },
         describeOption(k.help, knobRangeText(k), k.defaultText))
         .group("Knobs (RenderSettings)");
   }
+}
+
+CLI::App* addCommandGroup(CLI::App& app, const std::string& name, const std::string& description) {
+  CLI::App* cmd = app.add_subcommand(name, description);
+  cmd->require_subcommand(1);
+  return cmd;
 }
 
 void addContextOptions(CLI::App& cmd, vk::ContextOptions& o) {
@@ -141,6 +152,10 @@ void addContextOptions(CLI::App& cmd, vk::ContextOptions& o) {
          "--sync-validation", [&o] { o.validation = o.synchronizationValidation = true; },
          wrap("--validation with synchronization validation"))
       ->group(group);
+}
+
+void addPositional(CLI::App& cmd, const std::string& name, std::string& dst, const std::string& help) {
+  cmd.add_option(name, dst, help)->type_name("")->required();
 }
 
 void addSceneArg(CLI::App& cmd, std::string& scene) {

@@ -52,10 +52,15 @@ CLI::App* addCommand(CLI::App& app, const std::string& name, const std::string& 
 // Text --help prints after the options of `cmd`.
 void setFooter(CLI::App& cmd, const std::string& text);
 
-// The knobs of knobTable() whose KnobUse bits meet `use`, into `s`.
-void addKnobs(CLI::App& cmd, RenderSettings& s, unsigned use);
+// The knobs of knobTable() whose KnobUse bits meet `use`, into `s`; `given` (optional)
+// receives each knob applied, as its flag and value.
+void addKnobs(CLI::App& cmd, RenderSettings& s, unsigned use, std::vector<std::string>* given = nullptr);
+// A command of commands (`whitted farm submit ...`): exactly one of them must follow.
+CLI::App* addCommandGroup(CLI::App& app, const std::string& name, const std::string& description);
 // The common options: --device, --validation, --sync-validation.
 void addContextOptions(CLI::App& cmd, vk::ContextOptions& o);
+// A required positional argument `name` (e.g. DIR).
+void addPositional(CLI::App& cmd, const std::string& name, std::string& dst, const std::string& help);
 // The positional SCENE (required).
 void addSceneArg(CLI::App& cmd, std::string& scene);
 void addSceneArgs(CLI::App& cmd, std::vector<std::string>& scenes);

@@ -23,6 +23,7 @@ void addInfoCommand(CLI::App& app, Run& run);
 void addSelfcheckCommand(CLI::App& app, Run& run);
 void addBenchCommand(CLI::App& app, Run& run);
 void addTradeoffCommand(CLI::App& app, Run& run);
+void addFarmCommand(CLI::App& app, Run& run);  // app/farm.cpp
 
 // The viewer's key bindings, as --help and the README show them.
 std::string viewerKeysHelp();

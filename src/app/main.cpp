@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app::addSelfcheckCommand(cli, run);
   app::addBenchCommand(cli, run);
   app::addTradeoffCommand(cli, run);
+  app::addFarmCommand(cli, run);
   app::setFooter(cli,
                  "SCENE is a .json, .nff, .gltf or .glb file.\n\nviewer keys:\n" + app::viewerKeysHelp());
   try {

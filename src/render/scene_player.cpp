@@ -10,7 +10,7 @@ Status ScenePlayer::poseAt(double time) {
   Status st = poseSceneFor(scene_, time, settings_);
   if (st) st = compileGeometry(compiled_, scene_, settings_);
   if (!st) return st;
-  compiled_.features |= features;
+  if (sticky_) compiled_.features |= features;
   st = uploadGeometry(ctx_, gpu_, compiled_);
   if (!st) return Error{scene_.source + ": " + st.error().message};
   poseMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -14,8 +14,12 @@ namespace whitted {
 
 class ScenePlayer {
  public:
-  ScenePlayer(vk::Context& ctx, Scene& scene, CompiledScene& compiled, GpuScene& gpu, const RenderSettings& s)
-      : ctx_(ctx), scene_(scene), compiled_(compiled), gpu_(gpu), settings_(s) {}
+  // stickyFeatures false: each pose compiles its own feature mask (the kernels of a fresh
+  // render of that pose, bit for bit: the farm's units), at the price of new pipelines when it
+  // changes.
+  ScenePlayer(vk::Context& ctx, Scene& scene, CompiledScene& compiled, GpuScene& gpu, const RenderSettings& s,
+              bool stickyFeatures = true)
+      : ctx_(ctx), scene_(scene), compiled_(compiled), gpu_(gpu), settings_(s), sticky_(stickyFeatures) {}
 
   bool animated() const { return scene_.animator != nullptr; }
   // The span of the keyframes (end is +infinity for periodic motion); 0, 0 without animation.
@@ -37,6 +41,7 @@ class ScenePlayer {
   CompiledScene& compiled_;
   GpuScene& gpu_;
   RenderSettings settings_;
+  bool sticky_;
   double poseMs_ = 0.0;
 };
 
