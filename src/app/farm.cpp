@@ -231,7 +231,11 @@ Result<json> submitUnits(Manifest& m, const std::string& dir, const std::vector<
   Status st = writeText(manifestPath(dir), jsonText(m.doc));
   if (!st) return st.error();
   auto arrayId = slurm(array);
-  if (!arrayId) return arrayId.error();
+  if (!arrayId) {  // nothing was submitted: the manifest forgets the submission again
+    m.doc["submissions"].erase(index);
+    (void)writeText(manifestPath(dir), jsonText(m.doc));
+    return arrayId.error();
+  }
   std::string id = arrayId->substr(0, arrayId->find(';'));
   std::vector<std::string> assemble = common;
   assemble.insert(assemble.end(), {"--job-name=whitted-farm-assemble", "--dependency=afterok:" + id,
@@ -318,6 +322,9 @@ Status checkFiles(const Manifest& m) {
   return okStatus();
 }
 
+int assembleFrames(const std::string& dir, const Manifest& m, std::vector<std::string>& problems,
+                   const std::set<int>* only);
+
 int runUnits(const std::string& dir, int submission, int task) {
   auto m = readManifest(dir);
   if (!m) {
@@ -355,7 +362,7 @@ int runUnits(const std::string& dir, int submission, int task) {
   co.validation = m->doc.value("validation", false);
   co.device = m->doc.value("device", "");
   auto ctx = vk::createContext(co);
-  if (!ctx) return failAll("node " + hostName() + ": " + ctx.error().message);
+  if (!ctx) return failAll("no Vulkan device on this node: " + ctx.error().message);
   const std::string scenePath = m->doc["scene"].get<std::string>();
   std::optional<Scene> scene;
   std::optional<CompiledScene> compiled;
@@ -417,16 +424,25 @@ int runUnits(const std::string& dir, int submission, int task) {
     if (!st) return fail(st.error().message);
     fs::remove(failurePath(dir, name), ec);
   }
+  // The frames this task finished are assembled now (the assembling job finds the rest);
+  // a frame whose other tiles another task still renders waits for that one.
+  std::set<int> frames;
+  for (int u : units) frames.insert(u / tiles);
+  std::vector<std::string> problems;
+  assembleFrames(dir, *m, problems, &frames);
   return validationVerdict(**ctx, 0);
 }
 
 // Assembles every frame whose units are all done (and not assembled yet). Returns the frames
 // still missing; `problems` gets the units whose parts failed their checksums.
-int assembleFrames(const std::string& dir, const Manifest& m, std::vector<std::string>& problems) {
+// `only` (optional): just these frames.
+int assembleFrames(const std::string& dir, const Manifest& m, std::vector<std::string>& problems,
+                   const std::set<int>* only = nullptr) {
   const int tiles = m.tiles();
   const int w = m.doc["width"].get<int>(), h = m.doc["height"].get<int>();
   int missing = 0;
   for (int f = 0; f < m.frames(); ++f) {
+    if (only && !only->count(f)) continue;
     if (fs::exists(framePath(dir, f, "exr")) && fs::exists(framePath(dir, f, "pfm"))) continue;
     bool ready = true;
     for (int t = 0; t < tiles; ++t) {
@@ -502,13 +518,20 @@ Result<Counts> countUnits(const std::string& dir, const Manifest& m) {
       char head[96];
       std::snprintf(head, sizeof head, "%s (frame %d, time %.6g s)", name.c_str(), u / m.tiles(),
                     m.time(u / m.tiles()));
-      c.failures.push_back(std::string(head) + ": " +
-                           (rec ? rec->value("message", std::string("failed")) + " [node " +
-                                      rec->value("node", std::string("?")) + "]"
-                                : std::string("not rendered (its task ended without it: cancelled or killed)")));
+      c.failures.push_back(std::string(head) +
+                           (rec ? " on node " + rec->value("node", std::string("?")) + ": " +
+                                      rec->value("message", std::string("failed"))
+                                : std::string(": not rendered (its task ended without it: cancelled or killed)")));
     }
   }
   return c;
+}
+
+// The first failures, one a line, and how many more.
+void printFailures(std::FILE* to, const std::vector<std::string>& failures) {
+  const size_t shown = std::min<size_t>(failures.size(), 10);
+  for (size_t i = 0; i < shown; ++i) std::fprintf(to, "  failed %s\n", failures[i].c_str());
+  if (failures.size() > shown) std::fprintf(to, "  ... and %zu more\n", failures.size() - shown);
 }
 
 std::vector<int> missingUnits(const std::string& dir, const Manifest& m) {
@@ -618,7 +641,21 @@ int submit(SubmitArgs& a) {
   doc["validation"] = a.context.validation;
   doc["device"] = a.context.device;
   int units = static_cast<int>(times.size()) * a.tiles;
-  int perTask = a.unitsPerTask > 0 ? a.unitsPerTask : std::max(1, (units + 15) / 16);
+  // By default one task per core of the partition (sinfo's total): each task's start (process,
+  // device, kernels) is paid once per core.
+  int perTask = a.unitsPerTask;
+  if (perTask == 0) {
+    std::vector<std::string> cmd = {"sinfo", "-h", "-o", "%C"};
+    if (!a.partition.empty()) cmd.push_back("--partition=" + a.partition);
+    auto cpus = slurm(cmd);
+    int total = 0;
+    if (cpus) {
+      size_t slash = cpus->rfind('/');
+      total = std::atoi(cpus->c_str() + (slash == std::string::npos ? 0 : slash + 1));
+    }
+    int tasks = std::clamp(std::max(total, 1) / std::max(a.cpusPerTask, 1), 1, std::max(units, 1));
+    perTask = (units + tasks - 1) / tasks;
+  }
   doc["slurm"] = {{"partition", a.partition},       {"account", a.account},         {"time_limit", a.timeLimit},
                   {"cpus_per_task", a.cpusPerTask}, {"gpus_per_task", a.gpusPerTask}, {"units_per_task", perTask}};
   doc["submissions"] = json::array();
@@ -626,7 +663,10 @@ int submit(SubmitArgs& a) {
   std::vector<int> all(static_cast<size_t>(units));
   for (int u = 0; u < units; ++u) all[size_t(u)] = u;
   auto sub = submitUnits(m, a.dir, all, a.hold);
-  if (!sub) return farmFail(sub.error().message);
+  if (!sub) {
+    if (m.doc["submissions"].empty()) fs::remove(manifestPath(a.dir), ec);  // a farm that never started
+    return farmFail(sub.error().message);
+  }
   std::printf("whitted farm: %s: %zu frame(s) x %d tile(s) = %d unit(s) in %zu task(s)\n", a.dir.c_str(),
               times.size(), a.tiles, units, (*sub)["tasks"].size());
   std::printf("array job %s\nassembling job %s\n", (*sub)["array"].get<std::string>().c_str(),
@@ -641,7 +681,7 @@ int status(const std::string& dir) {
   if (!c) return farmFail(c.error().message);
   std::printf("whitted farm: %s: frames %d/%d assembled; units: done %d, running %d, pending %d, failed %d\n",
               dir.c_str(), c->frames, m->frames(), c->done, c->running, c->pending, c->failed);
-  for (const std::string& f : c->failures) std::printf("  failed %s\n", f.c_str());
+  printFailures(stdout, c->failures);
   return 0;
 }
 
@@ -650,10 +690,12 @@ int wait(const std::string& dir, double timeout, int retries) {
   for (;;) {
     auto m = readManifest(dir);
     if (!m) return farmFail(m.error().message);
-    auto c = countUnits(dir, *m);
-    if (!c) return farmFail(c.error().message);
-    if (c->frames == m->frames()) {
-      std::printf("whitted farm: %s: all %d frame(s) assembled\n", dir.c_str(), c->frames);
+    // Polling costs a look at the frames and at the queue; the parts are checked only once
+    // nothing of the farm is queued any more.
+    int frames = 0;
+    for (int f = 0; f < m->frames(); ++f) frames += fs::exists(framePath(dir, f, "pfm")) ? 1 : 0;
+    if (frames == m->frames()) {
+      std::printf("whitted farm: %s: all %d frame(s) assembled\n", dir.c_str(), frames);
       return 0;
     }
     auto q = queued(*m);
@@ -675,14 +717,14 @@ int wait(const std::string& dir, double timeout, int retries) {
         continue;
       }
       std::fprintf(stderr, "whitted: farm %s: %d of %d frame(s) not assembled; %d unit(s) failed:\n", dir.c_str(),
-                   m->frames() - c->frames, m->frames(), left->failed);
-      for (const std::string& f : left->failures) std::fprintf(stderr, "  %s\n", f.c_str());
+                   m->frames() - left->frames, m->frames(), left->failed);
+      printFailures(stderr, left->failures);
       return 1;
     }
     double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (timeout > 0.0 && s > timeout)
       return farmFail("farm " + dir + ": not done after " + std::to_string(int(timeout)) + " s (" +
-                      std::to_string(c->done) + " of " + std::to_string(m->units()) + " units done)");
+                      std::to_string(frames) + " of " + std::to_string(m->frames()) + " frames assembled)");
     if (cancelRequested()) return 130;
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
@@ -713,7 +755,7 @@ void addFarmCommand(CLI::App& app, Run& run) {
       .group(g);
   addInt(*sub, "--tiles", a->tiles, 1, 4096, "rectangles per frame (render --region), a grid").group(g);
   addInt(*sub, "--units-per-task", a->unitsPerTask, 1, 1000000, "units one array task renders",
-         "at most 16 tasks")
+         "one task per core of the partition")
       .group(g);
   addFile(*sub, "--partition", a->partition, "NAME", "Slurm partition (sbatch --partition)").group(g);
   addFile(*sub, "--account", a->account, "NAME", "Slurm account (sbatch --account)").group(g);

@@ -72,7 +72,9 @@ std::vector<float> tileCoverage(const std::vector<gpu::GpuWideNode>& nodes,
                                 const std::vector<gpu::GpuPrim>& prims, const ScreenCamera& cam, int tile,
                                 int maxBoxes) {
   const int width = cam.width, height = cam.height;
-  const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
+  const int rx = cam.regionWidth > 0 ? cam.regionX : 0, ry = cam.regionWidth > 0 ? cam.regionY : 0;
+  const int rw = cam.regionWidth > 0 ? cam.regionWidth : width, rh = cam.regionWidth > 0 ? cam.regionHeight : height;
+  const int tilesX = (rw + tile - 1) / tile, tilesY = (rh + tile - 1) / tile;
   const float uu = glm::dot(cam.u, cam.u), vv = glm::dot(cam.v, cam.v);
   struct Rect {
     float x0, y0, x1, y1;  // pixels, inclusive
@@ -99,11 +101,12 @@ std::vector<float> tileCoverage(const std::vector<gpu::GpuWideNode>& nodes,
   std::vector<float> coverage(size_t(tilesX) * tilesY, 0.0f);
   for (int ty = 0; ty < tilesY; ++ty)
     for (int tx = 0; tx < tilesX; ++tx) {
-      // The tile's 8 x 8 blocks of pixels (its workgroups), clipped to the image.
+      // The tile's 8 x 8 blocks of pixels (its workgroups), clipped to the region.
       int n = 0, touched = 0;
-      int xEnd = std::min((tx + 1) * tile, width), yEnd = std::min((ty + 1) * tile, height);
-      for (int y = ty * tile; y < yEnd; y += 8)
-        for (int x = tx * tile; x < xEnd; x += 8) {
+      int x0 = rx + tx * tile, y0 = ry + ty * tile;
+      int xEnd = std::min(x0 + tile, rx + rw), yEnd = std::min(y0 + tile, ry + rh);
+      for (int y = y0; y < yEnd; y += 8)
+        for (int x = x0; x < xEnd; x += 8) {
           float bx1 = float(std::min(x + 8, xEnd)), by1 = float(std::min(y + 8, yEnd));
           ++n;
           for (const Rect& r : rects)

@@ -17,9 +17,13 @@ namespace whitted {
 struct ScreenCamera {
   glm::vec3 origin, u, v, w;
   int width = 0, height = 0;
+  // The rectangle the tiles cover (render --region; regionWidth 0: the whole image). Tiles
+  // start at its corner.
+  int regionX = 0, regionY = 0, regionWidth = 0, regionHeight = 0;
 };
 
-// For each tile of `tile` x `tile` pixels (row-major, the last row and column clipped), the
+// For each tile of `tile` x `tile` pixels of the camera's region (row-major from its corner,
+// the last row and column clipped), the
 // fraction of its 8 x 8-pixel blocks (one workgroup each) that the screen rectangle of some box
 // of the four-wide BVH `nodes` over the leaf-ordered `prims` touches, the boxes taken level by
 // level from the top (interior nodes open into their children, leaves into their primitives)

@@ -76,14 +76,13 @@ bool Renderer::usesPrimaryPass(const RenderSettings& s) {
 }
 
 std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const RenderSettings& s) const {
-  int tilesX = (int(frame.width) + s.tileSize - 1) / s.tileSize,
-      tilesY = (int(frame.height) + s.tileSize - 1) / s.tileSize;
+  int tilesX = (int(frame.regionWidth) + s.tileSize - 1) / s.tileSize,
+      tilesY = (int(frame.regionHeight) + s.tileSize - 1) / s.tileSize;
   std::vector<uint8_t> plan(size_t(tilesX) * tilesY, usesPrimaryPass(s) ? 1 : 0);
   if (s.primaryPass != PrimaryPass::Auto || s.tileSize > kRecordTile) return plan;
-  // A region's tiles are not the image's: the inline kernel everywhere (the same image).
-  if (frame.regionWidth != frame.width || frame.regionHeight != frame.height) return std::vector<uint8_t>(
-      size_t((frame.regionWidth + s.tileSize - 1) / s.tileSize) * ((frame.regionHeight + s.tileSize - 1) / s.tileSize), 0);
-  ScreenCamera cam{frame.camOrigin, frame.camU, frame.camV, frame.camW, int(frame.width), int(frame.height)};
+  ScreenCamera cam{frame.camOrigin,   frame.camU,         frame.camV,           frame.camW,
+                   int(frame.width),  int(frame.height),  int(frame.regionX),   int(frame.regionY),
+                   int(frame.regionWidth), int(frame.regionHeight)};
   std::vector<float> covered = tileCoverage(compiled_.bvh.wide, compiled_.bvh.prims, cam, s.tileSize);
   for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
   return plan;
