@@ -7,7 +7,8 @@
   skin_morph.gltf  a two-joint skinned bar bending (inverse bind matrices, JOINTS_0/WEIGHTS_0)
                    and a quad with two morph targets (POSITION and NORMAL) whose weights animate
 
-Usage: tools/make_anim_scenes.py OUT_DIR. Buffers are embedded as data URIs; the output is
+Usage: tools/make_anim_scenes.py OUT_DIR (or --bench OUT_DIR: skin_10k.gltf, the same bar with
+10,000 triangles, for the pose benchmark). Buffers are embedded as data URIs; the output is
 deterministic, so the committed files are this script's output.
 """
 import base64
@@ -158,14 +159,14 @@ def trs_scene():
     return b.finish(doc)
 
 
-def skin_morph_scene():
+def skin_morph_scene(rings=9):
     b = Builder()
     floor = ground(b)
-    # A bar along x from 0 to 4, 0.5 thick, 9 rings of 4 vertices; joint 0 at x = 0, joint 1
-    # at x = 2, weights blending across the middle.
+    # A bar along x from 0 to 4, 0.5 thick, `rings` rings of 4 vertices (9: the test scene;
+    # 1251: 10,000 triangles, the pose benchmark); joint 0 at x = 0, joint 1 at x = 2, weights
+    # blending across the middle.
     pos, nrm, joints, weights, idx = [], [], [], [], []
     corners = [(-0.25, -0.25), (0.25, -0.25), (0.25, 0.25), (-0.25, 0.25)]
-    rings = 9
     for r in range(rings):
         x = 4.0 * r / (rings - 1)
         w1 = min(max((x - 1.0) / 2.0, 0.0), 1.0)
@@ -231,8 +232,13 @@ def skin_morph_scene():
 
 
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--bench":
+        # The pose benchmark's scene: the skinned bar with 10,000 triangles (docs/animation.md).
+        with open(sys.argv[2] + "/skin_10k.gltf", "w") as f:
+            json.dump(skin_morph_scene(rings=1251), f)
+        return
     if len(sys.argv) != 2:
-        sys.exit("usage: make_anim_scenes.py OUT_DIR")
+        sys.exit("usage: make_anim_scenes.py OUT_DIR | --bench OUT_DIR")
     for name, doc in (("trs.gltf", trs_scene()), ("skin_morph.gltf", skin_morph_scene())):
         with open(sys.argv[1] + "/" + name, "w") as f:
             json.dump(doc, f, indent=1)

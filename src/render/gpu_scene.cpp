@@ -313,7 +313,7 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
     bvh::BvhBuildOptions o;
     o.bins = settings.bvhBins;
     o.maxLeafSize = settings.bvhLeafSize;
-    o.spatialSplitBudget = settings.bvhSplits;
+    o.spatialSplitBudget = settings.bvhSplits >= 0.0f ? settings.bvhSplits : scene.animator ? 0.0f : 1.0f;
     c.bvh = bvh::buildSceneBvh(scene, o);
     c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading);
     compileLightsAndMedia(c, scene);

@@ -226,7 +226,7 @@ const std::vector<KnobInfo>& knobTable() {
        kKnobBvh, [](S& s, const K& k, const V& v) { return setInt(s.bvhBins, k, v); }},
       {"--bvh-leaf", "N", ints(1, 64), "4", "largest BVH leaf", kKnobBvh,
        [](S& s, const K& k, const V& v) { return setInt(s.bvhLeafSize, k, v); }},
-      {"--bvh-splits", "F", numbers(0.0, 4.0), "1",
+      {"--bvh-splits", "F", numbers(0.0, 4.0), "the scene's: 1 still, 0 animated",
        "spatial splits: the primitive references they may add, as a fraction of the primitives (0: "
        "none); build time and memory against tree quality",
        kKnobBvh, [](S& s, const K& k, const V& v) { return setNumber(s.bvhSplits, k, v); }},

@@ -76,7 +76,10 @@ struct RenderSettings {
   PrimaryPass primaryPass = PrimaryPass::Auto;
   int bvhBins = 16;        // binned SAH: bins per axis
   int bvhLeafSize = 4;     // binned SAH: largest leaf
-  float bvhSplits = 1.0f;  // spatial splits: reference budget (bvh::BvhBuildOptions::spatialSplitBudget)
+  // Spatial splits: reference budget (bvh::BvhBuildOptions::spatialSplitBudget); -1: the
+  // scene's, 1 for a still scene and 0 for an animated one (rebuilt every frame: on a skinned
+  // 10,000-triangle mesh the build takes 50 ms with splits, 6 ms without).
+  float bvhSplits = -1.0f;
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel
   // render --region X0,Y0,X1,Y1: only that rectangle [X0, X1) x [Y0, Y1) of the width x height
   // image, with the whole image's camera and per-pixel random streams (tiles of a farm compose
