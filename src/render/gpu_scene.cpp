@@ -587,8 +587,8 @@ Result<Camera> resolveCamera(const Scene& scene, const CompiledScene& c, const R
     cam.up = {0.0f, 1.0f, 0.0f};
   }
   // Positions on the command line are world coordinates; the scene's are relative to its origin.
-  if (s.camera.from) cam.from = glm::vec3(glm::dvec3(*s.camera.from) - scene.origin);
-  if (s.camera.at) cam.at = glm::vec3(glm::dvec3(*s.camera.at) - scene.origin);
+  if (s.camera.from) cam.from = glm::vec3(*s.camera.from - scene.origin);
+  if (s.camera.at) cam.at = glm::vec3(*s.camera.at - scene.origin);
   if (s.camera.up) cam.up = *s.camera.up;
   if (s.camera.fovY) cam.fovY = *s.camera.fovY;
   glm::vec3 w = cam.at - cam.from;

@@ -46,18 +46,26 @@ Status setSwitch(bool& dst, const K& k, const V& v, int yes) {
   return okStatus();
 }
 
-Result<glm::vec3> parseVec3(const std::string& flag, const std::string& v) {
-  glm::vec3 out;
+// x,y,z in double: a camera position far from the origin keeps its digits until the scene's
+// origin is subtracted (resolveCamera).
+Result<glm::dvec3> parseDVec3(const std::string& flag, const std::string& v) {
+  glm::dvec3 out;
   std::stringstream ss(v);
   std::string part;
   int i = 0;
   while (std::getline(ss, part, ',')) {
     auto f = i < 3 ? parseNumber(flag, part, -3.0e38, 3.0e38) : Result<double>(Error{});
     if (!f) return Error{flag + ": expected x,y,z, got '" + v + "'"};
-    out[i++] = static_cast<float>(*f);
+    out[i++] = *f;
   }
   if (i != 3) return Error{flag + ": expected x,y,z, got '" + v + "'"};
   return out;
+}
+
+Result<glm::vec3> parseVec3(const std::string& flag, const std::string& v) {
+  auto d = parseDVec3(flag, v);
+  if (!d) return d.error();
+  return glm::vec3(*d);
 }
 
 Status setVec3(std::optional<glm::vec3>& dst, const K& k, const V& v) {
@@ -236,14 +244,14 @@ const std::vector<KnobInfo>& knobTable() {
        "the scene's",
        "camera position",
        kKnobRender,
-       [](S& s, const K& k, const V& v) { return setVec3(s.camera.from, k, v); }},
+       [](S& s, const K& k, const V& v) { return store(s.camera.from, parseDVec3(k.flag, v)); }},
       {"--at",
        "x,y,z",
        {},
        "the scene's",
        "camera target",
        kKnobRender,
-       [](S& s, const K& k, const V& v) { return setVec3(s.camera.at, k, v); }},
+       [](S& s, const K& k, const V& v) { return store(s.camera.at, parseDVec3(k.flag, v)); }},
       {"--up",
        "x,y,z",
        {},

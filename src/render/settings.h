@@ -20,8 +20,11 @@ enum class AmbientMode : uint32_t { Constant = 0, Paper = 1, Exact = 2, Traced =
 // the scene's upper BVH boxes cover little of the tile (render/coverage.h).
 enum class PrimaryPass : uint32_t { Off = 0, On = 1, Auto = 2 };
 
+// --from and --at are world coordinates in double, as the loaders read a file's: they are
+// rounded to float only relative to the scene's origin (resolveCamera).
 struct CameraOverride {
-  std::optional<glm::vec3> from, at, up;
+  std::optional<glm::dvec3> from, at;
+  std::optional<glm::vec3> up;
   std::optional<float> fovY;
   bool operator==(const CameraOverride&) const = default;
 };
