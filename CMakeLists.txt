@@ -240,4 +240,12 @@ endif()
 if(EXISTS ${CMAKE_SOURCE_DIR}/tests/cli/fault_big_scene.sh)
   set_tests_properties(cli.fault_big_scene PROPERTIES LABELS "cli;slow" TIMEOUT 600)
 endif()
+# The Slurm tests (a cluster each, 25-70 s) and the animation's render comparisons (24 renders)
+# run in the Release pass; the sanitizer pass covers the same host code through the CPU tests
+# (loaders, samplers) and the other render tests.
+foreach(t local_slurm farm animation_pose)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/tests/cli/${t}.sh)
+    set_tests_properties(cli.${t} PROPERTIES LABELS "cli;slow" TIMEOUT 900)
+  endif()
+endforeach()
 # ---- End of hardening block.
