@@ -2,7 +2,7 @@
 # CI, fuzz pass: builds the libFuzzer targets with clang, ASan and UBSan in build-fuzz/ and runs
 # each for a bounded time over a copy of its committed seed corpus (libFuzzer adds the inputs it
 # finds to the corpus directory; the committed one stays as it is):
-#   fuzz_json  fuzz_nff  fuzz_gltf   the scene loaders (tests/fuzz/corpus/{json,nff,gltf})
+#   fuzz_json  fuzz_nff  fuzz_ply  fuzz_gltf   the scene loaders (tests/fuzz/corpus/{json,nff,ply,gltf})
 #   fuzz_cli                         the command line (tests/fuzz/corpus/cli, one argument a line)
 # First every input under tests/fuzz/regressions/ is replayed through its target. Two fuzzers run
 # at a time (2 cores).
@@ -39,6 +39,7 @@ replay() {  # replay TARGET FILES...
 shopt -s nullglob
 replay json tests/fuzz/regressions/*.json
 replay nff tests/fuzz/regressions/*.nff
+replay ply tests/fuzz/regressions/*.ply
 replay gltf tests/fuzz/regressions/*.gltf tests/fuzz/regressions/*.glb
 replay cli tests/fuzz/regressions/cli/*.args
 
@@ -57,7 +58,7 @@ fuzz() {  # fuzz TARGET: runs in the background, status in $work/TARGET.rc
 
 t0=$SECONDS
 status=0
-for pair in "json nff" "gltf cli"; do
+for pair in "json nff" "ply gltf" "cli"; do
   pids=()
   for target in $pair; do
     fuzz "$target" &

@@ -159,11 +159,11 @@ void addPositional(CLI::App& cmd, const std::string& name, std::string& dst, con
 }
 
 void addSceneArg(CLI::App& cmd, std::string& scene) {
-  cmd.add_option("SCENE", scene, "a .json, .nff, .gltf or .glb scene file")->type_name("")->required();
+  cmd.add_option("SCENE", scene, "a .json, .nff, .ply, .gltf or .glb scene file")->type_name("")->required();
 }
 
 void addSceneArgs(CLI::App& cmd, std::vector<std::string>& scenes) {
-  cmd.add_option("SCENE", scenes, "one or more .json, .nff, .gltf or .glb scene files")
+  cmd.add_option("SCENE", scenes, "one or more .json, .nff, .ply, .gltf or .glb scene files")
       ->type_name("")
       ->required();
 }

@@ -275,6 +275,9 @@ const std::vector<KnobInfo>& knobTable() {
        "pose the scene at this time: glTF animations, skins and morph targets, JSON motion (held before the "
        "first and after the last key)",
        kKnobScene, setTime},
+      {"--sphere-radius", "R", numbers(0.0, 3.0e38, true, false, "R > 0, finite"), "the file's radii",
+       "PLY point clouds: the sphere radius of vertices without a radius property", kKnobScene,
+       [](S& s, const K& k, const V& v) { return setNumber(s.scene.sphereRadius, k, v); }},
       {"--animation", "N|NAME", described("index >= 0, or a name"), "the file's animations, all together",
        "glTF: the one animation that plays (digits are an index)", kKnobScene, setAnimation},
   };
@@ -318,6 +321,7 @@ Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s) {
   lo.time = o.time;
   lo.animation = o.animation;
   lo.animationName = o.animationName;
+  lo.plySphereRadius = o.sphereRadius;
   const bool animationChosen = o.animation >= 0 || !o.animationName.empty();
   if (o.gltfScene >= 0 || !o.gltfSceneName.empty() || o.cameraChosen || animationChosen) {
     size_t dot = path.find_last_of('.');

@@ -42,6 +42,7 @@ struct SceneOverride {
   std::optional<float> lightRadius;     // --light-radius R (lights of radius 0)
   double time = 0.0;                    // --time SECONDS: the pose of the scene's animations
   int animation = -1;                   // --animation N (-1: every animation plays)
+  float sphereRadius = 0.0f;            // --sphere-radius R: PLY point clouds without radii
   std::string animationName;            // --animation NAME
   bool operator==(const SceneOverride&) const = default;
 };

@@ -222,7 +222,8 @@ Scene dispatch(const std::string& bytes, const std::string& ext, const std::stri
   else if (ext == ".glb") scene = loadGltfBytes(bytes, true, src, options);
   else if (ext == ".nff") scene = loadNffBytes(bytes, src);
   else if (ext == ".json") scene = loadJsonBytes(bytes, src, options);
-  else fail("unsupported scene file extension '" + ext + "' (expected .gltf, .glb, .nff or .json)");
+  else if (ext == ".ply") scene = loadPlyBytes(bytes, src, options);
+  else fail("unsupported scene file extension '" + ext + "' (expected .gltf, .glb, .nff, .ply or .json)");
   scene.source = name;
   validateOrThrow(scene);
   if (scene.meshes.empty() && scene.spheres.empty()) fail("the scene contains no geometry");
@@ -262,8 +263,8 @@ Scene loadSceneFileOrThrow(const std::string& path, const LoadOptions& options) 
 Result<Scene> loadScene(const std::string& path, const LoadOptions& options) {
   return guarded(path, [&] {
     std::string ext = lowerExtension(path);
-    if (ext != ".gltf" && ext != ".glb" && ext != ".nff" && ext != ".json")
-      fail("unsupported scene file extension '" + ext + "' (expected .gltf, .glb, .nff or .json)");
+    if (ext != ".gltf" && ext != ".glb" && ext != ".nff" && ext != ".ply" && ext != ".json")
+      fail("unsupported scene file extension '" + ext + "' (expected .gltf, .glb, .nff, .ply or .json)");
     return dispatch(readFile(path), ext, path, options);
   });
 }

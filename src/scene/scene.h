@@ -191,9 +191,10 @@ struct LoadOptions {
   double time = 0.0;           // the time (seconds) the animations are posed at
   int animation = -1;          // glTF: the one animation that plays (-1: all of them together)
   std::string animationName;   // glTF: the animation of this name (overrides `animation` when set)
+  float plySphereRadius = 0.0f;  // PLY point clouds: the radius of vertices without one (0: none)
 };
 
-// Loads a scene chosen by extension (.gltf, .glb, .nff, .json). On failure the error message
+// Loads a scene chosen by extension (.gltf, .glb, .nff, .ply, .json). On failure the error message
 // is one to three lines naming the file and what is wrong.
 Result<Scene> loadScene(const std::string& path, const LoadOptions& options = {});
 

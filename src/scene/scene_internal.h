@@ -36,6 +36,7 @@ inline constexpr int kMaxJsonDepth = 200;                     // nesting of [ an
 Scene loadGltfBytes(const std::string& bytes, bool binary, const SourceInfo& src, const LoadOptions& options);
 Scene loadNffBytes(const std::string& bytes, const SourceInfo& src);
 Scene loadJsonBytes(const std::string& bytes, const SourceInfo& src, const LoadOptions& options);
+Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOptions& options);
 
 // Loads any supported file from disk (used by JSON "mesh" objects); throws SceneError whose
 // message already names `path`.

@@ -1,5 +1,6 @@
 # libFuzzer targets of every parser, built with -DWHITTED_FUZZ=ON and clang (tools/ci-fuzz.sh):
-#   fuzz_json, fuzz_nff, fuzz_gltf   the scene loaders on arbitrary bytes
+#   fuzz_json, fuzz_nff, fuzz_ply,
+#   fuzz_gltf                        the scene loaders on arbitrary bytes
 #   fuzz_cli                         the command line (parseCommandLine, applyKnob)
 # Everything in this build directory is compiled with -fsanitize=fuzzer-no-link plus ASan and
 # UBSan, so that coverage reaches into the loaders and the third-party parsers they call.
@@ -14,12 +15,12 @@ target_link_options(whitted_flags INTERFACE -fsanitize=address,undefined)
 target_compile_options(whitted_thirdparty PRIVATE ${WHITTED_FUZZ_FLAGS})
 
 add_custom_target(fuzz)
-foreach(name json nff gltf cli)
+foreach(name json nff ply gltf cli)
   add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   add_dependencies(fuzz fuzz_${name})
 endforeach()
-foreach(name json nff gltf)
+foreach(name json nff ply gltf)
   target_link_libraries(fuzz_${name} PRIVATE whitted_scene)
 endforeach()
 # The command line's CLI11 glue lives in src/app/cli.cpp, the knob table in render/settings.cpp
