@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Log-log scaling plot of `whitted bench` results (matplotlib), as PNG and SVG.
 
-usage: tools/bench_plot.py SCALING.jsonl OUT.svg
+usage: tools/bench_plot.py RUN OUT.svg [LOG]
+
+RUN is a run of the benchmark log (LOG, default docs/bench/log.jsonl; tools/bench_log.py), the
+committed plot's is 2026-12-14-scaling (tools/bench_scaling.sh).
 
 Writes OUT.svg and OUT.png (OUT.png or a bare OUT name the same pair). Left panel:
 primary-ray trace time per million rays (ms) against primitive count, whitted on the device
@@ -9,13 +12,13 @@ and Embree single rays; right panel: BVH build time (whitted's binned SAH and Em
 against primitive count. One line per SPD family: solid with dots for whitted, dashed with
 squares for Embree.
 """
-import json
 import math
 import os
 import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_log  # noqa: E402
 from plot_common import plt, save_figure  # noqa: E402
 
 from matplotlib.lines import Line2D  # noqa: E402
@@ -63,10 +66,9 @@ def panel(ax, title, ylabel, series):
 
 
 def main():
-    if len(sys.argv) != 3:
+    if len(sys.argv) not in (3, 4):
         sys.exit(__doc__.strip().splitlines()[2])
-    with open(sys.argv[1]) as f:
-        rows = [json.loads(line) for line in f if line.strip()]
+    rows = bench_log.rows(sys.argv[3] if len(sys.argv) == 4 else bench_log.LOG, sys.argv[1])
     trace, build = {}, {}
     for r in rows:
         fam, n = family(r["scene"]), r["primitives"]

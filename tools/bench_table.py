@@ -1,17 +1,28 @@
 #!/usr/bin/env python3
-"""Markdown table of `whitted bench` JSON lines (no third-party packages).
+"""Markdown table of one run of the benchmark log (no third-party packages).
 
-usage: tools/bench_table.py RESULTS.jsonl  > table.md
+usage: tools/bench_table.py [--run ID] [LOG]  > table.md
+LOG is docs/bench/log.jsonl unless given (tools/bench_log.py), the run the last one appended
+unless --run names one (`tools/bench_log.py runs` lists them).
 Columns: the BVH statistics, whitted Mrays/s per ray kind, Embree single-ray (and 8-wide
 packet, primary) Mrays/s, the ratio whitted / Embree single rays, agreement, frame time.
 """
-import json
+import os
 import statistics
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_log  # noqa: E402
+
 
 def main():
-    rows = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+    args = sys.argv[1:]
+    run = None
+    if args[:1] == ["--run"] and len(args) >= 2:
+        run, args = args[1], args[2:]
+    if len(args) > 1:
+        sys.exit(__doc__.strip().splitlines()[2])
+    rows = bench_log.rows(args[0] if args else bench_log.LOG, run)
     print("| scene | prims | build ms | SAH | depth | nodes+prims MiB | primary | shadow | "
           "secondary | diffuse | Embree-1 primary | Embree-1 shadow | Embree-1 secondary | "
           "Embree-1 diffuse | Embree-8 primary | ratio prim / shad / sec / diff | agreement | "

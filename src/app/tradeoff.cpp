@@ -288,7 +288,8 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
   nlohmann::ordered_json& reference = js["reference"];
   reference["settings"] = settingsJson(ref);
   reference["describe"] = describe(ref);
-  reference["cache"] = refImg->path;
+  // The file's name in the cache directory: a committed table names no folder of a machine.
+  reference["cache"] = std::filesystem::path(refImg->path).filename().string();
   reference["from_cache"] = refImg->fromCache;
   reference["render_ms"] = jsonNum(refImg->renderMs);
   if (opt.refCheck)

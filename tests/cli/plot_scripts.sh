@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# tools/tradeoff_plot.py and tools/bench_plot.py on the committed tables: each writes a PNG and
-# an SVG (with text in it), and --markdown still prints the table. Skipped (exit 0, with a
+# tools/tradeoff_plot.py and tools/bench_plot.py on the committed tables and the benchmark log:
+# each writes a PNG and an SVG (with text in it), --markdown still prints the table, and
+# tools/bench_table.py prints a run of the log. Skipped (exit 0, with a
 # message) when matplotlib is not installed (Debian package python3-matplotlib).
 set -u
 root="$2"
@@ -28,9 +29,11 @@ out="$(python3 "$root/tools/tradeoff_plot.py" "$tmp/glass.json" -o "$tmp/named.s
 check "$tmp/named.png" "$tmp/named.svg"
 python3 "$root/tools/tradeoff_plot.py" --markdown "$tmp/glass.json" | grep -q "^| paper default |" ||
   { echo "FAIL: tradeoff_plot.py --markdown prints no table"; fail=1; }
-out="$(python3 "$root/tools/bench_plot.py" "$root/docs/bench/scaling.jsonl" "$tmp/scaling.svg" 2>&1)" ||
+out="$(python3 "$root/tools/bench_plot.py" 2026-12-14-scaling "$tmp/scaling.svg" 2>&1)" ||
   { echo "FAIL: bench_plot.py: $out"; fail=1; }
 check "$tmp/scaling.png" "$tmp/scaling.svg"
+python3 "$root/tools/bench_table.py" --run 2026-12-23f2 | grep -q '^| Sponza.gltf | 262,087 |' ||
+  { echo "FAIL: bench_table.py prints no row for Sponza of the run 2026-12-23f2"; fail=1; }
 leftover="$(find "$tmp" -name '*.tmp*')"
 [ -z "$leftover" ] || { echo "FAIL: temporary files left: $leftover"; fail=1; }
 if [ "$fail" -ne 0 ]; then exit 1; fi
