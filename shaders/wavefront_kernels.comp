@@ -114,7 +114,7 @@ void generateMain() {
   if (i >= push.passCount) return;
   uint local = push.passBegin + i;
   uvec2 pixel = pixelOf(local);
-  for (uint c = 0u; c < 4u; ++c) radiance[local * 4u + c] = 0u;
+  for (uint c = 0u; c < kWaveRadianceWords; ++c) radiance[local * kWaveRadianceWords + c] = 0u;
   gPixel = pixel;
   gPath = 1u;
   gDraw = 0u;
@@ -214,16 +214,37 @@ vec3 localShading(SurfaceHit s, HitMaterial hm, vec3 d, uint begin, uint end, in
   return color * hm.opacity;
 }
 
-// Float addition on a word of the radiance buffer by compare-and-swap (core 32-bit integer
-// atomics: the float atomics of VK_EXT_shader_atomic_float are not enabled on the device).
-// Rays of one pixel rarely meet in one level, so the loop seldom runs twice.
-void addRadiance(uint word, float x) {
-  uint seen = radiance[word];
-  for (;;) {
-    uint expected = seen;
-    seen = atomicCompSwap(radiance[word], expected, floatBitsToUint(uintBitsToFloat(expected) + x));
-    if (seen == expected) break;
+// Adds a contribution to a pixel's radiance (kWaveRadianceWords): each channel in signed 64-bit
+// fixed point of 2^-32 units, by two core 32-bit integer atomics (the low word's carry goes to
+// the high word with it). Float additions in the order the invocations happen to run (a
+// compare-and-swap loop, before) gave images that differed in the last bits from run to run;
+// integer sums are the same in any order. A value the format cannot hold (NaN, infinite,
+// |x| >= 2^31) sets the pixel's flag, and the resolve drops the sample as render.comp drops a
+// non-finite one. The truncation to 2^-32 (2.3e-10) is far below a float's resolution at 1.
+const float kFixedOne = 4294967296.0;  // 2^32
+void addRadiance(uint pixel, vec3 x) {
+  uint base = pixel * kWaveRadianceWords;
+  for (uint c = 0u; c < 3u; ++c) {
+    float a = abs(x[c]);
+    if (!(a < 2147483648.0)) {  // also true for NaN
+      atomicOr(radiance[base + kWaveRadianceFlag], 1u);
+      continue;
+    }
+    float whole = floor(a);
+    uint hi = uint(whole), lo = uint((a - whole) * kFixedOne);
+    if (x[c] < 0.0) {  // two's complement of the 64-bit magnitude
+      hi = ~hi + (lo == 0u ? 1u : 0u);
+      lo = ~lo + 1u;
+    }
+    uint old = atomicAdd(radiance[base + 2u * c], lo);
+    uint carry = old + lo < old ? 1u : 0u;
+    if (hi + carry != 0u) atomicAdd(radiance[base + 2u * c + 1u], hi + carry);
   }
+}
+
+// The channel C of a pixel's radiance sum (addRadiance).
+float radianceSum(uint base, uint c) {
+  return float(int(radiance[base + 2u * c + 1u])) + float(radiance[base + 2u * c]) / kFixedOne;
 }
 
 void emit(GpuWaveRay child) {
@@ -274,8 +295,7 @@ void shadeMain() {
       }
     }
     // Zero adds nothing; NaN and infinity do (the resolve drops a non-finite sample whole).
-    if (result != vec3(0.0))
-      for (uint c = 0u; c < 3u; ++c) addRadiance(r.pixel * 4u + c, result[c]);
+    if (result != vec3(0.0)) addRadiance(r.pixel, result);
   }
   if (queued && loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
   flushRayCounts();
@@ -303,9 +323,11 @@ void resolveMain() {
   if (stats[push.statSlot * kStatCount + kWaveStatDropped] != 0u && push.commit == 0u) return;
   uint local = push.passBegin + i;
   uvec2 pixel = pixelOf(local);
-  vec3 sum = vec3(uintBitsToFloat(radiance[local * 4u]), uintBitsToFloat(radiance[local * 4u + 1u]),
-                  uintBitsToFloat(radiance[local * 4u + 2u]));
-  PixelBuffer(frame.accum).px[pixel.y * frame.width + pixel.x] += vec4(finiteOrZero(sum), 1.0);
+  uint base = local * kWaveRadianceWords;
+  vec3 sum = radiance[base + kWaveRadianceFlag] != 0u
+                 ? vec3(0.0)
+                 : vec3(radianceSum(base, 0u), radianceSum(base, 1u), radianceSum(base, 2u));
+  PixelBuffer(frame.accum).px[pixel.y * frame.width + pixel.x] += vec4(sum, 1.0);
 }
 
 void main() {

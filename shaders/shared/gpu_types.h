@@ -400,7 +400,13 @@ struct GpuPresentPush {
 GPU_CONST uint kBindingWaveControl = 4;   // storage uint[8]: queue counts, indirect args
 GPU_CONST uint kBindingWaveQueue = 5;     // storage GpuWaveRay[2 * capacity], two halves
 GPU_CONST uint kBindingWaveHits = 6;      // storage GpuWaveHit[capacity]
-GPU_CONST uint kBindingWaveRadiance = 7;  // storage uint[4 * tile pixels]: float bits
+GPU_CONST uint kBindingWaveRadiance = 7;  // storage uint[kWaveRadianceWords * tile pixels]
+// A pixel's words of the radiance buffer: per channel a signed 64-bit fixed-point sum (2^-32
+// units; low word, then high word), then a flag set by a contribution it cannot hold (NaN,
+// infinite, or 2^31 and beyond), then one unused word. Integer sums do not depend on the order
+// of the additions, so the wavefront's image is the same in every run (docs/wavefront.md).
+GPU_CONST uint kWaveRadianceWords = 8u;
+GPU_CONST uint kWaveRadianceFlag = 6u;
 GPU_CONST uint kWaveLocalSize = 64u;
 // Kernels of the one wavefront module (specialization constant 3).
 GPU_CONST uint kWaveStageGenerate = 0u;  // camera rays of a pass into queue half 0, AOVs

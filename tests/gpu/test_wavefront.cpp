@@ -3,6 +3,8 @@
 // class, and queue overflow handled by rerunning passes without changing the image.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <optional>
 #include <ostream>
 
 #include "render/wavefront.h"
@@ -28,28 +30,49 @@ struct Pair {
   whitted::WavefrontInfo info;
 };
 
+// One compiled, uploaded scene and its renderer, rendered by either kernel.
+struct Rig {
+  whitted::CompiledScene compiled;
+  whitted::GpuScene gpuScene;
+  std::optional<whitted::Renderer> renderer;
+  whitted::Camera cam;
+  RenderSettings rs;
+
+  Rig(const Scene& scene, RenderSettings settings) : rs(settings) {
+    auto c = whitted::compileScene(scene, rs);
+    if (!c) throw std::runtime_error(c.error().message);
+    compiled = std::move(c.value());
+    auto camera = whitted::resolveCamera(scene, compiled, rs);
+    if (!camera) throw std::runtime_error(camera.error().message);
+    cam = camera.value();
+    auto g = whitted::uploadScene(whitted::test::gpu(), compiled);
+    if (!g) throw std::runtime_error(g.error().message);
+    gpuScene = std::move(g.value());
+    glm::ivec2 size = whitted::resolveSize(scene, rs);
+    rs.width = size.x;
+    rs.height = size.y;
+    renderer.emplace(whitted::test::gpu(), compiled, gpuScene);
+  }
+  RenderOutput mega(bool aov) {
+    rs.wavefront = false;
+    auto out = renderer->render(cam, rs, aov);
+    if (!out) throw std::runtime_error(out.error().message);
+    return std::move(out.value());
+  }
+  RenderOutput wave(bool aov, whitted::WavefrontInfo* info, uint32_t queueFactor = 2) {
+    rs.wavefront = true;
+    auto out = whitted::renderWavefront(whitted::test::gpu(), *renderer, cam, rs, aov, {}, info, queueFactor);
+    if (!out) throw std::runtime_error(out.error().message);
+    return std::move(out.value());
+  }
+};
+
 // Both renders of one compiled, uploaded scene.
 Pair renderBoth(const Scene& scene, RenderSettings rs, bool aov = false, uint32_t queueFactor = 2) {
-  auto compiled = whitted::compileScene(scene, rs);
-  if (!compiled) throw std::runtime_error(compiled.error().message);
-  auto cam = whitted::resolveCamera(scene, *compiled, rs);
-  if (!cam) throw std::runtime_error(cam.error().message);
-  auto gpuScene = whitted::uploadScene(whitted::test::gpu(), *compiled);
-  if (!gpuScene) throw std::runtime_error(gpuScene.error().message);
-  glm::ivec2 size = whitted::resolveSize(scene, rs);
-  rs.width = size.x;
-  rs.height = size.y;
-  whitted::Renderer renderer(whitted::test::gpu(), *compiled, *gpuScene);
+  Rig rig(scene, rs);
   Pair p;
-  rs.wavefront = false;
-  auto mega = renderer.render(*cam, rs, aov);
-  if (!mega) throw std::runtime_error(mega.error().message);
-  p.mega = std::move(mega.value());
-  rs.wavefront = true;
-  auto wave =
-      whitted::renderWavefront(whitted::test::gpu(), renderer, *cam, rs, aov, {}, &p.info, queueFactor);
-  if (!wave) throw std::runtime_error(wave.error().message);
-  p.wave = std::move(wave.value());
+  p.mega = rig.mega(aov);
+  p.wave = rig.wave(aov, &p.info, queueFactor);
   return p;
 }
 
@@ -174,6 +197,27 @@ TEST_F(RenderWavefront, QueueOverflowIsRerunNotLost) {
   EXPECT_EQ(p.info.droppedRays, 0u);
   EXPECT_LE(maxAbsDiff(p.mega.color, p.wave.color), 1e-4f);
   expectSameCounts(p.mega.rays, p.wave.rays);
+}
+
+// The same image to the bit in every run: a pixel's contributions are summed in integers
+// (fixed point), so the order in which the invocations add them does not matter. Summed as
+// floats in that order, four runs of this case gave four different images.
+TEST_F(RenderWavefront, SameImageInEveryRun) {
+  RenderSettings rs;
+  rs.width = 160;
+  rs.height = 120;
+  rs.spp = 2;
+  Rig rig(load("scenes/glass.json"), rs);
+  whitted::WavefrontInfo info;
+  RenderOutput first = rig.wave(false, &info);
+  for (int run = 1; run < 4; ++run) {
+    RenderOutput again = rig.wave(false, &info);
+    ASSERT_EQ(first.color.pixels.size(), again.color.pixels.size());
+    EXPECT_EQ(std::memcmp(first.color.pixels.data(), again.color.pixels.data(),
+                          first.color.pixels.size() * sizeof(float)),
+              0)
+        << "run " << run << " differs from the first";
+  }
 }
 
 // The knob selects the kernel.
