@@ -13,6 +13,7 @@
 #include "render/gpu_scene.h"
 #include "render/passes.h"
 #include "render/renderer.h"
+#include "render/selfcheck.h"
 #include "util/cancel.h"
 #include "vk/buffer.h"
 #include "vk/pipeline.h"
@@ -39,32 +40,10 @@ int selfcheck(const CommonOptions& o) {
     return 1;
   }
   vk::Context& c = **ctx;
-  vk::PipelineDesc d;
-  d.shader = "selfcheck";
-  d.bindings = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-  auto p = vk::createComputePipeline(c, d);
-  if (!p) {
-    std::fprintf(stderr, "whitted: %s\n", p.error().message.c_str());
+  if (Status ran = runSelfcheck(c); !ran) {
+    std::fprintf(stderr, "whitted: %s\n", ran.error().message.c_str());
     return 1;
   }
-  const uint32_t n = 4096;
-  auto buf = vk::createBuffer(c, n * 4, 0, vk::MemoryKind::DeviceLocal);
-  if (!buf) {
-    std::fprintf(stderr, "whitted: %s\n", buf.error().message.c_str());
-    return 1;
-  }
-  VkDescriptorSet set = p->makeSet(c, {&*buf});
-  vk::submitAndWait(c, [&](VkCommandBuffer cmd) {
-    recordDispatch(cmd, *p, set, nullptr, 0, {n / 64, 1, 1});
-    vk::computeBarrier(cmd);
-  });
-  auto values = vk::readback<uint32_t>(c, *buf, n);
-  for (uint32_t i = 0; i < n; ++i)
-    if (values[i] != i * 2 + 1) {
-      std::fprintf(stderr, "whitted: selfcheck kernel returned %u at %u, expected %u\n", values[i], i,
-                   i * 2 + 1);
-      return 1;
-    }
   std::printf("whitted selfcheck: %s (Vulkan %u.%u.%u, driver %u), one kernel ran correctly\n",
               c.deviceName().c_str(), VK_API_VERSION_MAJOR(c.properties.apiVersion),
               VK_API_VERSION_MINOR(c.properties.apiVersion), VK_API_VERSION_PATCH(c.properties.apiVersion),

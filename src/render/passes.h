@@ -1,8 +1,8 @@
 // The Vulkan commands the application records besides the renderer's own: one compute
 // dispatch of a pipeline with its descriptor set and push constants, and synchronization2
 // barriers on whole buffers and on colour images, written as the stage and access on each side.
-// The selfcheck kernel, the viewer's present pass and the bench's traversal runs record
-// through these.
+// The selfcheck kernel (render/selfcheck.h), the viewer's present pass and the bench's
+// traversal runs record through these.
 #pragma once
 
 #include <vulkan/vulkan.h>
