@@ -2,7 +2,8 @@
 # The viewer's window goes away mid-frame: (1) the window is closed the way a window manager
 # closes it (a WM_DELETE_WINDOW client message, sent while frames are in flight): the viewer
 # quits with exit 0 and no validation message; (2) the X server dies under the viewer: it exits
-# with an error (not a crash, not a hang). Both under a private Xvfb, bounded by timeouts.
+# with an error (not a crash, not a hang). Both under a private Xvfb, bounded by timeouts; the
+# killed server's lock file and socket are removed (/tmp/.X*-lock, /tmp/.X11-unix/X*).
 set -u
 whitted="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"; root="$2"
 tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
@@ -107,10 +108,23 @@ done
 Xvfb ":$n" -screen 0 640x480x24 -nolisten tcp >"$tmp/xvfb.log" 2>&1 &
 xvfb=$!
 disown "$xvfb"  # killed on purpose below: no job report
+# A server killed by SIGKILL cannot remove its lock file and socket: remove them for it, once
+# it is gone, when the lock names this server (also if the script stops early).
+stop_xvfb() {
+  kill "$xvfb" 2>/dev/null
+  for _ in $(seq 1 100); do kill -0 "$xvfb" 2>/dev/null || break; sleep 0.05; done
+  if [ -e "/tmp/.X$n-lock" ] && [ "$(tr -dc '0-9' <"/tmp/.X$n-lock")" = "$xvfb" ]; then
+    rm -f "/tmp/.X$n-lock" "/tmp/.X11-unix/X$n"
+  fi
+}
+trap 'stop_xvfb; rm -rf "$tmp"' EXIT
 for _ in $(seq 1 100); do [ -e "/tmp/.X11-unix/X$n" ] && break; sleep 0.05; done
 DISPLAY=":$n" XVFB_PID="$xvfb" timeout 150 python3 "$tmp/close.py" kill-server "${view[@]}" >"$tmp/kill.log" 2>&1
 rc=$?
-kill "$xvfb" 2>/dev/null
+stop_xvfb
+for f in "/tmp/.X$n-lock" "/tmp/.X11-unix/X$n"; do
+  [ ! -e "$f" ] || { echo "FAIL: the killed X server's $f is left behind"; fail=1; }
+done
 if [ "$rc" -eq 0 ] || [ "$rc" -eq 124 ] || [ "$rc" -gt 128 ] || [ "$rc" -lt 0 ]; then
   echo "FAIL: the X server died mid-frame -> exit $rc (want a clean error exit, no crash, no hang):"
   cat "$tmp/kill.log"; fail=1
