@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""The README's command-line reference is the program's own --help, not written by hand.
+"""The command-line reference (docs/cli.md, and the README's command list) is the program's own
+--help, not written by hand.
 
 usage: tools/readme-cli.py [--write] WHITTED
 
-Each block of README.md that starts with a line
+Each block of docs/cli.md and README.md that starts with a line
     <!-- whitted COMMAND --help: SECTION -->
 and ends with the next `<!-- end -->` line holds, in a ```text fence, the section SECTION
 (a CLI11 option group such as "Knobs (RenderSettings)", or a footer paragraph such as
@@ -16,6 +17,7 @@ import re
 import subprocess
 import sys
 
+FILES = ("docs/cli.md", "README.md")  # relative to the repository root
 MARK = re.compile(r"^<!-- whitted (?:(?P<cmd>[\w-]+) )?--help: (?P<section>.+?) -->$")
 
 
@@ -55,9 +57,28 @@ def main():
     if len(args) != 1:
         sys.exit(__doc__)
     whitted = args[0]
-    readme = pathlib.Path(__file__).resolve().parent.parent / "README.md"
-    lines = readme.read_text().split("\n")
-    helps = {}
+    root = pathlib.Path(__file__).resolve().parent.parent
+    helps, stale, blocks = {}, [], 0
+    for name in FILES:
+        n, changed = update(root / name, whitted, helps, write)
+        blocks += n
+        stale += [f"{name}: {c}" for c in changed]
+    if blocks == 0:
+        sys.exit("readme-cli: " + " and ".join(FILES) + " have no generated blocks")
+    if write:
+        print(f"readme-cli: {blocks} block(s) written")
+    elif stale:
+        print("readme-cli: blocks differ from --help: " + "; ".join(stale) +
+              " (tools/readme-cli.py --write WHITTED rewrites them)")
+        sys.exit(1)
+    else:
+        print(f"readme-cli: {blocks} block(s) match --help")
+
+
+def update(path, whitted, helps, write):
+    """The generated blocks of one file: how many, and which differ from --help (rewritten
+    with WRITE)."""
+    lines = path.read_text().split("\n")
     out, stale, blocks = [], [], 0
     i = 0
     while i < len(lines):
@@ -76,23 +97,15 @@ def main():
         while end < len(lines) and lines[end] != "<!-- end -->":
             end += 1
         if end == len(lines):
-            sys.exit(f"readme-cli: the block '{cmd}: {section}' has no <!-- end --> line")
+            sys.exit(f"readme-cli: {path.name}: the block '{cmd}: {section}' has no <!-- end --> line")
         want = ["```text"] + helps[cmd][section].split("\n") + ["```"]
         if lines[i:end] != want:
             stale.append(f"{cmd} --help: {section}")
         out += want
         i = end
-    if blocks == 0:
-        sys.exit("readme-cli: README.md has no generated blocks")
-    if write:
-        readme.write_text("\n".join(out))
-        print(f"readme-cli: {blocks} block(s) written")
-    elif stale:
-        print("readme-cli: README.md differs from --help in: " + "; ".join(stale) +
-              " (tools/readme-cli.py --write WHITTED rewrites them)")
-        sys.exit(1)
-    else:
-        print(f"readme-cli: {blocks} block(s) match --help")
+    if write and stale:
+        path.write_text("\n".join(out))
+    return blocks, stale
 
 
 if __name__ == "__main__":

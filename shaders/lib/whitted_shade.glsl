@@ -40,7 +40,7 @@ void bindScene() {
 }
 
 vec3 cameraRay(vec2 pixelPos) {
-  // README, "Camera convention".
+  // docs/cli.md, "Camera convention".
   vec2 ndc = 2.0 * pixelPos / vec2(frame.width, frame.height) - 1.0;
   return normalize(frame.camW + ndc.x * frame.camU - ndc.y * frame.camV);
 }

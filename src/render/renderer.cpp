@@ -167,7 +167,7 @@ bool Renderer::primaryReady(const RenderSettings& s) const {
 
 gpu::GpuFrame Renderer::frameFor(const Camera& cam, const RenderSettings& s, int width, int height) const {
   gpu::GpuFrame f{};
-  // Camera basis (README, "Camera convention"): w towards the target, u to the right, v up;
+  // Camera basis (docs/cli.md, "Camera convention"): w towards the target, u to the right, v up;
   // u and v scaled so that the image plane at distance 1 spans [-1,1] in both.
   glm::vec3 w = glm::normalize(cam.at - cam.from);
   glm::vec3 u = glm::normalize(glm::cross(w, cam.up));

@@ -182,8 +182,8 @@ const std::vector<KnobInfo>& knobTable() {
        [](S& s, const K& k, const V& v) { return setInt(s.tileSize, k, v); }},
       {"--loop-budget", "N", ints(64, 1 << 30), "4096",
        "work of one invocation per dispatch, in loop iterations as the kernel counts them, before its sample "
-       "is suspended and resumed by the next dispatch; smaller only costs dispatches (README, \"Work per "
-       "invocation\")",
+       "is suspended and resumed by the next dispatch; smaller only costs dispatches "
+       "(docs/work-per-invocation.md)",
        kKnobRender, [](S& s, const K& k, const V& v) { return setInt(s.loopBudget, k, v); }},
       {"--seed", "N", ints(0, 4294967295.0), "0", "seed of the stochastic estimators", kKnobRender,
        [](S& s, const K& k, const V& v) { return setInt(s.seed, k, v); }},

@@ -37,7 +37,7 @@ struct ViewOptions {
   int studyRefSpp = 64;
 };
 
-// The key bindings as --help and the README state them (the frame loop implements them).
+// The key bindings as --help and docs/cli.md state them (the frame loop implements them).
 std::vector<std::pair<std::string, std::string>> keyBindings();
 
 // Creates the window on `display` (opened, its instance extensions in `ctx`) at the scene's

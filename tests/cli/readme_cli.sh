@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # --help works for the program and every subcommand (exit 0, every knob listed where it applies),
-# and the README's command-line blocks are that help text (tools/readme-cli.py).
+# and the command-line blocks of docs/cli.md and the README are that help text (tools/readme-cli.py).
 set -u
 whitted="$1"; root="$2"
 fail=0
@@ -16,4 +16,4 @@ for cmd in render view info selfcheck bench tradeoff; do
 done
 python3 "$root/tools/readme-cli.py" "$whitted" || fail=1
 if [ "$fail" -ne 0 ]; then exit 1; fi
-echo "help: every command's --help lists its options; the README's blocks match it"
+echo "help: every command's --help lists its options; the blocks of docs/cli.md and the README match it"

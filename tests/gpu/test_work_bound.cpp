@@ -1,4 +1,4 @@
-// Bounded work per invocation (README, "Work per invocation"): whole ray trees and every
+// Bounded work per invocation (docs/work-per-invocation.md): whole ray trees and every
 // sample of every knob at its maximum, whatever the driver's loop budget. The megakernel
 // suspends a sample before its work reaches RenderSettings::loopBudget and resumes it in a later
 // dispatch; these tests check that the split changes nothing and that nothing is lost: ray
