@@ -109,7 +109,8 @@ Result<RenderOutput> renderWavefront(vk::Context& ctx, Renderer& renderer, const
   auto hits =
       vk::createBuffer(ctx, VkDeviceSize(capacity) * sizeof(gpu::GpuWaveHit), 0, vk::MemoryKind::DeviceLocal);
   if (!hits) return hits.error();
-  auto radiance = vk::createBuffer(ctx, VkDeviceSize(tilePixels) * gpu::kWaveRadianceWords * 4, 0, vk::MemoryKind::DeviceLocal);
+  auto radiance = vk::createBuffer(ctx, VkDeviceSize(tilePixels) * gpu::kWaveRadianceWords * 4, 0,
+                                   vk::MemoryKind::DeviceLocal);
   if (!radiance) return radiance.error();
   auto passStats =
       vk::createBuffer(ctx, VkDeviceSize(slots) * gpu::kStatCount * 4, 0, vk::MemoryKind::HostVisible);
