@@ -153,7 +153,9 @@ def record(args):
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "bench.jsonl")
         before = loadavg()
-        subprocess.run(cmd + ["--json", out], check=True)
+        bench = subprocess.run(cmd + ["--json", out], check=False)
+        if bench.returncode != 0:
+            sys.exit(f"bench_log: the bench failed (exit {bench.returncode}); nothing logged")
         after = loadavg()
         if opts["--config"] is not None:
             lines = [dict(b, config=opts["--config"]) for b in read(out)]

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs `whitted bench` over the benchmark suite of docs/bench/results.md (1280x720) and appends
 # the run, one line per scene, to the benchmark log docs/bench/log.jsonl under the name RUN
-# (default the date and time; tools/bench_log.py). Extra arguments go to the bench. On the 2-core machine of the report each full Whitted frame takes seconds to a minute
-# on lavapipe, so the suite times 3 trace runs after 1 warm-up and ONE full frame without
+# (default the date and time; tools/bench_log.py). Extra arguments go to the bench. On the
+# 2-core machine of the report each full Whitted frame takes seconds to a minute on lavapipe,
+# so the suite times 3 trace runs after 1 warm-up and ONE full frame without
 # warm-up per scene (the bench's defaults are 5 runs and 5 frames; pass --runs/--frame-runs).
 # The SPD and glTF scenes come from $WHITTED_SCENES (default ../shared/scenes beside the
 # repository; tools/scenes-dir.sh).
