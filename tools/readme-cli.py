@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
-"""The README's command-line reference is the program's own --help, not written by hand.
+"""The command-line reference (docs/cli.md, and the README's command list) is the program's own
+--help, not written by hand.
 
 usage: tools/readme-cli.py [--write] WHITTED
 
-Each block of README.md that starts with a line
+Each block of docs/cli.md and README.md that starts with a line
     <!-- whitted COMMAND --help: SECTION -->
 and ends with the next `<!-- end -->` line holds, in a ```text fence, the section SECTION
 (a CLI11 option group such as "Knobs (RenderSettings)", or a footer paragraph such as
-"viewer keys") of `whitted COMMAND --help`; the block `<!-- whitted --help: commands -->`
+"viewer keys") of `whitted COMMAND --help` (COMMAND may be a command and its subcommand,
+`farm submit`); the block `<!-- whitted --help: commands -->`
 holds every command's usage line and description. Without --write, exits 1 naming every block that
 differs (tests/cli/readme_cli.sh runs it so); with --write, rewrites them.
 """
@@ -16,7 +18,8 @@ import re
 import subprocess
 import sys
 
-MARK = re.compile(r"^<!-- whitted (?:(?P<cmd>[\w-]+) )?--help: (?P<section>.+?) -->$")
+FILES = ("docs/cli.md", "README.md")  # relative to the repository root
+MARK = re.compile(r"^<!-- whitted (?:(?P<cmd>[\w-]+(?: [\w-]+)?) )?--help: (?P<section>.+?) -->$")
 
 
 def run(whitted, *args):
@@ -55,9 +58,28 @@ def main():
     if len(args) != 1:
         sys.exit(__doc__)
     whitted = args[0]
-    readme = pathlib.Path(__file__).resolve().parent.parent / "README.md"
-    lines = readme.read_text().split("\n")
-    helps = {}
+    root = pathlib.Path(__file__).resolve().parent.parent
+    helps, stale, blocks = {}, [], 0
+    for name in FILES:
+        n, changed = update(root / name, whitted, helps, write)
+        blocks += n
+        stale += [f"{name}: {c}" for c in changed]
+    if blocks == 0:
+        sys.exit("readme-cli: " + " and ".join(FILES) + " have no generated blocks")
+    if write:
+        print(f"readme-cli: {blocks} block(s) written")
+    elif stale:
+        print("readme-cli: blocks differ from --help: " + "; ".join(stale) +
+              " (tools/readme-cli.py --write WHITTED rewrites them)")
+        sys.exit(1)
+    else:
+        print(f"readme-cli: {blocks} block(s) match --help")
+
+
+def update(path, whitted, helps, write):
+    """The generated blocks of one file: how many, and which differ from --help (rewritten
+    with WRITE)."""
+    lines = path.read_text().split("\n")
     out, stale, blocks = [], [], 0
     i = 0
     while i < len(lines):
@@ -69,30 +91,22 @@ def main():
         blocks += 1
         cmd, section = m.group("cmd") or "", m.group("section")
         if cmd not in helps:
-            helps[cmd] = {"commands": commands(whitted)} if cmd == "" else sections(run(whitted, cmd))
+            helps[cmd] = {"commands": commands(whitted)} if cmd == "" else sections(run(whitted, *cmd.split()))
         if section not in helps[cmd]:
             sys.exit(f"readme-cli: `whitted {cmd} --help` has no section '{section}'")
         end = i
         while end < len(lines) and lines[end] != "<!-- end -->":
             end += 1
         if end == len(lines):
-            sys.exit(f"readme-cli: the block '{cmd}: {section}' has no <!-- end --> line")
+            sys.exit(f"readme-cli: {path.name}: the block '{cmd}: {section}' has no <!-- end --> line")
         want = ["```text"] + helps[cmd][section].split("\n") + ["```"]
         if lines[i:end] != want:
             stale.append(f"{cmd} --help: {section}")
         out += want
         i = end
-    if blocks == 0:
-        sys.exit("readme-cli: README.md has no generated blocks")
-    if write:
-        readme.write_text("\n".join(out))
-        print(f"readme-cli: {blocks} block(s) written")
-    elif stale:
-        print("readme-cli: README.md differs from --help in: " + "; ".join(stale) +
-              " (tools/readme-cli.py --write WHITTED rewrites them)")
-        sys.exit(1)
-    else:
-        print(f"readme-cli: {blocks} block(s) match --help")
+    if write and stale:
+        path.write_text("\n".join(out))
+    return blocks, stale
 
 
 if __name__ == "__main__":

@@ -48,7 +48,7 @@ bool inRegion(uvec2 pixel) {
 uint regionIndex(uvec2 pixel) { return (pixel.y - frame.regionY) * frame.regionWidth + (pixel.x - frame.regionX); }
 
 vec3 cameraRay(vec2 pixelPos) {
-  // README, "Camera convention".
+  // docs/cli.md, "Camera convention".
   vec2 ndc = 2.0 * pixelPos / vec2(frame.width, frame.height) - 1.0;
   return normalize(frame.camW + ndc.x * frame.camU - ndc.y * frame.camV);
 }

@@ -39,7 +39,7 @@ struct ViewOptions {
   bool paused = false;  // an animated scene starts paused (Space plays)
 };
 
-// The key bindings as --help and the README state them (the frame loop implements them).
+// The key bindings as --help and docs/cli.md state them (the frame loop implements them).
 std::vector<std::pair<std::string, std::string>> keyBindings();
 
 // Creates the window on `display` (opened, its instance extensions in `ctx`) at the scene's

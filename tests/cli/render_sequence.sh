@@ -2,7 +2,8 @@
 # render --time-range / --fps: the frames START + k/F < END, each written under the printf
 # pattern of its number; a frame equals `render --time t` of its time bit for bit; the usage
 # errors of the sequence flags. render --region: four rectangles equal the whole render bit
-# for bit (beauty and depth), and a region that does not fit is a usage error.
+# for bit (beauty and depth; two with the wavefront kernel), and a region that does not fit
+# is a usage error.
 set -u
 whitted="$1"; root="$2"
 tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
@@ -52,5 +53,10 @@ for r in 0,0,57,23 57,0,100,23 0,23,57,60 57,23,100,60; do
 done
 python3 "$root/tools/pfm_tiles_check.py" "$tmp/whole.pfm" "${parts[@]}" || fail=1
 python3 "$root/tools/pfm_tiles_check.py" "$tmp/whole_d.pfm" "${dparts[@]}" || fail=1
+# The wavefront kernel's regions compose as well (its radiance is summed in fixed point).
+"$whitted" render "$scene" "${args[@]}" --kernel wavefront --hdr "$tmp/wwhole.pfm" || fail=1
+"$whitted" render "$scene" "${args[@]}" --kernel wavefront --region 0,0,57,60 --hdr "$tmp/wl.pfm" || fail=1
+"$whitted" render "$scene" "${args[@]}" --kernel wavefront --region 57,0,100,60 --hdr "$tmp/wr.pfm" || fail=1
+python3 "$root/tools/pfm_tiles_check.py" "$tmp/wwhole.pfm" "$tmp/wl.pfm:0:0" "$tmp/wr.pfm:57:0" || fail=1
 [ "$fail" = 0 ] && echo "sequence frames, patterns and errors; four regions equal the whole render bit for bit"
 exit "$fail"
