@@ -170,6 +170,9 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       long long n = -1;
       in >> e.name >> n;
       if (e.name.empty() || n < 0 || in.fail()) fail(at + ": expected 'element NAME COUNT'");
+      if ((e.name == "vertex" || e.name == "face") &&
+          std::any_of(elements.begin(), elements.end(), [&](const Element& o) { return o.name == e.name; }))
+        fail(at + ": a second '" + e.name + "' element");
       if (static_cast<unsigned long long>(n) > kMaxElements)
         fail(at + ": " + std::to_string(n) + " " + e.name + " elements, more than whitted reads (" +
              std::to_string(kMaxElements) + ")");

@@ -113,7 +113,7 @@ INSTANTIATE_TEST_SUITE_P(Shared, SceneMalformed, testing::ValuesIn(malformedFile
 TEST(SceneFuzzRegressions, NeverCrash) {
   fs::path dir = fs::path(WHITTED_SOURCE_DIR) / "tests" / "fuzz" / "regressions";
   size_t n = 0;
-  for (const std::string& path : filesUnder(dir, {".json", ".nff", ".gltf", ".glb"}, false)) {
+  for (const std::string& path : filesUnder(dir, {".json", ".nff", ".ply", ".gltf", ".glb"}, false)) {
     whitted::Result<whitted::Scene> r = whitted::loadScene(path);
     if (r.ok()) EXPECT_TRUE(whitted::validateScene(*r).ok()) << path;
     else EXPECT_NE(r.error().message.find(path), std::string::npos) << r.error().message;
