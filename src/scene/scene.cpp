@@ -17,12 +17,15 @@ void fail(const std::string& what) { throw SceneError(what); }
 bool isFinite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) fail("cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) fail("read error");
-  return std::move(ss).str();
+  // One read into a string of the file's size (a stream copy went through a second buffer).
+  std::streamoff size = in.tellg();
+  if (size < 0) fail("read error");
+  std::string bytes(static_cast<size_t>(size), '\0');
+  in.seekg(0);
+  if (size > 0 && !in.read(bytes.data(), size)) fail("read error");
+  return bytes;
 }
 
 std::string directoryOf(const std::string& path) {
