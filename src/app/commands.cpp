@@ -89,7 +89,8 @@ int info(const CommonOptions& o) {
   j["device_bytes"] = compiled->deviceBytes();
   j["features"] = compiled->features;
   // World coordinates of the geometry's bounds (as --from and --at take them).
-  glm::dvec3 lo = glm::dvec3(compiled->boundsMin) + scene->origin, hi = glm::dvec3(compiled->boundsMax) + scene->origin;
+  glm::dvec3 lo = glm::dvec3(compiled->boundsMin) + scene->origin,
+             hi = glm::dvec3(compiled->boundsMax) + scene->origin;
   j["bounds_min"] = {lo.x, lo.y, lo.z};
   j["bounds_max"] = {hi.x, hi.y, hi.z};
   if (scene->animator) {
@@ -219,8 +220,7 @@ int render(const RenderArgs& args) {
       if (sequence)
         std::fprintf(stderr, "\rwhitted: frame %zu/%zu, %3d%% of the sequence", k + 1, frames,
                      static_cast<int>((double(k) + double(done) / total) * 100.0 / double(frames)));
-      else
-        std::fprintf(stderr, "\rwhitted: rendering %3d%%", done * 100 / total);
+      else std::fprintf(stderr, "\rwhitted: rendering %3d%%", done * 100 / total);
       if (done == total && k + 1 == frames) std::fprintf(stderr, "\n");
     });
     if (!out) return fail(out.error().message, cancelRequested() ? 130 : 1);
@@ -322,7 +322,8 @@ void addRenderCommand(CLI::App& app, Run& run) {
   addFile(*cmd, "--exr", a->exr, "FILE.exr",
           "one OpenEXR file with the beauty image (R, G, B), depth.Z and normal.X/Y/Z")
       .group(out);
-  addFlag(*cmd, "--stats", a->stats, "print one JSON line of timings and ray counts (one per frame)").group(out);
+  addFlag(*cmd, "--stats", a->stats, "print one JSON line of timings and ray counts (one per frame)")
+      .group(out);
   const char* seq = "Sequence";
   addParsed(
       *cmd, "--time-range", "START:END",

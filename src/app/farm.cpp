@@ -141,7 +141,9 @@ const char* const kLayers[3] = {"rgb", "depth", "normal"};
 std::string partPath(const std::string& dir, const std::string& unit, const char* layer) {
   return dir + "/parts/" + unit + "." + layer + ".pfm";
 }
-std::string recordPath(const std::string& dir, const std::string& unit) { return dir + "/parts/" + unit + ".json"; }
+std::string recordPath(const std::string& dir, const std::string& unit) {
+  return dir + "/parts/" + unit + ".json";
+}
 std::string failurePath(const std::string& dir, const std::string& unit) {
   return dir + "/failed/" + unit + ".json";
 }
@@ -218,14 +220,16 @@ Result<json> submitUnits(Manifest& m, const std::string& dir, const std::vector<
   if (!sl.value("account", "").empty()) common.push_back("--account=" + sl.value("account", ""));
   if (!sl.value("time_limit", "").empty()) common.push_back("--time=" + sl.value("time_limit", ""));
   std::vector<std::string> array = common;
-  array.insert(array.end(), {"--job-name=whitted-farm", "--array=0-" + std::to_string(sub["tasks"].size() - 1),
-                             "--cpus-per-task=" + std::to_string(sl.value("cpus_per_task", 1)),
-                             "--output=" + dir + "/logs/%A_%a.log", "--open-mode=append"});
-  if (sl.value("gpus_per_task", 0) > 0) array.push_back("--gres=gpu:" + std::to_string(sl.value("gpus_per_task", 0)));
+  array.insert(array.end(),
+               {"--job-name=whitted-farm", "--array=0-" + std::to_string(sub["tasks"].size() - 1),
+                "--cpus-per-task=" + std::to_string(sl.value("cpus_per_task", 1)),
+                "--output=" + dir + "/logs/%A_%a.log", "--open-mode=append"});
+  if (sl.value("gpus_per_task", 0) > 0)
+    array.push_back("--gres=gpu:" + std::to_string(sl.value("gpus_per_task", 0)));
   if (hold) array.push_back("--hold");
-  array.insert(array.end(), {"--wrap", "exec " + shellQuote(whitted) + " farm run-unit " + shellQuote(dir) +
-                                           " --submission " + std::to_string(index) +
-                                           " --task \"$SLURM_ARRAY_TASK_ID\""});
+  array.insert(array.end(),
+               {"--wrap", "exec " + shellQuote(whitted) + " farm run-unit " + shellQuote(dir) +
+                              " --submission " + std::to_string(index) + " --task \"$SLURM_ARRAY_TASK_ID\""});
   // The manifest names the tasks before any of them can start.
   m.doc["submissions"].push_back(sub);
   Status st = writeText(manifestPath(dir), jsonText(m.doc));
@@ -238,9 +242,10 @@ Result<json> submitUnits(Manifest& m, const std::string& dir, const std::vector<
   }
   std::string id = arrayId->substr(0, arrayId->find(';'));
   std::vector<std::string> assemble = common;
-  assemble.insert(assemble.end(), {"--job-name=whitted-farm-assemble", "--dependency=afterok:" + id,
-                                   "--kill-on-invalid-dep=yes", "--output=" + dir + "/logs/assemble_%j.log",
-                                   "--wrap", "exec " + shellQuote(whitted) + " farm assemble " + shellQuote(dir)});
+  assemble.insert(assemble.end(),
+                  {"--job-name=whitted-farm-assemble", "--dependency=afterok:" + id,
+                   "--kill-on-invalid-dep=yes", "--output=" + dir + "/logs/assemble_%j.log", "--wrap",
+                   "exec " + shellQuote(whitted) + " farm assemble " + shellQuote(dir)});
   auto assembleId = slurm(assemble);
   if (!assembleId) return assembleId.error();
   json& s = m.doc["submissions"][index];
@@ -316,8 +321,9 @@ Status checkFiles(const Manifest& m) {
     auto h = sha256File(path);
     if (!h) return Error{path + ": missing since the submission (" + h.error().message + ")"};
     if (*h != f["sha256"].get<std::string>())
-      return Error{path + ": changed after submission (sha256 " + f["sha256"].get<std::string>().substr(0, 12) +
-                   "... then, " + h->substr(0, 12) + "... now); submit again"};
+      return Error{path + ": changed after submission (sha256 " +
+                   f["sha256"].get<std::string>().substr(0, 12) + "... then, " + h->substr(0, 12) +
+                   "... now); submit again"};
   }
   return okStatus();
 }
@@ -378,8 +384,8 @@ int runUnits(const std::string& dir, int submission, int task) {
     auto t0 = std::chrono::steady_clock::now();
     auto fail = [&](const std::string& message) {
       recordFailure(dir, *m, u, message);
-      std::fprintf(stderr, "whitted: farm unit %s (frame %d, time %.6g s) on %s: %s\n", name.c_str(), frame, t,
-                   hostName().c_str(), message.c_str());
+      std::fprintf(stderr, "whitted: farm unit %s (frame %d, time %.6g s) on %s: %s\n", name.c_str(), frame,
+                   t, hostName().c_str(), message.c_str());
       return validationVerdict(**ctx, 1);
     };
     // The scene at the unit's time: loaded for the first unit (as `render --time t` loads it),
@@ -419,7 +425,8 @@ int runUnits(const std::string& dir, int submission, int task) {
       rec[kLayers[l]] = *h;
     }
     rec["node"] = hostName();
-    rec["render_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    rec["render_ms"] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     st = writeText(recordPath(dir, name), jsonText(rec));
     if (!st) return fail(st.error().message);
     fs::remove(failurePath(dir, name), ec);
@@ -518,10 +525,11 @@ Result<Counts> countUnits(const std::string& dir, const Manifest& m) {
       char head[96];
       std::snprintf(head, sizeof head, "%s (frame %d, time %.6g s)", name.c_str(), u / m.tiles(),
                     m.time(u / m.tiles()));
-      c.failures.push_back(std::string(head) +
-                           (rec ? " on node " + rec->value("node", std::string("?")) + ": " +
-                                      rec->value("message", std::string("failed"))
-                                : std::string(": not rendered (its task ended without it: cancelled or killed)")));
+      c.failures.push_back(
+          std::string(head) +
+          (rec ? " on node " + rec->value("node", std::string("?")) + ": " +
+                     rec->value("message", std::string("failed"))
+               : std::string(": not rendered (its task ended without it: cancelled or killed)")));
     }
   }
   return c;
@@ -612,14 +620,16 @@ int submit(SubmitArgs& a) {
   auto scene = loadSceneFor(a.scene, a.settings);
   if (!scene) return farmFail(scene.error().message);
   glm::ivec2 size = resolveSize(*scene, a.settings);
-  if (a.tiles > size.x * size.y) return usageError("--tiles " + std::to_string(a.tiles) + ": more than the pixels");
+  if (a.tiles > size.x * size.y)
+    return usageError("--tiles " + std::to_string(a.tiles) + ": more than the pixels");
   std::error_code ec;
   fs::create_directories(a.dir + "/parts", ec);
   fs::create_directories(a.dir + "/failed", ec);
   fs::create_directories(a.dir + "/logs", ec);
   if (ec) return farmFail(a.dir + ": cannot create the folder: " + ec.message());
   if (fs::exists(manifestPath(a.dir)))
-    return farmFail(a.dir + ": already holds a farm (use farm submit --resume " + a.dir + ", or another --out)");
+    return farmFail(a.dir + ": already holds a farm (use farm submit --resume " + a.dir +
+                    ", or another --out)");
   json doc;
   doc["format"] = kFormat;
   doc["whitted"] = fs::read_symlink("/proc/self/exe", ec).string();
@@ -656,8 +666,9 @@ int submit(SubmitArgs& a) {
     int tasks = std::clamp(std::max(total, 1) / std::max(a.cpusPerTask, 1), 1, std::max(units, 1));
     perTask = (units + tasks - 1) / tasks;
   }
-  doc["slurm"] = {{"partition", a.partition},       {"account", a.account},         {"time_limit", a.timeLimit},
-                  {"cpus_per_task", a.cpusPerTask}, {"gpus_per_task", a.gpusPerTask}, {"units_per_task", perTask}};
+  doc["slurm"] = {{"partition", a.partition},       {"account", a.account},
+                  {"time_limit", a.timeLimit},      {"cpus_per_task", a.cpusPerTask},
+                  {"gpus_per_task", a.gpusPerTask}, {"units_per_task", perTask}};
   doc["submissions"] = json::array();
   Manifest m{doc};
   std::vector<int> all(static_cast<size_t>(units));
@@ -711,13 +722,14 @@ int wait(const std::string& dir, double timeout, int retries) {
       if (!left) return farmFail(left.error().message);
       if (retries-- > 0 && left->failed > 0) {
         std::vector<int> todo = missingUnits(dir, *m);
-        for (const std::string& f : left->failures) std::fprintf(stderr, "whitted farm: resubmitting %s\n", f.c_str());
+        for (const std::string& f : left->failures)
+          std::fprintf(stderr, "whitted farm: resubmitting %s\n", f.c_str());
         auto sub = submitUnits(*m, dir, todo, false);
         if (!sub) return farmFail(sub.error().message);
         continue;
       }
-      std::fprintf(stderr, "whitted: farm %s: %d of %d frame(s) not assembled; %d unit(s) failed:\n", dir.c_str(),
-                   m->frames() - left->frames, m->frames(), left->failed);
+      std::fprintf(stderr, "whitted: farm %s: %d of %d frame(s) not assembled; %d unit(s) failed:\n",
+                   dir.c_str(), m->frames() - left->frames, m->frames(), left->failed);
       printFailures(stderr, left->failures);
       return 1;
     }
@@ -735,8 +747,10 @@ int assemble(const std::string& dir) {
   if (!m) return farmFail(m.error().message);
   std::vector<std::string> problems;
   int missing = assembleFrames(dir, *m, problems);
-  for (const std::string& p : problems) std::fprintf(stderr, "whitted farm: %s (to be rendered again)\n", p.c_str());
-  if (missing > 0) return farmFail("farm " + dir + ": " + std::to_string(missing) + " frame(s) not assembled");
+  for (const std::string& p : problems)
+    std::fprintf(stderr, "whitted farm: %s (to be rendered again)\n", p.c_str());
+  if (missing > 0)
+    return farmFail("farm " + dir + ": " + std::to_string(missing) + " frame(s) not assembled");
   std::printf("whitted farm: %s: %d frame(s) assembled\n", dir.c_str(), m->frames());
   return 0;
 }
@@ -746,8 +760,9 @@ int assemble(const std::string& dir) {
 void addFarmCommand(CLI::App& app, Run& run) {
   CLI::App* farm = addCommandGroup(app, "farm", "renders spread over a Slurm cluster: submit, status, wait");
   auto a = std::make_shared<SubmitArgs>();
-  CLI::App* sub = addCommand(*farm, "submit", "submit a render (a still in tiles, or a sequence) as a Slurm job array",
-                             run, [a] { return submit(*a); });
+  CLI::App* sub =
+      addCommand(*farm, "submit", "submit a render (a still in tiles, or a sequence) as a Slurm job array",
+                 run, [a] { return submit(*a); });
   addSceneArg(*sub, a->scene);
   const char* g = "Farm";
   addFile(*sub, "--out", a->dir, "DIR", "the farm's folder, on a filesystem every node sees").group(g);
@@ -760,8 +775,10 @@ void addFarmCommand(CLI::App& app, Run& run) {
   addFile(*sub, "--partition", a->partition, "NAME", "Slurm partition (sbatch --partition)").group(g);
   addFile(*sub, "--account", a->account, "NAME", "Slurm account (sbatch --account)").group(g);
   addFile(*sub, "--time-limit", a->timeLimit, "TIME", "Slurm time limit per task (sbatch --time)").group(g);
-  addInt(*sub, "--cpus-per-task", a->cpusPerTask, 1, 4096, "cores per task (sbatch --cpus-per-task)").group(g);
-  addInt(*sub, "--gpus-per-task", a->gpusPerTask, 0, 64, "GPUs per task (sbatch --gres=gpu:N); 0: none").group(g);
+  addInt(*sub, "--cpus-per-task", a->cpusPerTask, 1, 4096, "cores per task (sbatch --cpus-per-task)")
+      .group(g);
+  addInt(*sub, "--gpus-per-task", a->gpusPerTask, 0, 64, "GPUs per task (sbatch --gres=gpu:N); 0: none")
+      .group(g);
   addFlag(*sub, "--hold", a->hold, "submit held (scontrol release JOBID starts it)").group(g);
   addParsed(
       *sub, "--time-range", "START:END",
@@ -780,21 +797,23 @@ void addFarmCommand(CLI::App& app, Run& run) {
                             [dir] { return status(*dir); });
   addPositional(*st, "DIR", *dir, "the farm's folder (farm submit --out)");
   auto waitArgs = std::make_shared<std::pair<double, int>>(0.0, 2);
-  CLI::App* w = addCommand(*farm, "wait", "wait until every frame is assembled (exit 0), or name the units that failed",
-                           run, [dir, waitArgs] { return wait(*dir, waitArgs->first, waitArgs->second); });
+  CLI::App* w =
+      addCommand(*farm, "wait", "wait until every frame is assembled (exit 0), or name the units that failed",
+                 run, [dir, waitArgs] { return wait(*dir, waitArgs->first, waitArgs->second); });
   addPositional(*w, "DIR", *dir, "the farm's folder (farm submit --out)");
-  addNumber(*w, "--timeout", waitArgs->first, 0.0, 1e9, "give up after this many seconds (0: never)").group(g);
+  addNumber(*w, "--timeout", waitArgs->first, 0.0, 1e9, "give up after this many seconds (0: never)")
+      .group(g);
   addInt(*w, "--retries", waitArgs->second, 0, 100,
          "times the units of tasks that ended without them (cancelled, killed) are submitted again")
       .group(g);
   auto unit = std::make_shared<std::pair<int, int>>(0, 0);
-  CLI::App* ru = addCommand(*farm, "run-unit", "(what an array task runs) render a task's units into DIR", run,
-                            [dir, unit] { return runUnits(*dir, unit->first, unit->second); });
+  CLI::App* ru = addCommand(*farm, "run-unit", "(what an array task runs) render a task's units into DIR",
+                            run, [dir, unit] { return runUnits(*dir, unit->first, unit->second); });
   addPositional(*ru, "DIR", *dir, "the farm's folder");
   addInt(*ru, "--submission", unit->first, 0, 1000000, "the submission of the manifest").group(g);
   addInt(*ru, "--task", unit->second, 0, 100000000, "the array task").group(g);
-  CLI::App* as = addCommand(*farm, "assemble", "(the dependent job) assemble the frames whose units are done", run,
-                            [dir] { return assemble(*dir); });
+  CLI::App* as = addCommand(*farm, "assemble", "(the dependent job) assemble the frames whose units are done",
+                            run, [dir] { return assemble(*dir); });
   addPositional(*as, "DIR", *dir, "the farm's folder");
 }
 

@@ -73,7 +73,8 @@ std::vector<float> tileCoverage(const std::vector<gpu::GpuWideNode>& nodes,
                                 int maxBoxes) {
   const int width = cam.width, height = cam.height;
   const int rx = cam.regionWidth > 0 ? cam.regionX : 0, ry = cam.regionWidth > 0 ? cam.regionY : 0;
-  const int rw = cam.regionWidth > 0 ? cam.regionWidth : width, rh = cam.regionWidth > 0 ? cam.regionHeight : height;
+  const int rw = cam.regionWidth > 0 ? cam.regionWidth : width,
+            rh = cam.regionWidth > 0 ? cam.regionHeight : height;
   const int tilesX = (rw + tile - 1) / tile, tilesY = (rh + tile - 1) / tile;
   const float uu = glm::dot(cam.u, cam.u), vv = glm::dot(cam.v, cam.v);
   struct Rect {

@@ -80,9 +80,16 @@ std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const Re
       tilesY = (int(frame.regionHeight) + s.tileSize - 1) / s.tileSize;
   std::vector<uint8_t> plan(size_t(tilesX) * tilesY, usesPrimaryPass(s) ? 1 : 0);
   if (s.primaryPass != PrimaryPass::Auto || s.tileSize > kRecordTile) return plan;
-  ScreenCamera cam{frame.camOrigin,   frame.camU,         frame.camV,           frame.camW,
-                   int(frame.width),  int(frame.height),  int(frame.regionX),   int(frame.regionY),
-                   int(frame.regionWidth), int(frame.regionHeight)};
+  ScreenCamera cam{frame.camOrigin,
+                   frame.camU,
+                   frame.camV,
+                   frame.camW,
+                   int(frame.width),
+                   int(frame.height),
+                   int(frame.regionX),
+                   int(frame.regionY),
+                   int(frame.regionWidth),
+                   int(frame.regionHeight)};
   std::vector<float> covered = tileCoverage(compiled_.bvh.wide, compiled_.bvh.prims, cam, s.tileSize);
   for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
   return plan;

@@ -67,19 +67,21 @@ std::string walk(const std::string& p, Literal literal, Conversion conversion) {
 
 std::string framePatternProblem(const std::string& pattern, bool* hasConversion) {
   bool has = false;
-  std::string problem = walk(pattern, [](char) {}, [&](int, bool) { has = true; });
+  std::string problem = walk(
+      pattern, [](char) {}, [&](int, bool) { has = true; });
   if (hasConversion) *hasConversion = has;
   return problem;
 }
 
 std::string framePath(const std::string& pattern, long long k) {
   std::string out;
-  walk(pattern, [&](char c) { out += c; },
-       [&](int width, bool zero) {
-         char buf[48];
-         std::snprintf(buf, sizeof buf, zero ? "%0*lld" : "%*lld", width, k);
-         out += buf;
-       });
+  walk(
+      pattern, [&](char c) { out += c; },
+      [&](int width, bool zero) {
+        char buf[48];
+        std::snprintf(buf, sizeof buf, zero ? "%0*lld" : "%*lld", width, k);
+        out += buf;
+      });
   return out;
 }
 

@@ -328,7 +328,10 @@ Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s) {
     std::string ext = dot == std::string::npos ? "" : path.substr(dot);
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (ext != ".gltf" && ext != ".glb")
-      return Error{path + ": " + (o.cameraChosen ? "--camera" : animationChosen ? "--animation" : "--scene") +
+      return Error{path + ": " +
+                   (o.cameraChosen    ? "--camera"
+                    : animationChosen ? "--animation"
+                                      : "--scene") +
                    " chooses within a glTF file (.gltf, .glb) only"};
   }
   auto r = loadScene(path, lo);
@@ -384,7 +387,8 @@ std::string regionProblem(const RenderSettings& s) {
   const glm::ivec4 r = s.region;
   if (!(r.x >= 0 && r.y >= 0 && r.x < r.z && r.y < r.w && r.z <= s.width && r.w <= s.height))
     return "--region " + std::to_string(r.x) + "," + std::to_string(r.y) + "," + std::to_string(r.z) + "," +
-           std::to_string(r.w) + ": must satisfy 0 <= X0 < X1 <= width and 0 <= Y0 < Y1 <= height (the image is " +
+           std::to_string(r.w) +
+           ": must satisfy 0 <= X0 < X1 <= width and 0 <= Y0 < Y1 <= height (the image is " +
            std::to_string(s.width) + "x" + std::to_string(s.height) + ")";
   return "";
 }

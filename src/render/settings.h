@@ -78,8 +78,8 @@ struct RenderSettings {
   // tiles that the scene's upper BVH boxes cover little of (Renderer::primaryTiles,
   // docs/bench/optimizations.md).
   PrimaryPass primaryPass = PrimaryPass::Auto;
-  int bvhBins = 16;        // binned SAH: bins per axis
-  int bvhLeafSize = 4;     // binned SAH: largest leaf
+  int bvhBins = 16;     // binned SAH: bins per axis
+  int bvhLeafSize = 4;  // binned SAH: largest leaf
   // Spatial splits: reference budget (bvh::BvhBuildOptions::spatialSplitBudget); -1: the
   // scene's, 1 for a still scene and 0 for an animated one (rebuilt every frame: on a skinned
   // 10,000-triangle mesh the build takes 50 ms with splits, 6 ms without).

@@ -82,14 +82,13 @@ void sampleTrack(const KeyframeTrack& k, double t, float* out) {
   const double t0 = k.times[i], t1 = k.times[i + 1], dt = t1 - t0;
   const double s = std::clamp((t - t0) / dt, 0.0, 1.0);
   switch (k.interpolation) {
-    case Interpolation::Step:
-      std::copy(value(i), value(i) + comps, out);
-      break;
+    case Interpolation::Step: std::copy(value(i), value(i) + comps, out); break;
     case Interpolation::Linear:
       if (k.rotation) {
         slerp(value(i), value(i + 1), s, out);
       } else {
-        for (size_t c = 0; c < comps; ++c) out[c] = static_cast<float>((1.0 - s) * value(i)[c] + s * value(i + 1)[c]);
+        for (size_t c = 0; c < comps; ++c)
+          out[c] = static_cast<float>((1.0 - s) * value(i)[c] + s * value(i + 1)[c]);
       }
       break;
     case Interpolation::CubicSpline: {

@@ -477,12 +477,13 @@ struct GltfLoader {
     if (!options.animationName.empty()) {
       for (size_t i : all)
         if (model.animations[i].name == options.animationName) return {i};
-      fail("no animation is named '" + options.animationName + "' (the file's animations: " + listOf(names) + ")");
+      fail("no animation is named '" + options.animationName + "' (the file's animations: " + listOf(names) +
+           ")");
     }
     if (options.animation < 0) return all;
     if (static_cast<size_t>(options.animation) >= all.size())
-      fail("animation " + std::to_string(options.animation) + " does not exist (the file's animations: " +
-           listOf(names) + ")");
+      fail("animation " + std::to_string(options.animation) +
+           " does not exist (the file's animations: " + listOf(names) + ")");
     return {static_cast<size_t>(options.animation)};
   }
 
@@ -569,7 +570,8 @@ struct GltfLoader {
       std::vector<int> chain;
       for (size_t i = 0; i < n; ++i) {
         chain.clear();
-        for (int j = static_cast<int>(i); j >= 0 && !done[static_cast<size_t>(j)]; j = parent[static_cast<size_t>(j)]) {
+        for (int j = static_cast<int>(i); j >= 0 && !done[static_cast<size_t>(j)];
+             j = parent[static_cast<size_t>(j)]) {
           if (chain.size() >= n) fail("node " + std::to_string(i) + ": a cycle in the node hierarchy");
           chain.push_back(j);
         }
@@ -980,7 +982,8 @@ struct GltfLoader {
 
   // The morph weights of a primitive of mesh `meshIndex` drawn by node `nodeIndex` (-1: none):
   // animated, else node.weights, else mesh.weights, else none.
-  std::vector<float> morphWeights(int nodeIndex, int meshIndex, size_t targets, const std::string& what) const {
+  std::vector<float> morphWeights(int nodeIndex, int meshIndex, size_t targets,
+                                  const std::string& what) const {
     std::vector<float> w;
     const std::vector<double>* given = nullptr;
     if (nodeIndex >= 0 && static_cast<size_t>(nodeIndex) < poses.size() && poses[size_t(nodeIndex)].hasW) {
@@ -992,14 +995,16 @@ struct GltfLoader {
     }
     if (given) w.assign(given->begin(), given->end());
     if (!w.empty() && w.size() != targets)
-      fail(what + ": " + std::to_string(w.size()) + " morph weights for " + std::to_string(targets) + " targets");
+      fail(what + ": " + std::to_string(w.size()) + " morph weights for " + std::to_string(targets) +
+           " targets");
     for (float x : w)
       if (!std::isfinite(x)) fail(what + ": a morph weight is not finite");
     return w;
   }
 
   // Adds the weighted morph targets (POSITION, NORMAL, TANGENT) to the mesh's attributes.
-  void morph(const tinygltf::Primitive& p, Mesh& mesh, int nodeIndex, int meshIndex, const std::string& what) {
+  void morph(const tinygltf::Primitive& p, Mesh& mesh, int nodeIndex, int meshIndex,
+             const std::string& what) {
     if (p.targets.empty()) return;
     std::vector<float> w = morphWeights(nodeIndex, meshIndex, p.targets.size(), what);
     const size_t n = mesh.positions.size();
@@ -1063,11 +1068,13 @@ struct GltfLoader {
         fail(what + ": " + js + " must be unsigned byte or unsigned short");
       std::vector<float> J = readFloats(model, ji->second, TINYGLTF_TYPE_VEC4, what + " " + js);
       std::vector<float> W = readFloats(model, wi->second, TINYGLTF_TYPE_VEC4, what + " " + ws);
-      if (J.size() / 4 != n || W.size() / 4 != n) fail(what + ": " + js + ", " + ws + " and POSITION counts differ");
+      if (J.size() / 4 != n || W.size() / 4 != n)
+        fail(what + ": " + js + ", " + ws + " and POSITION counts differ");
       for (size_t v = 0; v < n; ++v)
         for (size_t c = 0; c < 4; ++c) {
           float wt = W[4 * v + c];
-          if (!std::isfinite(wt) || wt < 0.0f) fail(what + ": " + ws + " has a negative or non-finite weight");
+          if (!std::isfinite(wt) || wt < 0.0f)
+            fail(what + ": " + ws + " has a negative or non-finite weight");
           if (wt == 0.0f) continue;
           size_t j = static_cast<size_t>(J[4 * v + c]);
           if (j >= joint.size())
@@ -1077,7 +1084,8 @@ struct GltfLoader {
           sum[v] += wt;
         }
     }
-    if (sets == 0) fail(what + ": node " + std::to_string(nodeIndex) + " has a skin but no JOINTS_0 / WEIGHTS_0");
+    if (sets == 0)
+      fail(what + ": node " + std::to_string(nodeIndex) + " has a skin but no JOINTS_0 / WEIGHTS_0");
     for (size_t v = 0; v < n; ++v) {
       const glm::mat4& m = sum[v] > 0.0f ? blend[v] : world;
       mesh.positions[v] = glm::vec3(m * glm::vec4(mesh.positions[v], 1.0f));
@@ -1337,7 +1345,9 @@ class GltfAnimator final : public SceneAnimator {
  public:
   GltfAnimator(std::shared_ptr<const tinygltf::Model> model, LoadOptions options, std::string source,
                int defaultMaterial)
-      : model_(std::move(model)), options_(std::move(options)), source_(std::move(source)),
+      : model_(std::move(model)),
+        options_(std::move(options)),
+        source_(std::move(source)),
         defaultMaterial_(defaultMaterial) {}
 
   Status pose(Scene& scene, double time) const override {

@@ -295,7 +295,8 @@ struct JsonLoader {
     }
     const json& times = require(t, "times", path);
     if (!times.is_array()) fail(child(path, "times") + ": expected an array of seconds");
-    for (size_t i = 0; i < times.size(); ++i) k.times.push_back(number(times[i], element(child(path, "times"), i)));
+    for (size_t i = 0; i < times.size(); ++i)
+      k.times.push_back(number(times[i], element(child(path, "times"), i)));
     const json& values = require(t, "values", path);
     const std::string vp = child(path, "values");
     if (!values.is_array()) fail(vp + ": expected an array");
@@ -334,7 +335,8 @@ struct JsonLoader {
   Motion motion(const json& m, const std::string& path) {
     checkKeys(m, path, {"translate", "rotate", "scale", "bounce", "pivot"});
     Motion out;
-    if (const json* v = find(m, "translate")) out.translate = track(*v, child(path, "translate"), "translate");
+    if (const json* v = find(m, "translate"))
+      out.translate = track(*v, child(path, "translate"), "translate");
     if (const json* v = find(m, "rotate")) out.rotate = track(*v, child(path, "rotate"), "rotate");
     if (const json* v = find(m, "scale")) out.scale = track(*v, child(path, "scale"), "scale");
     if (const json* v = find(m, "pivot")) out.pivot = placer.place(dvec3(*v, child(path, "pivot")));

@@ -33,10 +33,10 @@ enum class Type { I8, U8, I16, U16, I32, U32, F32, F64 };
 
 bool typeOf(const std::string& n, Type& t) {
   static const std::pair<const char*, Type> names[] = {
-      {"char", Type::I8},    {"int8", Type::I8},     {"uchar", Type::U8},  {"uint8", Type::U8},
-      {"short", Type::I16},  {"int16", Type::I16},   {"ushort", Type::U16}, {"uint16", Type::U16},
-      {"int", Type::I32},    {"int32", Type::I32},   {"uint", Type::U32},  {"uint32", Type::U32},
-      {"float", Type::F32},  {"float32", Type::F32}, {"double", Type::F64}, {"float64", Type::F64}};
+      {"char", Type::I8},   {"int8", Type::I8},     {"uchar", Type::U8},   {"uint8", Type::U8},
+      {"short", Type::I16}, {"int16", Type::I16},   {"ushort", Type::U16}, {"uint16", Type::U16},
+      {"int", Type::I32},   {"int32", Type::I32},   {"uint", Type::U32},   {"uint32", Type::U32},
+      {"float", Type::F32}, {"float32", Type::F32}, {"double", Type::F64}, {"float64", Type::F64}};
   for (const auto& [name, type] : names)
     if (n == name) {
       t = type;
@@ -151,7 +151,8 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
   (void)src;
   // ---- Header.
   size_t end = bytes.find("end_header");
-  if (bytes.compare(0, 3, "ply") != 0 || end == std::string::npos) fail("not a PLY file (no 'ply' ... 'end_header')");
+  if (bytes.compare(0, 3, "ply") != 0 || end == std::string::npos)
+    fail("not a PLY file (no 'ply' ... 'end_header')");
   size_t body = bytes.find('\n', end);
   if (body == std::string::npos) fail("the header's end_header line does not end");
   ++body;
@@ -199,8 +200,10 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       if (t == "list") {
         std::string ct, it;
         in >> ct >> it >> p.name;
-        if (!typeOf(ct, p.countType) || !typeOf(it, p.type)) fail(at + ": unknown list type in '" + line + "'");
-        if (p.countType == Type::F32 || p.countType == Type::F64) fail(at + ": a list count must be an integer type");
+        if (!typeOf(ct, p.countType) || !typeOf(it, p.type))
+          fail(at + ": unknown list type in '" + line + "'");
+        if (p.countType == Type::F32 || p.countType == Type::F64)
+          fail(at + ": a list count must be an integer type");
         p.list = true;
       } else {
         in >> p.name;
@@ -270,7 +273,9 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
           v[k] = r.value(p.type, what + " " + std::to_string(i));
         }
         points.push_back({v[size_t(ix)], v[size_t(iy)], v[size_t(iz)]});
-        if (hasNormals) mesh.normals.push_back(glm::vec3(float(v[size_t(inx)]), float(v[size_t(iny)]), float(v[size_t(inz)])));
+        if (hasNormals)
+          mesh.normals.push_back(
+              glm::vec3(float(v[size_t(inx)]), float(v[size_t(iny)]), float(v[size_t(inz)])));
         if (hasColors) {
           bool bytes8 = e.props[size_t(ir)].type == Type::U8;
           auto c = [&](int idx) {
@@ -296,14 +301,15 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
             continue;
           }
           double n = r.value(p.countType, fw);
-          if (n < 0 || n > 1e6 || n != std::floor(n)) fail(fw + ": a polygon of " + std::to_string(n) + " vertices");
+          if (n < 0 || n > 1e6 || n != std::floor(n))
+            fail(fw + ": a polygon of " + std::to_string(n) + " vertices");
           poly.clear();
           for (long long j = 0; j < static_cast<long long>(n); ++j) {
             double idx = r.value(p.type, fw);
             if (static_cast<int>(k) != il) continue;
             if (!(idx >= 0) || idx >= double(points.size()) || idx != std::floor(idx))
-              fail(fw + ": vertex index " + std::to_string(idx) + " out of range (" + std::to_string(points.size()) +
-                   " vertices)");
+              fail(fw + ": vertex index " + std::to_string(idx) + " out of range (" +
+                   std::to_string(points.size()) + " vertices)");
             poly.push_back(static_cast<uint32_t>(idx));
           }
           if (static_cast<int>(k) != il) continue;
@@ -363,7 +369,8 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
   glm::vec3 lo(INFINITY), hi(-INFINITY);
   for (const Mesh& me : scene.meshes)
     for (const glm::vec3& p : me.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
-  for (const Sphere& s : scene.spheres) lo = glm::min(lo, s.center - s.radius), hi = glm::max(hi, s.center + s.radius);
+  for (const Sphere& s : scene.spheres)
+    lo = glm::min(lo, s.center - s.radius), hi = glm::max(hi, s.center + s.radius);
   glm::vec3 c = 0.5f * (lo + hi);
   float e = std::max(0.5f * glm::length(hi - lo), 1e-6f);
   Light l;

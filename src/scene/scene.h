@@ -183,14 +183,14 @@ struct Scene {
 };
 
 struct LoadOptions {
-  int gltfScene = -1;          // glTF: which scene, -1 = the file's default scene (or 0)
-  int gltfCamera = 0;          // glTF: which camera, when the file has any
-  std::string gltfSceneName;   // glTF: the scene of this name (overrides gltfScene when set)
-  std::string gltfCameraName;  // glTF: the camera (node or camera name; overrides gltfCamera)
-  bool gltfAllMeshes = false;  // glTF: every mesh once, untransformed, ignoring the nodes (tools, tests)
-  double time = 0.0;           // the time (seconds) the animations are posed at
-  int animation = -1;          // glTF: the one animation that plays (-1: all of them together)
-  std::string animationName;   // glTF: the animation of this name (overrides `animation` when set)
+  int gltfScene = -1;            // glTF: which scene, -1 = the file's default scene (or 0)
+  int gltfCamera = 0;            // glTF: which camera, when the file has any
+  std::string gltfSceneName;     // glTF: the scene of this name (overrides gltfScene when set)
+  std::string gltfCameraName;    // glTF: the camera (node or camera name; overrides gltfCamera)
+  bool gltfAllMeshes = false;    // glTF: every mesh once, untransformed, ignoring the nodes (tools, tests)
+  double time = 0.0;             // the time (seconds) the animations are posed at
+  int animation = -1;            // glTF: the one animation that plays (-1: all of them together)
+  std::string animationName;     // glTF: the animation of this name (overrides `animation` when set)
   float plySphereRadius = 0.0f;  // PLY point clouds: the radius of vertices without one (0: none)
 };
 

@@ -56,8 +56,8 @@ struct FrameSlot {
 
 class Viewer {
  public:
-  Viewer(vk::Context& ctx, vk::Swapchain& swapchain, Renderer& renderer, ScenePlayer* player, Display& display,
-         const CameraRig& rig, const RenderSettings& settings, const ViewOptions& options,
+  Viewer(vk::Context& ctx, vk::Swapchain& swapchain, Renderer& renderer, ScenePlayer* player,
+         Display& display, const CameraRig& rig, const RenderSettings& settings, const ViewOptions& options,
          std::string sceneName)
       : ctx_(ctx),
         swapchain_(swapchain),
@@ -226,8 +226,10 @@ class Viewer {
           vk::presentModeName(swapchain_.presentMode()));
       if (frameless_) std::printf("whitted view: frameless, %u pixels per frame at the end\n", perFrame_);
       if (poses_ > 0)
-        std::printf("whitted view: animation played from %.3f to %.3f s, %d poses, %.2f ms per pose (pose, BVH, upload)\n",
-                    firstTime_, time_, poses_, poseTotalMs_ / poses_);
+        std::printf(
+            "whitted view: animation played from %.3f to %.3f s, %d poses, %.2f ms per pose (pose, BVH, "
+            "upload)\n",
+            firstTime_, time_, poses_, poseTotalMs_ / poses_);
     }
     return rc;
   }

@@ -64,7 +64,8 @@ TEST(Keyframes, RotationsTakeTheShorterArcAndStayUnit) {
   double dot = 0;
   for (int c = 0; c < 4; ++c) dot += double(v[size_t(c)]) * want[size_t(c)];
   EXPECT_NEAR(std::fabs(dot), 1.0, 1e-6);
-  double len = std::sqrt(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2] + double(v[3]) * v[3]);
+  double len =
+      std::sqrt(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2] + double(v[3]) * v[3]);
   EXPECT_NEAR(len, 1.0, 1e-6);
 }
 
@@ -211,15 +212,16 @@ std::string loadError(const nlohmann::json& doc, const std::string& bin = "",
   return r.error().message;
 }
 
-#define EXPECT_ERROR(doc, bin, text)                                   \
-  do {                                                                 \
-    std::string e = loadError(doc, bin);                               \
+#define EXPECT_ERROR(doc, bin, text)                                    \
+  do {                                                                  \
+    std::string e = loadError(doc, bin);                                \
     EXPECT_NE(e.find(text), std::string::npos) << "got: '" << e << "'"; \
   } while (0)
 
 TEST(AnimationInput, SamplerCountsMustAgree) {
   nlohmann::json d = sceneJson("trs.gltf");
-  d["animations"][0]["samplers"][0]["input"] = d["animations"][0]["samplers"][1]["input"];  // 4 keys, 3 values
+  d["animations"][0]["samplers"][0]["input"] =
+      d["animations"][0]["samplers"][1]["input"];  // 4 keys, 3 values
   EXPECT_ERROR(d, "", "the sampler has 4 input keys but 3 output values");
 }
 
@@ -292,8 +294,9 @@ TEST(AnimationInput, UnknownAnimationsAreListed) {
   nlohmann::json d = sceneJson("trs.gltf");
   auto r = whitted::test::loadSceneText("whitted_anim", "bad.gltf", d.dump(), {.animationName = "walk"});
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("no animation is named 'walk' (the file's animations: 0 'objects', 1 'camera')"),
-            std::string::npos)
+  EXPECT_NE(
+      r.error().message.find("no animation is named 'walk' (the file's animations: 0 'objects', 1 'camera')"),
+      std::string::npos)
       << r.error().message;
   r = whitted::test::loadSceneText("whitted_anim", "bad.gltf", d.dump(), {.animation = 2});
   ASSERT_FALSE(r);
@@ -307,7 +310,8 @@ TEST(AnimationInput, UnknownAnimationsAreListed) {
 namespace {
 
 std::string withObjects(const std::string& objects, const std::string& lights = "[]") {
-  return R"({"lights": )" + lights + R"(, "materials": {"m": {"class": "diffuse"}}, "objects": [)" + objects + "]}";
+  return R"({"lights": )" + lights + R"(, "materials": {"m": {"class": "diffuse"}}, "objects": [)" + objects +
+         "]}";
 }
 
 whitted::Result<whitted::Scene> load(const std::string& text, double t) {
@@ -357,9 +361,10 @@ TEST(JsonMotion, KeyframesMoveTurnAndScaleAboutThePivot) {
 
 TEST(JsonMotion, BadMotionIsNamed) {
   auto expectError = [](const std::string& motion, const std::string& want) {
-    auto s = load(withObjects(R"({"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "m", "motion": )" +
-                              motion + "}"),
-                  0.0);
+    auto s = load(
+        withObjects(R"({"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "m", "motion": )" +
+                    motion + "}"),
+        0.0);
     ASSERT_FALSE(s) << motion;
     EXPECT_NE(s.error().message.find(want), std::string::npos) << s.error().message;
     EXPECT_EQ(s.error().message.find('\n'), std::string::npos);

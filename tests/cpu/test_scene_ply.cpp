@@ -71,8 +71,9 @@ TEST(ScenePly, BinaryPointCloudsInBothByteOrdersAreSpheres) {
 }
 
 TEST(ScenePly, PointsWithoutRadiusTakeTheOption) {
-  std::string s = header("ascii", "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n") +
-                  "0 0 0\n1 2 3\n";
+  std::string s =
+      header("ascii", "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n") +
+      "0 0 0\n1 2 3\n";
   auto none = load(s);
   ASSERT_FALSE(none);
   EXPECT_NE(none.error().message.find("give --sphere-radius R"), std::string::npos) << none.error().message;
@@ -94,19 +95,26 @@ TEST(ScenePly, MalformedFilesAreNamedOnOneLine) {
   expect(header("binary_middle_endian", xyz), "unknown format 'binary_middle_endian'");
   expect(header("ascii", "property float x\n"), "a property before any element");
   expect(header("ascii", "element vertex 1\nproperty quad x\n"), "unknown property type 'quad'");
-  expect(header("ascii", "element vertex 1\nproperty float x\nproperty float y\n") + "1 2\n", "needs x, y and z");
+  expect(header("ascii", "element vertex 1\nproperty float x\nproperty float y\n") + "1 2\n",
+         "needs x, y and z");
   expect(header("ascii", xyz) + "0 0 0\n1 1\n", "the file ends early");
   expect(header("ascii", xyz) + "0 0 0\n1 x 1\n", "not a number");
-  expect(header("binary_little_endian", "element vertex 1000000\nproperty float x\nproperty float y\nproperty float z\n"),
+  expect(header("binary_little_endian",
+                "element vertex 1000000\nproperty float x\nproperty float y\nproperty float z\n"),
          "more than the file holds");
   expect(header("ascii", "element vertex 99999999999\nproperty float x\n"), "more than whitted reads");
-  expect(header("ascii", xyz + "element face 1\nproperty list uchar int vertex_indices\n") + "0 0 0\n1 0 0\n3 0 1 2\n",
+  expect(header("ascii", xyz + "element face 1\nproperty list uchar int vertex_indices\n") +
+             "0 0 0\n1 0 0\n3 0 1 2\n",
          "vertex index 2");
-  expect(header("ascii", xyz + "element face 1\nproperty list float int vertex_indices\n") + "0 0 0\n1 0 0\n3 0 1 1\n",
+  expect(header("ascii", xyz + "element face 1\nproperty list float int vertex_indices\n") +
+             "0 0 0\n1 0 0\n3 0 1 1\n",
          "a list count must be an integer type");
-  expect(header("ascii", "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nproperty float radius\n") +
-             "0 0 0 -1\n",
-         "must be > 0");
+  expect(
+      header(
+          "ascii",
+          "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nproperty float radius\n") +
+          "0 0 0 -1\n",
+      "must be > 0");
   expect(header("ascii", xyz) + "0 0 0\nnan 0 0\n", "test.ply");  // validateScene: non-finite centre
 }
 
