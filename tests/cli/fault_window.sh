@@ -13,20 +13,14 @@ cat >"$tmp/close.py" <<'PY'
 # then MODE "close" sends WM_DELETE_WINDOW, MODE "kill-server" kills the X server (its pid in
 # $XVFB_PID). Exits with the viewer's status, 124 when it did not exit within 60 s.
 import ctypes, os, signal, subprocess, sys, time
+sys.path.insert(0, os.environ["XDRIVE_DIR"])
+import xdrive  # the display, the viewer's process and its window (tests/cli/xdrive.py)
 
 mode, cmd = sys.argv[1], sys.argv[2:]
-x11 = ctypes.CDLL("libX11.so.6")
+x11, d = xdrive.x11, xdrive.d
 Display, Window, Atom = ctypes.c_void_p, ctypes.c_ulong, ctypes.c_ulong
-x11.XOpenDisplay.restype = Display
-x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
-x11.XDefaultRootWindow.restype = Window
-x11.XDefaultRootWindow.argtypes = [Display]
-x11.XQueryTree.argtypes = [Display, Window, ctypes.POINTER(Window), ctypes.POINTER(Window),
-                           ctypes.POINTER(ctypes.POINTER(Window)), ctypes.POINTER(ctypes.c_uint)]
-x11.XFetchName.argtypes = [Display, Window, ctypes.POINTER(ctypes.c_char_p)]
 x11.XInternAtom.restype = Atom
 x11.XInternAtom.argtypes = [Display, ctypes.c_char_p, ctypes.c_int]
-x11.XFlush.argtypes = [Display]
 
 
 class ClientMessage(ctypes.Structure):
@@ -41,33 +35,8 @@ class XEvent(ctypes.Union):
 
 x11.XSendEvent.argtypes = [Display, Window, ctypes.c_int, ctypes.c_long, ctypes.POINTER(XEvent)]
 
-d = x11.XOpenDisplay(None)
-if not d:
-    sys.exit("FAIL: cannot open the display")
-viewer = subprocess.Popen(cmd)
-
-
-def find_window():
-    root, parent = Window(), Window()
-    children, n = ctypes.POINTER(Window)(), ctypes.c_uint()
-    x11.XQueryTree(d, x11.XDefaultRootWindow(d), ctypes.byref(root), ctypes.byref(parent),
-                   ctypes.byref(children), ctypes.byref(n))
-    for i in range(n.value):
-        name = ctypes.c_char_p()
-        if x11.XFetchName(d, children[i], ctypes.byref(name)) and name.value and name.value.startswith(b"whitted"):
-            return children[i]
-    return None
-
-
-window = None
-for _ in range(600):  # up to 60 s: scene load, device, first kernel compilation
-    window = find_window()
-    if window or viewer.poll() is not None:
-        break
-    time.sleep(0.1)
-if not window:
-    viewer.kill()
-    sys.exit("FAIL: the viewer window never appeared (exit %s)" % viewer.poll())
+xdrive.start(cmd)  # up to 60 s for the window: scene load, device, first kernel compilation
+viewer, window = xdrive.viewer, xdrive.window
 time.sleep(3.0)  # frames in flight
 if viewer.poll() is not None:
     sys.exit("FAIL: the viewer quit on its own (exit %s)" % viewer.poll())
@@ -91,6 +60,7 @@ except subprocess.TimeoutExpired:
     sys.exit(124)
 PY
 fail=0
+export XDRIVE_DIR="$root/tests/cli"
 cd "$tmp" || exit 1
 view=("$whitted" view "$root/scenes/default.json" --width 320 --height 240 --spp 4 --validation)
 
