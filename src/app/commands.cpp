@@ -233,9 +233,7 @@ int render(const RenderArgs& args) {
       return fail(o.scene + ": the render has a non-finite value at pixel (" + std::to_string(bad.x) + ", " +
                   std::to_string(bad.y) + ")");
     // The EXR file holds the beauty image and both AOVs, as layers of one part.
-    const std::vector<ExrLayer> exrLayers = {{&out->color, {"R", "G", "B"}},
-                                             {&out->depth, {"depth.Z"}},
-                                             {&out->normal, {"normal.X", "normal.Y", "normal.Z"}}};
+    const std::vector<ExrLayer> exrLayers = renderExrLayers(out->color, out->depth, out->normal);
     enum class Format { Png, Pfm, Exr };
     struct Job {
       const std::string& path;

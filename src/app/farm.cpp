@@ -485,9 +485,7 @@ int assembleFrames(const std::string& dir, const Manifest& m, std::vector<std::s
       continue;
     }
     // The EXR first: a frame counts as assembled once its PFM (written last) exists.
-    Status st = writeExr(framePath(dir, f, "exr"), {{&whole[0], {"R", "G", "B"}},
-                                                    {&whole[1], {"depth.Z"}},
-                                                    {&whole[2], {"normal.X", "normal.Y", "normal.Z"}}});
+    Status st = writeExr(framePath(dir, f, "exr"), renderExrLayers(whole[0], whole[1], whole[2]));
     if (st) st = writePfm(framePath(dir, f, "pfm"), whole[0]);
     if (!st) {
       problems.push_back(st.error().message);

@@ -106,6 +106,10 @@ Status writePfm(const std::string& path, const Image& image) {
   return writeFileAtomic(path, bytes);
 }
 
+std::vector<ExrLayer> renderExrLayers(const Image& color, const Image& depth, const Image& normal) {
+  return {{&color, {"R", "G", "B"}}, {&depth, {"depth.Z"}}, {&normal, {"normal.X", "normal.Y", "normal.Z"}}};
+}
+
 Status writeExr(const std::string& path, const std::vector<ExrLayer>& layers) {
   if (layers.empty() || !layers[0].image) return Error{path + ": nothing to write"};
   const int w = layers[0].image->width, h = layers[0].image->height;

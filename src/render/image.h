@@ -42,6 +42,9 @@ struct ExrLayer {
 // A single-part scanline EXR (32-bit float channels, ZIP compression) holding every layer;
 // all images must have the same size.
 Status writeExr(const std::string& path, const std::vector<ExrLayer>& layers);
+// A render's layers as every EXR whitted writes holds them (render --exr, the farm's frames):
+// the beauty image as R, G, B, the depth as depth.Z and the normal as normal.X/Y/Z.
+std::vector<ExrLayer> renderExrLayers(const Image& color, const Image& depth, const Image& normal);
 Result<Image> readPfm(const std::string& path);
 Result<Image> readPng(const std::string& path);  // decoded to linear
 
