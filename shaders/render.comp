@@ -177,7 +177,11 @@ uint recordBase(uint bank, uint slot) { return (bank * frame.contCapacity + slot
 // The primary pass's hit records (two vec4: the key and the hit) lie packed at the head of
 // their bank rather than one to a whole record's stride: a tile's hits then write a few pages
 // instead of one or two words in every 1.2 KB (each a page touched, or a TLB miss).
-uint hitRecordBase(uint bank, uint slot) { return bank * frame.contCapacity * kContRecordVec4 + slot * 2u; }
+// With a two-level tree a third vec4 holds the hit's instance.
+const uint kHitRecordVec4 = kInstances ? 3u : 2u;
+uint hitRecordBase(uint bank, uint slot) {
+  return bank * frame.contCapacity * kContRecordVec4 + slot * kHitRecordVec4;
+}
 
 void storeTask(uint at, RayTask t) {
   vec4 a, b, c;
@@ -210,7 +214,8 @@ void storeSample(uint base, uint target, Sample st) {
   cont[base + 2u] = vec4(st.color, uintBitsToFloat(gDraw));
   cont[base + 3u] = vec4(st.weight, uintBitsToFloat(st.hitDraw));
   cont[base + 4u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
-  cont[base + 5u] = vec4(st.visible, uintBitsToFloat(st.light), uintBitsToFloat(st.sampleIndex), 0.0);
+  cont[base + 5u] = vec4(st.visible, uintBitsToFloat(st.light), uintBitsToFloat(st.sampleIndex),
+                         uintBitsToFloat(st.hit.inst));
   cont[base + 6u] = vec4(st.ambientSum, 0.0);
   storeTask(base + 7u, st.task);  // vec4 7..10; the stack follows at kContHeaderVec4
 }
@@ -313,6 +318,7 @@ HitInfo closestHitOf(RayTask task, inout uint work) {
   hit.prim = 0xffffffffu;
   hit.u = 0.0;
   hit.v = 0.0;
+  hit.inst = kNoInstance;
   traverseBvh(gNodes, gPrims, makeRay(task.origin, task.dir), 0.0, 3.0e38, kTraceClosest, 0.0, hit, work);
   return hit;
 }
@@ -528,6 +534,7 @@ Sample newSample() {
   st.hit.prim = 0xffffffffu;
   st.hit.u = 0.0;
   st.hit.v = 0.0;
+  st.hit.inst = kNoInstance;
   st.task = cameraTask(cameraRay(vec2(gPixel) + offset));
   return st;
 }
@@ -579,6 +586,7 @@ void main() {
         st.hit.prim = floatBitsToUint(h.y);
         st.hit.u = h.z;
         st.hit.v = h.w;
+        if (kInstances) st.hit.inst = floatBitsToUint(cont[base + 2u].x);
         st.phase = kPhaseHit;
       }
     } else if (key.y == kPhaseRestart) {
@@ -600,6 +608,7 @@ void main() {
       st.visible = h5.x;
       st.light = floatBitsToUint(h5.y);
       st.sampleIndex = floatBitsToUint(h5.z);
+      st.hit.inst = floatBitsToUint(h5.w);
       st.ambientSum = h6.xyz;
       st.task = loadTask(base + 7u);
       if (twoChildren()) {
@@ -653,6 +662,7 @@ void main() {
       if (primaryRecord) {
         cont[base] = uintBitsToFloat(recordKey(target, kPhaseHit));
         cont[base + 1u] = vec4(st.hit.t, uintBitsToFloat(st.hit.prim), st.hit.u, st.hit.v);
+        if (kInstances) cont[base + 2u] = vec4(uintBitsToFloat(st.hit.inst), 0.0, 0.0, 0.0);
       } else if (restart) {
         cont[base] = uintBitsToFloat(recordKey(target, kPhaseRestart));
       } else {

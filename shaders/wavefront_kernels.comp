@@ -138,7 +138,7 @@ void traceMain() {
     gRays[(r.packed >> 8u) & 0xffu] += 1u;
     HitInfo hit;
     traceClosest(gNodes, gPrims, r.origin, r.dir, 0.0, 3.0e38, hit);  // a miss leaves prim ~0
-    hits[i] = GpuWaveHit(hit.t, hit.prim, hit.u, hit.v);
+    hits[i] = GpuWaveHit(hit.t, hit.prim, hit.u, hit.v, hit.inst, 0u, 0u, 0u);
     if (loopBudgetExhausted()) gRays[kStatTruncated] += 1u;
   }
   flushRayCounts();
@@ -279,6 +279,7 @@ void shadeMain() {
       hit.prim = h.prim;
       hit.u = h.u;
       hit.v = h.v;
+      hit.inst = h.inst;
       SurfaceHit s = surfaceAt(r.origin, r.dir, hit);
       HitMaterial hm = hitMaterial(s, r.dir, task.cone);
       GpuMaterial m = hm.m;

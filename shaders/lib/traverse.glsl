@@ -75,13 +75,41 @@ GpuWideNode loadNode(NodeBuffer nodes, uint i) { return nodes.nodes[i]; }
 GpuPrim loadPrim(PrimBuffer prims, uint i) { return prims.prims[i]; }
 #endif
 
+// Whether the tree has two levels (gpu_types.h, kFeatureInstances).
+const bool kInstances = (kFeatures & kFeatureInstances) != 0u;
+
+// The instance record at node slot i (GpuInstance, as the node's seven texels).
+GpuInstance loadInstance(NodeBuffer nodes, uint i) {
+  GpuWideNode n = loadNode(nodes, i);
+  GpuInstance r;
+  r.toObject0 = n.loX;
+  r.toObject1 = n.loY;
+  r.toObject2 = n.loZ;
+  r.toWorld0 = n.hiX;
+  r.toWorld1 = n.hiY;
+  r.toWorld2 = n.hiZ;
+  r.info = n.child;
+  return r;
+}
+
+// A point and a direction through the rows of an affine map.
+vec3 mapPoint(vec4 r0, vec4 r1, vec4 r2, vec3 p) {
+  return vec3(dot(r0.xyz, p) + r0.w, dot(r1.xyz, p) + r1.w, dot(r2.xyz, p) + r2.w);
+}
+vec3 mapVector(vec4 r0, vec4 r1, vec4 r2, vec3 v) { return vec3(dot(r0.xyz, v), dot(r1.xyz, v), dot(r2.xyz, v)); }
+// A normal of the object's space into world space: the transpose of the world-to-object rows
+// (the inverse transpose of the object-to-world map), not normalised.
+vec3 mapNormal(GpuInstance r, vec3 n) { return n.x * r.toObject0.xyz + n.y * r.toObject1.xyz + n.z * r.toObject2.xyz; }
+
 // A closest hit: distance, primitive index in leaf order (prims[prim]), barycentrics (u, v)
-// weighting p1 and p2 for triangles (0 for spheres).
+// weighting p1 and p2 for triangles (0 for spheres), and the instance record it lies in
+// (kNoInstance: the world's geometry, or a one-level tree). t is in world units.
 struct HitInfo {
   float t;
   uint prim;
   float u;
   float v;
+  uint inst;
 };
 
 // Kernels that shade glTF materials define WHITTED_TRAVERSE_FILTER and define this function
@@ -208,13 +236,19 @@ struct AlphaCandidate {
   vec2 uv;
 };
 
-// Records the hit of primitive i at distance t, barycentrics uv.
+// The instance the traversal is in (two-level trees): its record (kNoInstance outside, or the
+// world's instance), and how many object-space units one unit of the world ray's length is.
+uint gInstance = kNoInstance;
+float gInstanceScale = 1.0;
+
+// Records the hit of primitive i at distance t (in the current space), barycentrics uv.
 void acceptHit(uint i, float t, vec2 uv, inout float tBest, inout HitInfo hit, inout bool found) {
   tBest = t;
-  hit.t = t;
+  hit.t = kInstances ? t / gInstanceScale : t;
   hit.prim = i;
   hit.u = uv.x;
   hit.v = uv.y;
+  hit.inst = kInstances ? gInstance : kNoInstance;
   found = true;
 }
 
@@ -299,10 +333,12 @@ bool resolveCandidate(PrimBuffer prims, bool shadow, inout AlphaCandidate ask, i
 #endif
 
 // Takes the top of the stack into the empty slot it fits (interior -> node, leaf -> [cur, end)).
+// In a two-level tree kInstanceExit is never taken: leaving the instance pops it
+// (traverseBvh).
 void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp) {
   bool leafFree = cur >= end;
   uint e = gBvhStack[max(sp, 1u) - 1u];  // loaded whatever the branch decides: measured faster
-  if ((node == kNoNode || leafFree) && sp > 0u) {
+  if ((node == kNoNode || leafFree) && sp > 0u && !(kInstances && e == kInstanceExit)) {
     bool leaf = (e & kWideLeaf) != 0u;
     if (leaf && leafFree) {
       uvec2 span = leafSpan(e);
@@ -314,6 +350,30 @@ void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp) 
       sp -= 1u;
     }
   }
+}
+
+// Enters the instance whose record is node `record` (a top-level leaf): the slot `node` (a
+// top-level node still to visit) and kInstanceExit are pushed, `node` becomes the root of the
+// instance's tree, and `ray` the world ray in the instance's space with a unit direction
+// (gInstanceScale its length there: distances along it are the world's times that). The world
+// instance takes the world ray as it is.
+void enterInstance(NodeBuffer nodes, RayInfo world, uint record, inout RayInfo ray, inout uint node, inout uint sp) {
+  GpuInstance r = loadInstance(nodes, record);
+  gBvhStack[sp] = node;
+  sp += node != kNoNode ? 1u : 0u;
+  gBvhStack[sp] = kInstanceExit;
+  sp += 1u;
+  node = r.info.x;
+  bool isWorld = (r.info.w & kInstanceFlagWorld) != 0u;
+  vec3 d = mapVector(r.toObject0, r.toObject1, r.toObject2, world.dir);
+  float len = length(d);
+  if (isWorld) {
+    ray = world;
+  } else {
+    ray = makeRay(mapPoint(r.toObject0, r.toObject1, r.toObject2, world.origin), d / len);
+  }
+  gInstanceScale = isWorld ? 1.0 : len;
+  gInstance = isWorld ? kNoInstance : record;
 }
 
 // Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
@@ -355,6 +415,16 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   ask.prim = 0u;
   ask.t = 0.0;
   ask.uv = vec2(0.0);
+  // Two-level trees (kInstances): a top-level leaf is an instance, entered in the step that
+  // would test a primitive (enterInstance); tMin, tMax, tBest and rL are then in the
+  // instance's units. Its tree is done when both slots are empty and kInstanceExit is on top:
+  // the step that finds so leaves it (not while an alpha candidate waits: its hit is the
+  // instance's). The world ray and the world's limits stay in `world`, tMinW, tMaxW, rLW.
+  RayInfo world = ray;
+  float tMinW = tMin, tMaxW = tMax, rLW = rL;
+  bool inside = false;
+  gInstance = kNoInstance;
+  gInstanceScale = 1.0;
   bool more = true;
   do {
     if (more) do {
@@ -365,11 +435,34 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
         visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, end, sp);
       }
       if (cur < end) {
-        if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask)) return 0.0;
-        cur += 1u;
+        if (kInstances && !inside) {
+          enterInstance(nodes, world, cur, ray, node, sp);
+          float k = gInstanceScale;
+          tMin = tMinW * k;
+          tMax = tMaxW * k;
+          tBest *= k;
+          rL = rLW * k;
+          inside = true;
+          cur = end;
+        } else {
+          if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask)) return 0.0;
+          cur += 1u;
+        }
+      }
+      if (kInstances && inside && node == kNoNode && cur >= end && !ask.pending &&
+          gBvhStack[max(sp, 1u) - 1u] == kInstanceExit) {
+        sp -= 1u;
+        inside = false;
+        ray = world;
+        tMin = tMinW;
+        tMax = tMaxW;
+        rL = rLW;
+        tBest = found ? hit.t : tMaxW;
+        gInstance = kNoInstance;
+        gInstanceScale = 1.0;
       }
       refillSlot(node, cur, end, sp);
-      more = node != kNoNode || cur < end;
+      more = node != kNoNode || cur < end || (kInstances && inside);
     } while (more && !ask.pending);
 #ifdef WHITTED_TRAVERSE_FILTER
     if ((kFeatures & kFeatureAlpha) != 0u && ask.pending) {
@@ -388,6 +481,7 @@ bool traceClosest(NodeBuffer nodes, PrimBuffer prims, vec3 origin, vec3 dir, flo
   hit.prim = 0xffffffffu;
   hit.u = 0.0;
   hit.v = 0.0;
+  hit.inst = kNoInstance;
   uint steps = 0u;
   return traverseBvh(nodes, prims, makeRay(origin, dir), tMin, tMax, kTraceClosest, 0.0, hit, steps) !=
          0.0;
@@ -403,6 +497,7 @@ float traceShadow(NodeBuffer nodes, PrimBuffer prims, vec3 origin, vec3 dir, flo
   unused.prim = 0u;
   unused.u = 0.0;
   unused.v = 0.0;
+  unused.inst = kNoInstance;
   uint mode = soft ? kTraceShadowSoft : kTraceShadowHard;
   uint steps = 0u;
   return traverseBvh(nodes, prims, makeRay(origin, dir), 0.0, dist, mode, max(lightRadius, 0.0),

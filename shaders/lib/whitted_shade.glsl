@@ -71,6 +71,7 @@ struct SurfaceHit {
   vec2 uv;
   uint material;
   uint prim;      // the primitive hit (leaf order)
+  uint inst;      // the instance record it lies in (kNoInstance: world space)
   float t;        // distance from the ray's origin
   // glTF attributes (kFeaturePbr): the interpolated vertex normal as stored (not oriented),
   // the tangent (w handedness; 0 = none), TEXCOORD_1, COLOR_0, and for each coordinate set
@@ -101,8 +102,20 @@ float uvDensity(vec2 a, vec2 b, vec2 c, float worldArea2) {
 SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
   SurfaceHit s;
   s.prim = hit.prim;
+  s.inst = kInstances ? hit.inst : kNoInstance;
   s.t = hit.t;
   GpuPrim p = loadPrim(gPrims, hit.prim);
+  // A hit in an instance (triangles only: the loaders instance meshes) is shaded in world
+  // space: its vertices through the object-to-world map, its normals through the inverse
+  // transpose and its tangents through the map (mapNormal, mapVector).
+  bool instanced = kInstances && s.inst != kNoInstance;
+  GpuInstance inst;
+  if (instanced) {
+    inst = loadInstance(gNodes, s.inst);
+    p.p0 = mapPoint(inst.toWorld0, inst.toWorld1, inst.toWorld2, p.p0);
+    p.p1 = mapPoint(inst.toWorld0, inst.toWorld1, inst.toWorld2, p.p1);
+    p.p2 = mapPoint(inst.toWorld0, inst.toWorld1, inst.toWorld2, p.p2);
+  }
   s.material = p.kindMaterial & 0xffffffu;
   s.uv = vec2(0.0);
   s.tangent = vec4(0.0);
@@ -133,6 +146,7 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
       GpuTriShading a = loadShading(gShading, p.id);
       if (hasFeature(kFeatureSmoothNormals)) {
         vec3 n = w * a.n0u0.xyz + hit.u * a.n1v0.xyz + hit.v * a.n2u1.xyz;
+        if (instanced) n = mapNormal(inst, n);
         float len = length(n);
         if (len > 0.0 && !isnan(len) && !isinf(len)) ns = n / len;
       }
@@ -152,6 +166,7 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
             vec4 t1 = uintBitsToFloat(loadShadingWord(gShading, k + 1u));
             vec4 t2 = uintBitsToFloat(loadShadingWord(gShading, k + 2u));
             s.tangent = vec4(w * t0.xyz + hit.u * t1.xyz + hit.v * t2.xyz, t0.w < 0.0 ? -1.0 : 1.0);
+            if (instanced) s.tangent.xyz = mapVector(inst.toWorld0, inst.toWorld1, inst.toWorld2, s.tangent.xyz);
           }
           if (hasFeature(kFeatureTexCoord1) && (flags & kTriExtraUv1) != 0u) {
             vec4 e3 = uintBitsToFloat(loadShadingWord(gShading, k + 3u));
@@ -322,6 +337,7 @@ float surfaceTransmittance(uint primIndex, GpuPrim p, vec2 bary, bool shadow) {
   hit.prim = primIndex;
   hit.u = bary.x;
   hit.v = bary.y;
+  hit.inst = kNoInstance;  // uv and colour only: object space will do
   SurfaceHit s = surfaceAt(vec3(0.0), vec3(0.0, 0.0, 1.0), hit);
   alpha *= s.color.a;  // COLOR_0's alpha
   if (hasMap(kPbrSlotBase) && slot != kPbrSlotNone) {
@@ -461,6 +477,7 @@ float traceQuery(Query q, inout uint steps) {
   unused.prim = 0u;
   unused.u = 0.0;
   unused.v = 0.0;
+  unused.inst = kNoInstance;
   return traverseBvh(gNodes, gPrims, makeRay(q.origin, q.dir), 0.0, q.dist, mode, softLights() ? q.radius : 0.0,
                      unused, steps);
 }
@@ -517,8 +534,19 @@ RayTask cameraTask(vec3 dir) {
   return t;
 }
 
-// The material of the medium a media entry (a primitive of the object) stands for.
-uint mediumMaterial(uint prim) { return loadPrim(gPrims, prim).kindMaterial & 0xffffffu; }
+// A media entry (gpu_types.h, kMediaInstance): a primitive of a world object, or an instance.
+uint mediaEntry(SurfaceHit s) { return kInstances && s.inst != kNoInstance ? kMediaInstance | s.inst : s.prim; }
+bool instanceEntry(uint e) { return kInstances && (e & kMediaInstance) != 0u; }
+// The material of the medium a media entry stands for.
+uint mediumMaterial(uint e) {
+  if (instanceEntry(e)) return loadInstance(gNodes, e & ~kMediaInstance).info.z;
+  return loadPrim(gPrims, e).kindMaterial & 0xffffffu;
+}
+// The object of a media entry.
+uint entryObject(uint e) {
+  if (instanceEntry(e)) return loadInstance(gNodes, e & ~kMediaInstance).info.y;
+  return loadObject(gObjects, e);
+}
 
 
 // The interface a ray meets at a dielectric hit (docs/MODEL.md, "Media"): entering the hit's
@@ -544,7 +572,7 @@ Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
   }
   // One pass over the list: whether the hit's object is in it, the innermost medium, and the
   // innermost medium of another object (the one around it when leaving).
-  uint object = loadObject(gObjects, s.prim);
+  uint object = entryObject(mediaEntry(s));
   bool inside = false;
   float innermost = 1.0, around = 1.0;
   // (Tested at the bottom: lavapipe runs a loop's body once more, masked, after its last lane
@@ -552,7 +580,7 @@ Interface interfaceAt(RayTask t, SurfaceHit s, GpuMaterial m) {
   uint i = 0u;
   if (i < t.mediaCount) do {
     float ior = loadMaterial(gMaterials, mediumMaterial(t.media[i])).ior;
-    bool same = loadObject(gObjects, t.media[i]) == object;
+    bool same = entryObject(t.media[i]) == object;
     inside = inside || same;
     innermost = ior;
     if (!same) around = ior;
@@ -624,13 +652,13 @@ void childRays(RayTask task, SurfaceHit s, HitMaterial hm, Interface face, vec3 
     if (thin) {
       // No medium entered or left.
     } else if (entering) {
-      if (refr.mediaCount < kMaxMedia) refr.media[refr.mediaCount++] = s.prim;
+      if (refr.mediaCount < kMaxMedia) refr.media[refr.mediaCount++] = mediaEntry(s);
     } else {
       // Remove this object (normally the innermost) from the ray's list.
-      uint object = loadObject(gObjects, s.prim);
+      uint object = entryObject(mediaEntry(s));
       uint j = 0u, i = 0u;
       if (i < task.mediaCount) do {  // bottom-tested, as in interfaceAt
-        if (loadObject(gObjects, task.media[i]) != object) refr.media[j++] = task.media[i];
+        if (entryObject(task.media[i]) != object) refr.media[j++] = task.media[i];
         i += 1u;
       } while (i < task.mediaCount);
       refr.mediaCount = j;

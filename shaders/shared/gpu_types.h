@@ -130,6 +130,11 @@ GPU_CONST uint kFeatureTexCoord1 = 1u << 20;     // a map read through TEXCOORD_
 GPU_CONST uint kFeatureTexTransform = 1u << 21;  // a map with KHR_texture_transform (kPbrSlotTransform)
 GPU_CONST uint kFeatureVertexColors = 1u << 22;  // COLOR_0 on a glTF mesh (kTriExtraColors)
 GPU_CONST uint kFeatureAll = 0x7fffffu;
+// Not a feature a kernel may leave out but the shape of the tree: a two-level tree (a top level
+// over instances, GpuInstance), which the traversal enters instance by instance. A kernel
+// compiled without it reads a one-level tree; the host sets it from the tree it uploads, with
+// --specialize or without (kernelFeatures, render/gpu_scene.h).
+GPU_CONST uint kFeatureInstances = 1u << 23;
 
 // The binary builder's flattened node (src/bvh: the tree the SAH is measured on, collapsed
 // into GpuWideNode for the device), 64 bytes, two child boxes per node. Contract:
@@ -165,6 +170,40 @@ struct GpuWideNode {
   vec4 hiY;
   vec4 hiZ;
   uvec4 child;
+};
+
+// ---- Two-level trees (kFeatureInstances): the node array holds the top level first (node 0
+// its root), then one GpuInstance record per instance, then the bottom-level tree of every
+// mesh, each relocated to its place in the arrays (node indices, leaf primitive ranges). A
+// leaf child of a top-level node is the one instance whose record is node `first` (count 1).
+// The traversal enters it by moving the ray into the instance's space and pushing
+// kInstanceExit, on the same stack: the top level's leaves are at depth <= kTopMaxDepth and
+// a bottom level's at <= kBottomMaxDepth (binary levels), so that the stack holds
+// 3 (kTopMaxDepth + kBottomMaxDepth) / 2 + 2 <= kBvhStackSize entries.
+GPU_CONST uint kTopMaxDepth = 22u;
+GPU_CONST uint kBottomMaxDepth = 24u;
+GPU_CONST uint kInstanceExit = 0xfffffffeu;  // stack entry: back to the top level
+GPU_CONST uint kNoInstance = 0xffffffffu;    // a hit outside every instance (world space)
+// The world's own geometry (spheres, meshes that are not instanced) is one bottom-level tree
+// under an instance with the identity and this flag: the ray enters it unchanged, and its hits
+// report kNoInstance.
+GPU_CONST uint kInstanceFlagWorld = 1u;
+// A media entry (RayTask::media) is a primitive of the world tree, or kMediaInstance | the
+// record of an instance (the object and the material of its mesh).
+GPU_CONST uint kMediaInstance = 0x80000000u;
+// An instance, one GpuWideNode slot (7 texels) of the node array: the rows of its
+// world-to-object map (p_object[k] = dot(toObject[k].xyz, p) + toObject[k].w) and of its
+// object-to-world map, then info: x the root node of its bottom-level tree, y its object
+// (docs/MODEL.md, "Media"; for the world instance unused: the objects array says), z the
+// material of its mesh, w kInstanceFlag*.
+struct GpuInstance {
+  vec4 toObject0;
+  vec4 toObject1;
+  vec4 toObject2;
+  vec4 toWorld0;
+  vec4 toWorld1;
+  vec4 toWorld2;
+  uvec4 info;
 };
 
 // One primitive, 48 bytes, in BVH leaf order.
@@ -444,12 +483,17 @@ struct GpuWaveRay {
   uint pad1;
 };
 
-// A closest hit of queue entry i; prim 0xffffffff is a miss.
+// A closest hit of queue entry i; prim 0xffffffff is a miss. inst: the instance record of
+// the hit (kNoInstance: world space).
 struct GpuWaveHit {
   float t;
   uint prim;
   float u;
   float v;
+  uint inst;
+  uint pad0;
+  uint pad1;
+  uint pad2;
 };
 
 struct GpuWavePush {

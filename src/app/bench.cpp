@@ -126,7 +126,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   RaySets sets = bench::makeRays(*compiled, frame, s.width, s.height, opt.order == "tile");
   double rayGenMs = msSince(tRays);
 
-  uint32_t features = opt.specialize ? compiled->features : gpu::kFeatureAll;
+  uint32_t features = kernelFeatures(*compiled, opt.specialize);
   GpuBench gpuBench{ctx, *gpuScene, features, opt, {}};
   KindResult kinds[4] = {{"primary"}, {"shadow"}, {"secondary"}, {"diffuse"}};
   const std::vector<BenchRay>* lists[4] = {&sets.primary, &sets.shadow, &sets.secondary, &sets.diffuse};

@@ -55,6 +55,11 @@ struct BvhStats {
   uint32_t medianSplits = 0;      // splits that fell back to the median
   uint32_t spatialSplits = 0;     // nodes split by a plane (BvhBuildOptions::spatialSplitBudget)
   uint32_t references = 0;        // primitive references in the leaves (Bvh::prims)
+  // Two-level trees (buildTwoLevelBvh): instances (the world's own included), bottom-level
+  // trees (one per instanced mesh, and the world's), and the top level's share of buildMs.
+  uint32_t instances = 0;
+  uint32_t bottomTrees = 0;
+  double topBuildMs = 0.0;
 };
 
 struct Bvh {
@@ -65,6 +70,11 @@ struct Bvh {
   // The object of each primitive (leaf order), filled by buildSceneBvh: mesh m is object m,
   // sphere k is object (meshes + k). Media are tracked by object (docs/MODEL.md, "Media").
   std::vector<uint32_t> objects;
+  // A two-level tree (gpu_types.h, kFeatureInstances): the number of instance records in
+  // `wide` (the world's included); 0 for a one-level tree. `nodes` then holds the top level's
+  // binary tree only.
+  uint32_t instances = 0;
+  uint32_t instanceBase = 0;  // the node index of the first record
   BvhStats stats;
 };
 
@@ -88,6 +98,29 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options = {
 
 // primsFromScene + buildBvh, with shading and droppedTriangles filled in.
 Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options = {});
+
+// Appends the GpuPrims of one mesh (as primsFromScene does for each of Scene::meshes, with the
+// scene's materials), its shading records to *shading and `object` to *objects per primitive.
+// Returns the triangles dropped.
+uint32_t appendMeshPrims(const Scene& scene, const Mesh& mesh, uint32_t object,
+                         std::vector<gpu::GpuPrim>& prims, std::vector<gpu::GpuTriShading>* shading,
+                         std::vector<uint32_t>* objects);
+
+// The two-level tree of a scene with instances (Scene::instances; gpu_types.h,
+// kFeatureInstances): a bottom-level tree per instanced mesh, in its own space, and one over
+// the world's own geometry (Scene::meshes and spheres) under the identity; a top level over
+// the instances' world boxes. Objects: world mesh m is m, sphere k is meshes + k, instance i
+// is meshes + spheres + i. Throws std::length_error past the format's limits (primitives and
+// records below 2^25, instances within the top level's depth).
+Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options = {});
+
+// The bottom-level trees of a two-level build, kept across frames where only the instances
+// move (buildTwoLevelBvh(scene, options, &cache) builds only the trees it lacks).
+struct BottomLevelCache {
+  std::vector<Bvh> meshes;  // one per Scene::instanceMeshes, in its own space
+  bool valid = false;
+};
+Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomLevelCache* cache);
 
 // The four-wide tree of a flattened binary tree (src/bvh/wide.cpp); *depth (optional) gets
 // its deepest leaf. Throws std::length_error for a leaf beyond the node's encoding (more than
@@ -127,6 +160,7 @@ struct Hit {
   uint32_t prim = 0xffffffffu;  // index into Bvh::prims (leaf order)
   float u = 0.0f;
   float v = 0.0f;
+  uint32_t inst = gpu::kNoInstance;  // the instance record of a two-level tree's hit
   bool hit = false;
 };
 
@@ -136,11 +170,13 @@ Hit closestHit(const Bvh& bvh, const Ray& ray, float tMin, float tMax);
 // hard: 0 if anything is hit in (0, dist), else 1; soft: min over occluders of the docs/MODEL.md
 // terms, nodes enlarged by lightRadius.
 float shadowQuery(const Bvh& bvh, glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft);
-// The same queries over the arrays only (what the device gets).
+// The same queries over the arrays only (what the device gets); twoLevel: the arrays of a
+// two-level tree.
 Hit closestHit(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
-               const Ray& ray, float tMin, float tMax);
+               const Ray& ray, float tMin, float tMax, bool twoLevel = false);
 float shadowQuery(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
-                  glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft);
+                  glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft,
+                  bool twoLevel = false);
 
 // Brute force over every primitive, for tests (the same intersection functions; ties between
 // equal t go to the lower index here, so compare t, not prim, where ties are possible).

@@ -2,6 +2,7 @@
 // the same flattened arrays, with the reference intersection functions of src/ref/geometry.cpp.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -17,10 +18,27 @@ enum class Mode { Closest, ShadowHard, ShadowSoft };
 
 bool isSphere(const gpu::GpuPrim& p) { return (p.kindMaterial >> 24) == gpu::kPrimSphere; }
 
-// See traverseBvh in traverse.glsl.
+glm::vec3 mapPoint(const gpu::GpuInstance& r, glm::vec3 p) {
+  return {glm::dot(glm::vec3(r.toObject0), p) + r.toObject0.w,
+          glm::dot(glm::vec3(r.toObject1), p) + r.toObject1.w,
+          glm::dot(glm::vec3(r.toObject2), p) + r.toObject2.w};
+}
+glm::vec3 mapVector(const gpu::GpuInstance& r, glm::vec3 v) {
+  return {glm::dot(glm::vec3(r.toObject0), v), glm::dot(glm::vec3(r.toObject1), v),
+          glm::dot(glm::vec3(r.toObject2), v)};
+}
+
+// See traverseBvh in traverse.glsl. twoLevel: the arrays of a two-level tree (gpu_types.h,
+// kFeatureInstances), whose top-level leaves are instances entered with the ray in their space.
 float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
-               const ref::RayInfo& ray, float tMin, float tMax, Mode mode, float rL, Hit& hit) {
-  if (!ray.valid || nodes.empty()) return mode == Mode::Closest ? 0.0f : 1.0f;
+               const ref::RayInfo& worldRay, float tMinW, float tMaxW, Mode mode, float rLW, Hit& hit,
+               bool twoLevel) {
+  if (!worldRay.valid || nodes.empty()) return mode == Mode::Closest ? 0.0f : 1.0f;
+  ref::RayInfo ray = worldRay;
+  float tMin = tMinW, tMax = tMaxW, rL = rLW;
+  bool inside = false;
+  uint32_t instance = gpu::kNoInstance;
+  float scale = 1.0f;  // object-space units per world unit along the ray
   bool shadow = mode != Mode::Closest;
   bool soft = mode == Mode::ShadowSoft;
   // penumbraPad of traverse.glsl.
@@ -84,6 +102,31 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
       for (int k = 3; k >= 1; --k)
         if (tn[k] < kMissed) stack[sp++] = child[k];
     }
+    if (twoLevel && !inside && cur < end) {
+      // A top-level leaf: enter the instance whose record is node `cur` (enterInstance).
+      uint32_t record = cur;
+      gpu::GpuInstance r;
+      static_assert(sizeof r == sizeof(gpu::GpuWideNode));
+      std::memcpy(&r, &nodes.at(record), sizeof r);
+      if (sp + 2 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
+      if (node != kNoNode) stack[sp++] = node;
+      stack[sp++] = gpu::kInstanceExit;
+      node = r.info.x;
+      cur = end;
+      inside = true;
+      scale = 1.0f;
+      instance = gpu::kNoInstance;
+      if (!(r.info.w & gpu::kInstanceFlagWorld)) {
+        glm::vec3 d = mapVector(r, worldRay.dir);
+        scale = glm::length(d);
+        ray = ref::makeRay(mapPoint(r, worldRay.origin), d / scale);
+        instance = record;
+      }
+      tMin = tMinW * scale;
+      tMax = tMaxW * scale;
+      tBest *= scale;
+      rL = rLW * scale;
+    }
     if (cur < end) {
       uint32_t i = cur++;
       const gpu::GpuPrim& p = prims[i];
@@ -99,10 +142,11 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
               (t < tBest || i < hit.prim)) {
             if (shadow) return 0.0f;
             tBest = t;
-            hit.t = t;
+            hit.t = t / scale;
             hit.prim = i;
             hit.u = 0.0f;
             hit.v = 0.0f;
+            hit.inst = instance;
             found = true;
           }
         }
@@ -116,19 +160,32 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
               (t < tBest || i < hit.prim)) {
             if (shadow) return 0.0f;
             tBest = t;
-            hit.t = t;
+            hit.t = t / scale;
             hit.prim = i;
             hit.u = uv.x;
             hit.v = uv.y;
+            hit.inst = instance;
             found = true;
           }
         }
       }
       if (s == 0.0f) return 0.0f;
     }
+    // Leave the instance whose tree is done: back to the world ray and the world's units.
+    if (inside && node == kNoNode && cur >= end && sp > 0 && stack[sp - 1] == gpu::kInstanceExit) {
+      --sp;
+      inside = false;
+      ray = worldRay;
+      tMin = tMinW;
+      tMax = tMaxW;
+      rL = rLW;
+      tBest = found ? hit.t : tMaxW;
+      scale = 1.0f;
+      instance = gpu::kNoInstance;
+    }
     // Refill an empty slot from the top of the stack when the top fits it.
     bool leafFree = cur >= end;
-    if ((node == kNoNode || leafFree) && sp > 0) {
+    if ((node == kNoNode || leafFree) && sp > 0 && !(twoLevel && stack[sp - 1] == gpu::kInstanceExit)) {
       uint32_t e = stack[sp - 1];
       bool leaf = (e & gpu::kWideLeaf) != 0;
       if (leaf && leafFree) {
@@ -141,7 +198,7 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
         --sp;
       }
     }
-    if (node == kNoNode && cur >= end) break;
+    if (node == kNoNode && cur >= end && !inside) break;
   }
   return shadow ? s : (found ? 1.0f : 0.0f);
 }
@@ -149,27 +206,27 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
 }  // namespace
 
 Hit closestHit(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
-               const Ray& ray, float tMin, float tMax) {
+               const Ray& ray, float tMin, float tMax, bool twoLevel) {
   Hit hit;
   hit.t = tMax;
-  hit.hit =
-      traverse(nodes, prims, ref::makeRay(ray.origin, ray.dir), tMin, tMax, Mode::Closest, 0.0f, hit) != 0.0f;
+  hit.hit = traverse(nodes, prims, ref::makeRay(ray.origin, ray.dir), tMin, tMax, Mode::Closest, 0.0f, hit,
+                     twoLevel) != 0.0f;
   return hit;
 }
 
 float shadowQuery(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu::GpuPrim>& prims,
-                  glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft) {
+                  glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft, bool twoLevel) {
   Hit unused;
   return traverse(nodes, prims, ref::makeRay(origin, dir), 0.0f, dist,
-                  soft ? Mode::ShadowSoft : Mode::ShadowHard, std::max(lightRadius, 0.0f), unused);
+                  soft ? Mode::ShadowSoft : Mode::ShadowHard, std::max(lightRadius, 0.0f), unused, twoLevel);
 }
 
 Hit closestHit(const Bvh& bvh, const Ray& ray, float tMin, float tMax) {
-  return closestHit(bvh.wide, bvh.prims, ray, tMin, tMax);
+  return closestHit(bvh.wide, bvh.prims, ray, tMin, tMax, bvh.instances > 0);
 }
 
 float shadowQuery(const Bvh& bvh, glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft) {
-  return shadowQuery(bvh.wide, bvh.prims, origin, dir, dist, lightRadius, soft);
+  return shadowQuery(bvh.wide, bvh.prims, origin, dir, dist, lightRadius, soft, bvh.instances > 0);
 }
 
 Hit closestHitBruteForce(const std::vector<gpu::GpuPrim>& prims, const Ray& ray, float tMin, float tMax) {

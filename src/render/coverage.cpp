@@ -47,6 +47,7 @@ std::vector<Box> upperBoxes(const std::vector<gpu::GpuWideNode>& nodes,
         uint32_t count = ((it.child >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1u;
         for (uint32_t i = first; i < first + count && i < prims.size(); ++i)
           next.push_back({primBox(prims[i]), kNone});
+        if (prims.empty()) next.push_back({it.box, kNone});  // leaves stay boxes
         opened = true;
       } else if (it.child < nodes.size()) {
         const gpu::GpuWideNode& n = nodes[it.child];

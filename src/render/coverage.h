@@ -29,6 +29,7 @@ struct ScreenCamera {
 // level from the top (interior nodes open into their children, leaves into their primitives)
 // while a level holds at most `maxBoxes`. Conservative: a box reaching behind the camera plane covers
 // everything, and a block that no rectangle touches sees no primitive (its camera rays all miss).
+// Empty `prims` (a two-level tree's top level, whose leaves are instances): leaves stay boxes.
 std::vector<float> tileCoverage(const std::vector<gpu::GpuWideNode>& nodes,
                                 const std::vector<gpu::GpuPrim>& prims, const ScreenCamera& camera, int tile,
                                 int maxBoxes = 64);

@@ -197,10 +197,11 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
     if (mat < used.size()) used[mat] = true;
   }
   // Vertex colours multiply glTF base colours only (Material::pbr).
-  for (const Mesh& m : scene.meshes)
-    if (!m.colors.empty() && m.material < scene.materials.size() && scene.materials[m.material].pbr &&
-        used[m.material])
-      f |= gpu::kFeatureVertexColors;
+  for (const auto* meshes : {&scene.meshes, &scene.instanceMeshes})
+    for (const Mesh& m : *meshes)
+      if (!m.colors.empty() && m.material < scene.materials.size() && scene.materials[m.material].pbr &&
+          used[m.material])
+        f |= gpu::kFeatureVertexColors;
   // Soft-shadow code only for lights with a radius (a point light's shadow is hard).
   for (const Light& l : scene.lights) {
     if (l.radius > 0.0f) f |= gpu::kFeatureSphereLights;
@@ -236,6 +237,10 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
   return f;
 }
 
+uint32_t kernelFeatures(const CompiledScene& c, bool specialize) {
+  return (specialize ? c.features : gpu::kFeatureAll) | (c.features & gpu::kFeatureInstances);
+}
+
 size_t CompiledScene::deviceBytes() const {
   return bvh.wide.size() * sizeof(gpu::GpuWideNode) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
          bvh.shading.size() * sizeof(gpu::GpuTriShading) + materials.size() * sizeof(gpu::GpuMaterial) +
@@ -255,6 +260,12 @@ void sceneBounds(const Scene& scene, glm::vec3& lo, glm::vec3& hi) {
     lo = glm::min(lo, s.center - glm::vec3(s.radius));
     hi = glm::max(hi, s.center + glm::vec3(s.radius));
   }
+  for (const MeshInstance& in : scene.instances) {
+    glm::vec3 a, b;
+    meshBounds(scene.instanceMeshes[in.mesh], in.toWorld, a, b);
+    lo = glm::min(lo, a);
+    hi = glm::max(hi, b);
+  }
   if (lo.x > hi.x) lo = hi = glm::vec3(0.0f);
 }
 
@@ -266,7 +277,40 @@ Scene rebased(const Scene& scene, glm::dvec3 origin) {
     for (glm::vec3& p : m.positions) move(p);
   for (Sphere& s : out.spheres) move(s.center);
   for (Light& l : out.lights) move(l.position);
+  for (MeshInstance& in : out.instances) {
+    glm::vec3 t(in.toWorld[3]);
+    move(t);
+    in.toWorld[3] = glm::vec4(t, 1.0f);
+  }
   return out;
+}
+
+// Whether compileGeometry keeps a scene's instances under a two-level tree (--instances auto):
+// where the copies would hold more than twice the primitives the instanced meshes hold once
+// (the memory a copy costs), or the scene is animated (its instances move without their trees
+// being rebuilt). Else one tree of copies: a ray then enters no instance (docs/instances.md).
+bool keepsInstances(const Scene& scene, InstanceMode mode, std::string& why) {
+  if (scene.instances.empty() || mode == InstanceMode::Off) {
+    why = mode == InstanceMode::Off ? "--instances off" : "";
+    return false;
+  }
+  if (mode == InstanceMode::On) {
+    why = "--instances on";
+    return true;
+  }
+  size_t drawn = scene.triangleCount(), stored = scene.uniqueTriangleCount();
+  if (scene.animator) {
+    why = "auto: animated";
+    return true;
+  }
+  if (drawn > 2 * stored) {
+    why = "auto: the copies would hold " + std::to_string(drawn) + " triangles, the meshes " +
+          std::to_string(stored);
+    return true;
+  }
+  why = "auto: copies hold " + std::to_string(drawn) + " triangles, at most twice the " +
+        std::to_string(stored) + " stored";
+  return false;
 }
 
 // The materials and textures of a compiled scene (they do not move with the scene's pose).
@@ -304,8 +348,16 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
       moved = rebased(world, centre);
       scenePtr = &moved;
     }
+    std::string why;
+    bool twoLevel = keepsInstances(*scenePtr, settings.instances, why);
+    Scene flat;
+    if (!twoLevel && !scenePtr->instances.empty()) {
+      flat = *scenePtr;
+      flattenInstances(flat);
+      scenePtr = &flat;
+    }
     const Scene& scene = *scenePtr;
-    size_t primitives = scene.triangleCount() + scene.spheres.size();
+    size_t primitives = scene.uniqueTriangleCount() + scene.spheres.size();
     if (primitives > size_t(gpu::kWideFirstMask) + 1)
       return Error{world.source + ": " + std::to_string(primitives) +
                    " primitives, more than the BVH addresses (" + std::to_string(gpu::kWideFirstMask + 1) +
@@ -314,8 +366,22 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
     o.bins = settings.bvhBins;
     o.maxLeafSize = settings.bvhLeafSize;
     o.spatialSplitBudget = settings.bvhSplits >= 0.0f ? settings.bvhSplits : scene.animator ? 0.0f : 1.0f;
-    c.bvh = bvh::buildSceneBvh(scene, o);
-    c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading);
+    if (twoLevel) {
+      try {
+        c.bvh = bvh::buildTwoLevelBvh(scene, o, &c.bottom);
+      } catch (const std::length_error& e) {
+        return Error{world.source + ": " + e.what()};
+      }
+      c.levels = "two levels: " + std::to_string(c.bvh.instances) + " instances, " +
+                 std::to_string(c.bvh.stats.bottomTrees) + " bottom trees (" + why + ")";
+    } else {
+      c.bottom = {};
+      c.bvh = bvh::buildSceneBvh(scene, o);
+      c.levels = why.empty() ? "one level"
+                             : "one level, " + std::to_string(world.instances.size()) +
+                                   " instances flattened (" + why + ")";
+    }
+    c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading) | (twoLevel ? gpu::kFeatureInstances : 0u);
     compileLightsAndMedia(c, scene);
   } catch (const std::bad_alloc&) {
     return Error{world.source + ": out of memory while building the BVH"};
@@ -388,6 +454,57 @@ void compileMaterials(CompiledScene& c, const Scene& scene, const RenderSettings
   if (c.materials.empty()) c.materials.push_back(toGpu(Material{}, textureBase));
 }
 
+// The primitives of the bottom tree at node `root` (leaf order, each once).
+std::vector<uint32_t> treePrims(const bvh::Bvh& b, uint32_t root) {
+  std::vector<uint32_t> out, stack{root};
+  while (!stack.empty()) {
+    const gpu::GpuWideNode& n = b.wide.at(stack.back());
+    stack.pop_back();
+    for (int k = 0; k < 4; ++k) {
+      if (!(n.loX[k] <= n.hiX[k])) continue;  // empty
+      uint32_t ch = n.child[k];
+      if (!(ch & gpu::kWideLeaf)) {
+        stack.push_back(ch);
+        continue;
+      }
+      glm::uvec2 span = bvh::wideLeafSpan(ch);
+      for (uint32_t i = span.x; i < span.y; ++i) out.push_back(i);
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end(),
+                        [&](uint32_t a, uint32_t x) { return b.prims[a].original == b.prims[x].original; }),
+            out.end());
+  return out;
+}
+
+// The dielectric instances of a two-level tree: one medium each, its primitives those of its
+// mesh's tree (in the mesh's space), its centre and radius from its world box.
+void instanceMedia(CompiledScene& c, const Scene& scene) {
+  for (uint32_t j = 0; j < c.bvh.instances; ++j) {
+    gpu::GpuInstance r;
+    std::memcpy(&r, &c.bvh.wide.at(c.bvh.instanceBase + j), sizeof r);
+    if ((r.info.w & gpu::kInstanceFlagWorld) || r.info.z >= scene.materials.size() ||
+        !makesMedium(scene.materials[r.info.z]))
+      continue;
+    CompiledScene::Medium m;
+    m.object = r.info.y;
+    m.record = c.bvh.instanceBase + j;
+    m.toObject = glm::transpose(glm::mat4(r.toObject0, r.toObject1, r.toObject2, glm::vec4(0, 0, 0, 1)));
+    glm::mat4 toWorld = glm::transpose(glm::mat4(r.toWorld0, r.toWorld1, r.toWorld2, glm::vec4(0, 0, 0, 1)));
+    m.prims = treePrims(c.bvh, r.info.x);
+    glm::vec3 lo(INFINITY), hi(-INFINITY);
+    for (uint32_t i : m.prims)
+      for (glm::vec3 v : {c.bvh.prims[i].p0, c.bvh.prims[i].p1, c.bvh.prims[i].p2}) {
+        glm::vec3 w(toWorld * glm::vec4(v, 1.0f));
+        lo = glm::min(lo, w), hi = glm::max(hi, w);
+      }
+    m.center = 0.5f * (lo + hi);
+    m.radius = 0.5f * glm::length(hi - lo);
+    if (!m.prims.empty()) c.media.push_back(std::move(m));
+  }
+}
+
 void compileLightsAndMedia(CompiledScene& c, const Scene& scene) {
   c.lights.clear();
   c.media.clear();
@@ -408,6 +525,7 @@ void compileLightsAndMedia(CompiledScene& c, const Scene& scene) {
     uint32_t mat = p.kindMaterial & 0xffffffu;
     if (mat >= scene.materials.size() || !makesMedium(scene.materials[mat])) continue;
     uint32_t object = c.bvh.objects[i];
+    if (object == 0xffffffffu) continue;  // an instanced mesh's (its instances follow)
     auto it = std::find_if(c.media.begin(), c.media.end(),
                            [&](const CompiledScene::Medium& m) { return m.object == object; });
     if (it == c.media.end()) {
@@ -425,6 +543,7 @@ void compileLightsAndMedia(CompiledScene& c, const Scene& scene) {
     m.center = 0.5f * (lo + hi);
     m.radius = 0.5f * glm::length(hi - lo);
   }
+  instanceMedia(c, scene);
   c.ambient = scene.ambient;
   c.background = scene.background;
   c.backgroundSky = scene.backgroundSky;
@@ -443,6 +562,9 @@ std::vector<uint32_t> mediaAt(const CompiledScene& c, glm::vec3 point) {
       continue;
     }
     ref::RayInfo ray = ref::makeRay(point, dir);
+    if (m.record != gpu::kNoInstance)  // the crossings of an instance's mesh, in its space
+      ray = ref::makeRay(glm::vec3(m.toObject * glm::vec4(point, 1.0f)),
+                         glm::normalize(glm::vec3(m.toObject * glm::vec4(dir, 0.0f))));
     uint32_t crossings = 0;
     for (uint32_t i : m.prims) {
       const gpu::GpuPrim& p = c.bvh.prims[i];
@@ -456,7 +578,8 @@ std::vector<uint32_t> mediaAt(const CompiledScene& c, glm::vec3 point) {
   std::sort(inside.begin(), inside.end(), [](auto* a, auto* b) { return a->radius > b->radius; });
   std::vector<uint32_t> out;
   for (const auto* m : inside)
-    if (out.size() < gpu::kMaxMedia) out.push_back(m->prims.front());
+    if (out.size() < gpu::kMaxMedia)
+      out.push_back(m->record != gpu::kNoInstance ? gpu::kMediaInstance | m->record : m->prims.front());
   return out;
 }
 
@@ -559,6 +682,8 @@ void framingBounds(const Scene& scene, const CompiledScene& c, glm::vec3& lo, gl
   g.source = scene.source;
   g.materials = scene.materials;
   g.meshes = scene.meshes;
+  g.instanceMeshes = scene.instanceMeshes;
+  g.instances = scene.instances;
   g.spheres = scene.spheres;
   g.lights = scene.lights;
   g.origin = scene.origin;

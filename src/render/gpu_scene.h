@@ -45,12 +45,24 @@ struct CompiledScene {
     bool sphere = false;
     glm::vec3 center{0.0f};       // sphere centre (device coordinates)
     float radius = 0.0f;          // sphere radius; for a mesh half its bounds diagonal
-    std::vector<uint32_t> prims;  // its primitives (leaf order)
+    std::vector<uint32_t> prims;  // its primitives (leaf order; an instance's in its own space)
+    // An instanced mesh's: its record (gpu_types.h, kMediaInstance) and world-to-object map.
+    uint32_t record = gpu::kNoInstance;
+    glm::mat4 toObject{1.0f};
   };
   std::vector<Medium> media;
   double buildMs = 0;
+  // How the tree was made, for --stats: "one level", "two levels: N instances, M trees", or
+  // the instances flattened and why.
+  std::string levels = "one level";
+  // Bottom-level trees kept across poses of an animated scene with instances.
+  bvh::BottomLevelCache bottom;
   size_t deviceBytes() const;
 };
+
+// The kernels' feature mask for a compiled scene: its features, or every optional one
+// (specialize false); kFeatureInstances follows the tree either way.
+uint32_t kernelFeatures(const CompiledScene& compiled, bool specialize);
 
 Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& settings);
 // Compiles again what moves with the scene's pose (scene/animation.h): the bounds and origin,
@@ -58,9 +70,9 @@ Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& set
 // kept. `scene` must have the materials `c` was compiled with. buildMs is this step's time.
 Status compileGeometry(CompiledScene& c, const Scene& scene, const RenderSettings& settings);
 
-// The dielectric objects a point (device coordinates) is inside, outermost first, as a
-// primitive of each (at most gpu::kMaxMedia): spheres by distance, meshes by the parity of
-// their crossings along a ray (closed meshes; docs/MODEL.md, "Media").
+// The dielectric objects a point (device coordinates) is inside, outermost first, as a media
+// entry of each (a primitive, or kMediaInstance | an instance record; at most gpu::kMaxMedia): spheres by
+// distance, meshes by the parity of their crossings along a ray (closed meshes; docs/MODEL.md, "Media").
 std::vector<uint32_t> mediaAt(const CompiledScene& compiled, glm::vec3 point);
 
 // The scene arrays on the device. Each has a texel view (storage texel buffer, bindings

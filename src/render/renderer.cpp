@@ -30,7 +30,7 @@ Renderer::Renderer(vk::Context& ctx, const CompiledScene& compiled, const GpuSce
 
 KernelKey Renderer::keyFor(const RenderSettings& s) const {
   KernelKey k;
-  k.features = s.specialize ? compiled_.features : gpu::kFeatureAll;
+  k.features = kernelFeatures(compiled_, s.specialize);
   k.shadowMode = static_cast<uint32_t>(s.shadows);
   k.ambientMode = static_cast<uint32_t>(s.ambient);
   return k;
@@ -90,7 +90,9 @@ std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const Re
                    int(frame.regionY),
                    int(frame.regionWidth),
                    int(frame.regionHeight)};
-  std::vector<float> covered = tileCoverage(compiled_.bvh.wide, compiled_.bvh.prims, cam, s.tileSize);
+  std::vector<float> covered = tileCoverage(
+      compiled_.bvh.wide, compiled_.bvh.instances > 0 ? std::vector<gpu::GpuPrim>{} : compiled_.bvh.prims,
+      cam, s.tileSize);
   for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
   return plan;
 }

@@ -230,6 +230,15 @@ const std::vector<KnobInfo>& knobTable() {
        "over ray queues (same model and rays; the viewer always uses the megakernel)",
        kKnobRender,
        [](S& s, const K& k, const V& v) { return setSwitch(s.wavefront, k, v, 1); }},
+      {"--instances",
+       "off|on|auto",
+       {},
+       "auto",
+       "a mesh that glTF nodes or EXT_mesh_gpu_instancing draw several times: stored once under a "
+       "two-level BVH (on), or copied into one tree (off: less traversal work, memory per copy); auto: two "
+       "levels where the copies would hold more than twice the primitives, or the scene is animated",
+       kKnobBvh,
+       [](S& s, const K& k, const V& v) { return setChoice(s.instances, k, v); }},
       {"--bvh-bins", "N", ints(2, 256), "16", "binned-SAH bins per axis: build time against tree quality",
        kKnobBvh, [](S& s, const K& k, const V& v) { return setInt(s.bvhBins, k, v); }},
       {"--bvh-leaf", "N", ints(1, 64), "4", "largest BVH leaf", kKnobBvh,
@@ -322,6 +331,7 @@ Result<Scene> loadSceneFor(const std::string& path, const RenderSettings& s) {
   lo.animation = o.animation;
   lo.animationName = o.animationName;
   lo.plySphereRadius = o.sphereRadius;
+  lo.instances = s.instances != InstanceMode::Off;
   const bool animationChosen = o.animation >= 0 || !o.animationName.empty();
   if (o.gltfScene >= 0 || !o.gltfSceneName.empty() || o.cameraChosen || animationChosen) {
     size_t dot = path.find_last_of('.');

@@ -19,6 +19,9 @@ enum class AmbientMode : uint32_t { Constant = 0, Paper = 1, Exact = 2, Traced =
 // The megakernel's primary pass (render.comp, kPrimaryPass) per tile: never, always, or where
 // the scene's upper BVH boxes cover little of the tile (render/coverage.h).
 enum class PrimaryPass : uint32_t { Off = 0, On = 1, Auto = 2 };
+// Instances (glTF nodes drawing one mesh, EXT_mesh_gpu_instancing): a two-level tree, flattened
+// world-space copies in one tree, or whichever the scene's figures favour (compileGeometry).
+enum class InstanceMode : uint32_t { Off = 0, On = 1, Auto = 2 };
 
 // --from and --at are world coordinates in double, as the loaders read a file's: they are
 // rounded to float only relative to the scene's origin (resolveCamera).
@@ -85,6 +88,7 @@ struct RenderSettings {
   // 10,000-triangle mesh the build takes 50 ms with splits, 6 ms without).
   float bvhSplits = -1.0f;
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel
+  InstanceMode instances = InstanceMode::Auto;  // --instances: two levels, or one tree of copies
   // render --region X0,Y0,X1,Y1: only that rectangle [X0, X1) x [Y0, Y1) of the width x height
   // image, with the whole image's camera and per-pixel random streams (tiles of a farm compose
   // into the whole render bit for bit). X1 == 0: the whole image.

@@ -14,7 +14,7 @@
 namespace whitted {
 
 static_assert(sizeof(gpu::GpuWaveRay) == 80);
-static_assert(sizeof(gpu::GpuWaveHit) == 16);
+static_assert(sizeof(gpu::GpuWaveHit) == 32);
 static_assert(sizeof(gpu::GpuWavePush) == 48);
 static_assert(gpu::kMaxMedia == 4, "GpuWaveRay::media holds four media");
 

@@ -827,8 +827,10 @@ struct GltfLoader {
   }
 
   // One triangle primitive of mesh `meshIndex`, drawn by node `nodeIndex` (-1: no node).
+  // Converts a primitive into a mesh placed by `world`, appended to *out (Scene::meshes by
+  // default); nothing for primitives without triangles.
   void primitive(const tinygltf::Primitive& p, const std::string& what, const glm::mat4& world, int nodeIndex,
-                 int meshIndex) {
+                 int meshIndex, std::vector<Mesh>* out = nullptr) {
     int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
     if (mode >= TINYGLTF_MODE_POINTS && mode <= TINYGLTF_MODE_LINE_STRIP) return;
     if (mode > TINYGLTF_MODE_TRIANGLE_FAN) fail(what + ": invalid primitive mode " + std::to_string(mode));
@@ -886,8 +888,24 @@ struct GltfLoader {
     const TextureRef& normalTex = scene.materials[mesh.material].gltf.normalTexture;
     if (mesh.tangents.empty() && normalTex.texture >= 0)
       mesh.tangents = generateTangents(mesh, normalTex.texCoord == 1 ? mesh.uvs1 : mesh.uvs);
-    if (scene.meshes.size() >= kMaxElements) fail("too many meshes");
-    scene.meshes.push_back(std::move(mesh));
+    std::vector<Mesh>& dst = out ? *out : scene.meshes;
+    if (dst.size() >= kMaxElements) fail("too many meshes");
+    dst.push_back(std::move(mesh));
+  }
+
+  // LoadOptions::instances: primitive `p` of mesh `meshIndex` once in its own space in
+  // Scene::instanceMeshes (the index; -1 when it has no triangles), made on first use.
+  std::map<std::pair<int, size_t>, int> instanced;
+  int instanceMesh(int meshIndex, size_t p, const std::string& what) {
+    auto key = std::make_pair(meshIndex, p);
+    auto it = instanced.find(key);
+    if (it != instanced.end()) return it->second;
+    size_t before = scene.instanceMeshes.size();
+    primitive(model.meshes[static_cast<size_t>(meshIndex)].primitives[p], what, glm::mat4(1.0f), -1,
+              meshIndex, &scene.instanceMeshes);
+    int k = scene.instanceMeshes.size() > before ? static_cast<int>(before) : -1;
+    instanced.emplace(key, k);
+    return k;
   }
 
   // COLOR_0: float or normalized unsigned byte/short, VEC3 (alpha 1) or VEC4; linear RGBA.
@@ -1124,9 +1142,19 @@ struct GltfLoader {
     const tinygltf::Mesh& mesh = model.meshes[static_cast<size_t>(node.mesh)];
     std::string name = mesh.name.empty() ? "mesh " + std::to_string(node.mesh) : mesh.name;
     for (const glm::dmat4& inst : instances(node, what))
-      for (size_t p = 0; p < mesh.primitives.size(); ++p)
-        primitive(mesh.primitives[p], name + " primitive " + std::to_string(p),
-                  placer.relative(worldD * inst), index, node.mesh);
+      for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+        std::string pw = name + " primitive " + std::to_string(p);
+        glm::dmat4 m = worldD * inst;
+        // Kept as an instance where the mesh does not deform (no skin, no morph targets) and
+        // the map does not mirror (that would turn its faces inside out).
+        if (options.instances && node.skin < 0 && mesh.primitives[p].targets.empty() &&
+            glm::determinant(glm::dmat3(m)) > 0.0) {
+          int k = instanceMesh(node.mesh, p, pw);
+          if (k >= 0) scene.instances.push_back({static_cast<uint32_t>(k), placer.relative(m)});
+          continue;
+        }
+        primitive(mesh.primitives[p], pw, placer.relative(m), index, node.mesh);
+      }
   }
 
   std::vector<int> roots(const tinygltf::Scene*& chosen) {
@@ -1198,6 +1226,12 @@ struct GltfLoader {
         lo = glm::min(lo, p);
         hi = glm::max(hi, p);
       }
+    for (const MeshInstance& in : scene.instances) {
+      glm::vec3 mlo, mhi;
+      meshBounds(scene.instanceMeshes[in.mesh], in.toWorld, mlo, mhi);
+      lo = glm::min(lo, mlo);
+      hi = glm::max(hi, mhi);
+    }
     if (!(lo.x <= hi.x) || !isFinite(lo) || !isFinite(hi)) lo = hi = glm::vec3(0.0f);
     centre = 0.5f * (lo + hi);
     radius = 0.5f * glm::length(hi - lo);
@@ -1360,6 +1394,8 @@ class GltfAnimator final : public SceneAnimator {
       loader.defaultMaterial = defaultMaterial_;
       loader.run();
       scene.meshes = std::move(loader.scene.meshes);
+      scene.instanceMeshes = std::move(loader.scene.instanceMeshes);
+      scene.instances = std::move(loader.scene.instances);
       scene.lights = std::move(loader.scene.lights);
       scene.camera = loader.scene.camera;
       scene.hasCamera = loader.scene.hasCamera;

@@ -186,6 +186,17 @@ void validateOrThrow(const Scene& s) {
   for (size_t i = 0; i < s.textures.size(); ++i) checkTexture(s.textures[i], i);
   for (size_t i = 0; i < s.materials.size(); ++i) checkMaterial(s.materials[i], i, s.textures.size());
   for (size_t i = 0; i < s.meshes.size(); ++i) checkMesh(s.meshes[i], i, s.materials.size());
+  for (size_t i = 0; i < s.instanceMeshes.size(); ++i) checkMesh(s.instanceMeshes[i], i, s.materials.size());
+  for (size_t i = 0; i < s.instances.size(); ++i) {
+    const MeshInstance& in = s.instances[i];
+    std::string what = "instance " + std::to_string(i);
+    if (in.mesh >= s.instanceMeshes.size()) fail(what + ": mesh index out of range");
+    for (int c = 0; c < 4; ++c)
+      if (!isFinite(glm::vec3(in.toWorld[c])) || !std::isfinite(in.toWorld[c].w))
+        fail(what + ": non-finite transform");
+    if (!(glm::determinant(glm::dmat3(glm::mat3(in.toWorld))) > 0.0))
+      fail(what + ": the transform is singular or mirrors");
+  }
   for (size_t i = 0; i < s.spheres.size(); ++i) {
     const Sphere& sp = s.spheres[i];
     std::string what = "sphere " + std::to_string(i);
@@ -229,7 +240,8 @@ Scene dispatch(const std::string& bytes, const std::string& ext, const std::stri
   else fail("unsupported scene file extension '" + ext + "' (expected .gltf, .glb, .nff, .ply or .json)");
   scene.source = name;
   validateOrThrow(scene);
-  if (scene.meshes.empty() && scene.spheres.empty()) fail("the scene contains no geometry");
+  if (scene.meshes.empty() && scene.spheres.empty() && scene.instances.empty())
+    fail("the scene contains no geometry");
   return scene;
 }
 
@@ -279,6 +291,31 @@ Result<Scene> loadSceneFromMemory(const std::string& bytes, const std::string& e
     if (!ext.empty() && ext[0] != '.') ext = "." + ext;
     return dispatch(bytes, lowerExtension("x" + ext), nameForMessages, options);
   });
+}
+
+void meshBounds(const Mesh& mesh, const glm::mat4& toWorld, glm::vec3& lo, glm::vec3& hi) {
+  glm::vec3 a(INFINITY), b(-INFINITY);
+  for (const glm::vec3& p : mesh.positions) a = glm::min(a, p), b = glm::max(b, p);
+  lo = glm::vec3(INFINITY);
+  hi = glm::vec3(-INFINITY);
+  if (!(a.x <= b.x)) return;
+  for (int c = 0; c < 8; ++c) {
+    glm::vec3 corner(c & 1 ? b.x : a.x, c & 2 ? b.y : a.y, c & 4 ? b.z : a.z);
+    glm::vec3 w(toWorld * glm::vec4(corner, 1.0f));
+    lo = glm::min(lo, w);
+    hi = glm::max(hi, w);
+  }
+}
+
+void flattenInstances(Scene& scene) {
+  scene.meshes.reserve(scene.meshes.size() + scene.instances.size());
+  for (const MeshInstance& in : scene.instances) {
+    Mesh m = scene.instanceMeshes.at(in.mesh);
+    scene_detail::transformMesh(m, in.toWorld);
+    scene.meshes.push_back(std::move(m));
+  }
+  scene.instances.clear();
+  scene.instanceMeshes.clear();
 }
 
 Status validateScene(const Scene& scene) {

@@ -112,6 +112,13 @@ struct Mesh {
   uint32_t material = 0;
 };
 
+// A mesh of Scene::instanceMeshes (in its own space) placed in the scene by an affine map with
+// a positive determinant (the loaders flatten mirrored ones: a mirror would flip the faces).
+struct MeshInstance {
+  uint32_t mesh = 0;
+  glm::mat4 toWorld{1.0f};  // relative to Scene::origin, as every position
+};
+
 struct Sphere {
   glm::vec3 center{0.0f};
   float radius = 1.0f;
@@ -155,6 +162,11 @@ struct Scene {
   std::vector<Texture> textures;
   std::vector<Mesh> meshes;
   std::vector<Sphere> spheres;
+  // Meshes drawn through instances (LoadOptions::instances): each stored once in its own space,
+  // drawn by every MeshInstance that names it. Empty unless the loader was asked to keep them;
+  // flattenInstances turns them into world-space meshes.
+  std::vector<Mesh> instanceMeshes;
+  std::vector<MeshInstance> instances;
   std::vector<Light> lights;
   Ambient ambient;
   glm::vec3 background{0.0f};
@@ -175,9 +187,19 @@ struct Scene {
   std::shared_ptr<const SceneAnimator> animator;
   double time = 0.0;
 
+  // Triangles drawn, each instance's counted (what flattening would make).
   size_t triangleCount() const {
     size_t n = 0;
     for (const Mesh& m : meshes) n += m.indices.size();
+    for (const MeshInstance& i : instances)
+      if (i.mesh < instanceMeshes.size()) n += instanceMeshes[i.mesh].indices.size();
+    return n;
+  }
+  // Triangles stored: each instanced mesh once.
+  size_t uniqueTriangleCount() const {
+    size_t n = 0;
+    for (const Mesh& m : meshes) n += m.indices.size();
+    for (const Mesh& m : instanceMeshes) n += m.indices.size();
     return n;
   }
 };
@@ -192,7 +214,19 @@ struct LoadOptions {
   int animation = -1;            // glTF: the one animation that plays (-1: all of them together)
   std::string animationName;     // glTF: the animation of this name (overrides `animation` when set)
   float plySphereRadius = 0.0f;  // PLY point clouds: the radius of vertices without one (0: none)
+  // glTF: a mesh that several nodes (or EXT_mesh_gpu_instancing) draw, neither skinned nor
+  // morphed, is kept once in Scene::instanceMeshes with a MeshInstance per drawing; false:
+  // every drawing is a world-space copy in Scene::meshes.
+  bool instances = false;
 };
+
+// The box of a mesh placed by `toWorld`: its own bounds' eight corners through the map (an
+// empty mesh: lo = +inf, hi = -inf).
+void meshBounds(const Mesh& mesh, const glm::mat4& toWorld, glm::vec3& lo, glm::vec3& hi);
+
+// Turns every instance into a world-space copy of its mesh in Scene::meshes (after the
+// meshes already there) and empties instanceMeshes and instances.
+void flattenInstances(Scene& scene);
 
 // Loads a scene chosen by extension (.gltf, .glb, .nff, .ply, .json). On failure the error message
 // is one to three lines naming the file and what is wrong.
