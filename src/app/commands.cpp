@@ -73,6 +73,9 @@ int info(const CommonOptions& o) {
   nlohmann::ordered_json j;
   j["scene"] = o.scene;
   j["triangles"] = scene->triangleCount();
+  j["stored_triangles"] = scene->uniqueTriangleCount();
+  j["instances"] = scene->instances.size();
+  j["levels"] = compiled->levels;
   j["spheres"] = scene->spheres.size();
   j["materials"] = scene->materials.size();
   j["lights"] = scene->lights.size();
@@ -263,6 +266,7 @@ int render(const RenderArgs& args) {
       j["height"] = s.height;
       j["primitives"] = bvh::firstReferences(compiled->bvh).size();
       j["references"] = compiled->bvh.prims.size();
+      j["levels"] = compiled->levels;
       if (k == 0) j["load_ms"] = loadMs;
       if (k > 0) j["pose_ms"] = player.lastPoseMs();  // pose, BVH build and upload of this frame
       j["bvh_build_ms"] = compiled->buildMs;

@@ -290,13 +290,15 @@ Scene rebased(const Scene& scene, glm::dvec3 origin) {
 // (the memory a copy costs), or the scene is animated (its instances move without their trees
 // being rebuilt). Else one tree of copies: a ray then enters no instance (docs/instances.md).
 bool keepsInstances(const Scene& scene, InstanceMode mode, std::string& why) {
-  if (scene.instances.empty() || mode == InstanceMode::Off) {
-    why = mode == InstanceMode::Off ? "--instances off" : "";
-    return false;
-  }
+  // On: two levels even without instances (the world's geometry under its identity instance:
+  // what the two-level path costs a still scene, docs/instances.md).
   if (mode == InstanceMode::On) {
     why = "--instances on";
     return true;
+  }
+  if (scene.instances.empty() || mode == InstanceMode::Off) {
+    why = scene.instances.empty() ? "" : "--instances off";
+    return false;
   }
   size_t drawn = scene.triangleCount(), stored = scene.uniqueTriangleCount();
   if (scene.animator) {

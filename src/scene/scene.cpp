@@ -294,14 +294,10 @@ Result<Scene> loadSceneFromMemory(const std::string& bytes, const std::string& e
 }
 
 void meshBounds(const Mesh& mesh, const glm::mat4& toWorld, glm::vec3& lo, glm::vec3& hi) {
-  glm::vec3 a(INFINITY), b(-INFINITY);
-  for (const glm::vec3& p : mesh.positions) a = glm::min(a, p), b = glm::max(b, p);
   lo = glm::vec3(INFINITY);
   hi = glm::vec3(-INFINITY);
-  if (!(a.x <= b.x)) return;
-  for (int c = 0; c < 8; ++c) {
-    glm::vec3 corner(c & 1 ? b.x : a.x, c & 2 ? b.y : a.y, c & 4 ? b.z : a.z);
-    glm::vec3 w(toWorld * glm::vec4(corner, 1.0f));
+  for (const glm::vec3& p : mesh.positions) {
+    glm::vec3 w(toWorld * glm::vec4(p, 1.0f));
     lo = glm::min(lo, w);
     hi = glm::max(hi, w);
   }

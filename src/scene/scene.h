@@ -220,8 +220,8 @@ struct LoadOptions {
   bool instances = false;
 };
 
-// The box of a mesh placed by `toWorld`: its own bounds' eight corners through the map (an
-// empty mesh: lo = +inf, hi = -inf).
+// The box of a mesh placed by `toWorld`: its vertices through the map, as those of its
+// flattened copy (an empty mesh: lo = +inf, hi = -inf).
 void meshBounds(const Mesh& mesh, const glm::mat4& toWorld, glm::vec3& lo, glm::vec3& hi);
 
 // Turns every instance into a world-space copy of its mesh in Scene::meshes (after the
