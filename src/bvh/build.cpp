@@ -188,7 +188,9 @@ class Builder {
     refCount_ = n;
     nodes.reserve(n / std::max<uint32_t>(1, leaf_ / 2) + 2);
     order.reserve(refLimit_);
-    refs_.reserve(refs_.size() * 3);  // room for the spatial splits' copies along a path
+    // Room for the spatial splits' copies along a path (a tree without them needs none: the
+    // reserve would copy every reference once more, and touch three times their pages).
+    if (refLimit_ > refs_.size()) refs_.reserve(refs_.size() * 3);
     nodes.emplace_back();
     if (n <= leaf_) {
       Box b = bounds(0, n);
@@ -399,6 +401,17 @@ class Builder {
   // The best split of refs_[begin, end) whose parts become children at depth childDepth.
   Split findSplit(size_t begin, size_t end, uint32_t childDepth) {
     uint32_t n = static_cast<uint32_t>(end - begin);
+    if (n == 2 && leaf_ == 1) {
+      // Two references and leaves of one: the split is theirs, in order (half of the nodes of
+      // a tree of one-primitive leaves, such as a two-level tree's top level).
+      Split s;
+      s.lb = begin;
+      s.le = s.rb = begin + 1;
+      s.re = end;
+      s.left.grow(refs_[begin].lo, refs_[begin].hi);
+      s.right.grow(refs_[begin + 1].lo, refs_[begin + 1].hi);
+      return s;
+    }
     Box cb, nb;
     for (size_t i = begin; i < end; ++i) {
       glm::vec3 c = refs_[i].centroid();

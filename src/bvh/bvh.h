@@ -59,7 +59,8 @@ struct BvhStats {
   // trees (one per instanced mesh, and the world's), and the top level's share of buildMs.
   uint32_t instances = 0;
   uint32_t bottomTrees = 0;
-  double topBuildMs = 0.0;
+  double topBuildMs = 0.0;  // or the refit's
+  uint32_t topRefits = 0;   // refits of the top level since it was last built
 };
 
 struct Bvh {
@@ -114,12 +115,32 @@ uint32_t appendMeshPrims(const Scene& scene, const Mesh& mesh, uint32_t object,
 // records below 2^25, instances within the top level's depth).
 Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options = {});
 
-// The bottom-level trees of a two-level build, kept across frames where only the instances
-// move (buildTwoLevelBvh(scene, options, &cache) builds only the trees it lacks).
+// What a two-level build keeps across frames (an animated scene's poses): the bottom-level
+// tree of every instanced mesh, built once, and the shape of the last tree made with it, which
+// updateTwoLevelBvh refits in place while the same instances draw the same meshes.
 struct BottomLevelCache {
   std::vector<Bvh> meshes;  // one per Scene::instanceMeshes, in its own space
   bool valid = false;
+  // The last tree: the instance of each record (kNoInstance: the world's), what each instance
+  // drew, the world's geometry and where its tree lies in the arrays (last), and the top
+  // level's cost when it was last rebuilt (box areas over the root's).
+  bool built = false;
+  bool hadWorld = false;
+  std::vector<uint32_t> itemOfRecord;
+  std::vector<uint32_t> meshOfInstance;
+  std::vector<gpu::GpuPrim> worldPrims;  // as primsFromScene makes them (before the build's order)
+  std::vector<gpu::GpuTriShading> worldShading;
+  glm::vec3 worldLo{0.0f}, worldHi{0.0f};
+  uint32_t worldNodeBase = 0, worldPrimBase = 0, worldShadingBase = 0, worldUniqueBase = 0;
+  double topCost = 0.0;
+  uint32_t refits = 0;
 };
+// Makes `tree` the two-level tree of the scene: where `tree` is the last one made with `cache`
+// and the scene has the same instances of the same meshes, the top level is refitted in place
+// (records and boxes; the world's tree rebuilt only if its geometry changed) unless its cost has
+// grown past 1.5 times the cost it was built with; else the top level is built anew.
+void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomLevelCache& cache,
+                       Bvh& tree);
 Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomLevelCache* cache);
 
 // The four-wide tree of a flattened binary tree (src/bvh/wide.cpp); *depth (optional) gets

@@ -100,6 +100,100 @@ Bvh meshTree(const Scene& scene, const Mesh& mesh, const BvhBuildOptions& o) {
   return t;
 }
 
+constexpr uint32_t kWorld = 0xffffffffu;  // the item of the world's own geometry
+
+// The world box of an item: its tree's box under its map.
+void itemBox(const Scene& scene, const BottomLevelCache& cache, uint32_t item, glm::vec3& lo, glm::vec3& hi) {
+  if (item == kWorld) {
+    lo = cache.worldLo;
+    hi = cache.worldHi;
+    return;
+  }
+  glm::vec3 a, b;
+  treeBounds(cache.meshes[scene.instances[item].mesh], a, b);
+  mapBox(glm::dmat4(scene.instances[item].toWorld), a, b, lo, hi);
+}
+
+// The record of an item (its root filled in by the caller).
+gpu::GpuInstance recordOf(const Scene& scene, uint32_t item) {
+  gpu::GpuInstance r{};
+  glm::dmat4 m = item == kWorld ? glm::dmat4(1.0) : glm::dmat4(scene.instances[item].toWorld);
+  rowsOf(glm::inverse(m), r.toObject0, r.toObject1, r.toObject2);
+  rowsOf(m, r.toWorld0, r.toWorld1, r.toWorld2);
+  uint32_t objectBase = static_cast<uint32_t>(scene.meshes.size() + scene.spheres.size());
+  bool isWorld = item == kWorld;
+  r.info = glm::uvec4(0u, isWorld ? 0xffffffffu : objectBase + item,
+                      isWorld ? 0u : scene.instanceMeshes[scene.instances[item].mesh].material,
+                      isWorld ? gpu::kInstanceFlagWorld : 0u);
+  return r;
+}
+
+// Sets the boxes of the top level's nodes [0, topNodes) from the records' items, children
+// before parents (a child's index is above its parent's: depth-first numbering), and returns
+// the level's cost: the area of all its boxes over the area of the items' own boxes. That
+// does not depend on the shape of the tree (a root grown by one far instance is not cheaper),
+// and grows as a refitted tree's nodes come to hold items that have moved apart.
+double refitTop(const Scene& scene, const BottomLevelCache& cache, Bvh& tree) {
+  uint32_t topNodes = tree.instanceBase;
+  std::vector<glm::vec3> lo(topNodes), hi(topNodes);
+  double area = 0.0, items = 0.0;
+  auto surface = [](glm::vec3 a, glm::vec3 b) {
+    glm::dvec3 e = glm::max(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(0.0));
+    return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
+  };
+  for (uint32_t n = topNodes; n-- > 0;) {
+    gpu::GpuWideNode& node = tree.wide[n];
+    glm::vec3 nlo(INFINITY), nhi(-INFINITY);
+    for (int k = 0; k < 4; ++k) {
+      if (!(node.loX[k] <= node.hiX[k])) continue;  // empty: stays so
+      uint32_t c = node.child[k];
+      glm::vec3 a, b;
+      bool leaf = (c & gpu::kWideLeaf) != 0;
+      if (leaf) itemBox(scene, cache, cache.itemOfRecord[(c & gpu::kWideFirstMask) - topNodes], a, b);
+      else a = lo[c], b = hi[c];
+      node.loX[k] = a.x, node.loY[k] = a.y, node.loZ[k] = a.z;
+      node.hiX[k] = b.x, node.hiY[k] = b.y, node.hiZ[k] = b.z;
+      nlo = glm::min(nlo, a);
+      nhi = glm::max(nhi, b);
+      area += surface(a, b);
+      if (leaf) items += surface(a, b);
+    }
+    lo[n] = nlo;
+    hi[n] = nhi;
+  }
+  return items > 0.0 ? area / items : 0.0;
+}
+
+// Writes every record's maps (the instances moved; their roots stay).
+void rewriteRecords(const Scene& scene, const BottomLevelCache& cache, Bvh& tree) {
+  for (uint32_t j = 0; j < tree.instances; ++j) {
+    gpu::GpuInstance old, r = recordOf(scene, cache.itemOfRecord[j]);
+    std::memcpy(&old, &tree.wide[tree.instanceBase + j], sizeof old);
+    r.info.x = old.info.x;
+    std::memcpy(&tree.wide[tree.instanceBase + j], &r, sizeof r);
+  }
+}
+
+void addTreeStats(const Bvh& t, BvhStats& s) {
+  s.depth = std::max(s.depth, t.stats.depth);
+  s.wideDepth = std::max(s.wideDepth, t.stats.wideDepth);
+  s.leafCount += t.stats.leafCount;
+  s.droppedTriangles += t.stats.droppedTriangles;
+  s.spatialSplits += t.stats.spatialSplits;
+  s.medianSplits += t.stats.medianSplits;
+  s.bottomTrees += 1;
+}
+
+// Drops the world's tree from the end of the arrays and appends `world` there.
+void replaceWorld(BottomLevelCache& cache, const Bvh& world, Bvh& tree) {
+  tree.wide.resize(cache.worldNodeBase);
+  tree.prims.resize(cache.worldPrimBase);
+  tree.shading.resize(cache.worldShadingBase);
+  tree.objects.resize(cache.worldPrimBase);
+  if (!world.prims.empty()) appendTree(world, tree, cache.worldUniqueBase);
+  treeBounds(world, cache.worldLo, cache.worldHi);
+}
+
 }  // namespace
 
 Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options) {
@@ -107,33 +201,96 @@ Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options) {
 }
 
 Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomLevelCache* cache) {
+  BottomLevelCache local;
+  Bvh out;
+  updateTwoLevelBvh(scene, options, cache ? *cache : local, out);
+  return out;
+}
+
+void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomLevelCache& cache,
+                       Bvh& tree) {
   auto t0 = std::chrono::steady_clock::now();
   BvhBuildOptions bottom = options;
   bottom.maxDepth = std::min<uint32_t>(options.maxDepth, gpu::kBottomMaxDepth);
-  // The world's own geometry, as buildSceneBvh makes it.
-  Bvh world = buildSceneBvh(scene, bottom);
-  bool hasWorld = !world.prims.empty();
   // One tree per instanced mesh, built once (kept in the cache where the meshes are the same).
-  BottomLevelCache local;
-  BottomLevelCache& trees = cache ? *cache : local;
-  if (!trees.valid || trees.meshes.size() != scene.instanceMeshes.size()) {
-    trees.meshes.clear();
-    for (const Mesh& m : scene.instanceMeshes) trees.meshes.push_back(meshTree(scene, m, bottom));
-    trees.valid = true;
+  if (!cache.valid || cache.meshes.size() != scene.instanceMeshes.size()) {
+    cache = BottomLevelCache();
+    for (const Mesh& m : scene.instanceMeshes) cache.meshes.push_back(meshTree(scene, m, bottom));
+    cache.valid = true;
   }
+  for (size_t i = 0; i < scene.instances.size(); ++i)
+    if (scene.instances[i].mesh >= cache.meshes.size())
+      throw std::length_error("instance " + std::to_string(i) + ": no such mesh");
+  // The world's own geometry, as buildSceneBvh makes it; its tree is kept while it does not move.
+  std::vector<gpu::GpuTriShading> shading;
+  uint32_t dropped = 0;
+  std::vector<uint32_t> objectOf;
+  std::vector<gpu::GpuPrim> worldPrims = primsFromScene(scene, &shading, &dropped, &objectOf);
+  bool worldSame = cache.built && worldPrims.size() == cache.worldPrims.size() &&
+                   shading.size() == cache.worldShading.size() &&
+                   std::memcmp(worldPrims.data(), cache.worldPrims.data(),
+                               worldPrims.size() * sizeof(gpu::GpuPrim)) == 0 &&
+                   std::memcmp(shading.data(), cache.worldShading.data(),
+                               shading.size() * sizeof(gpu::GpuTriShading)) == 0;
+  Bvh world;
+  if (!worldSame && !worldPrims.empty()) {
+    cache.worldPrims = worldPrims;
+    cache.worldShading = shading;
+    world = buildBvh(std::move(worldPrims), bottom);
+    world.shading = std::move(shading);
+    world.objects.resize(world.prims.size());
+    for (size_t i = 0; i < world.prims.size(); ++i) world.objects[i] = objectOf[world.prims[i].original];
+    world.stats.droppedTriangles = dropped;
+  } else if (!worldSame) {
+    cache.worldPrims.clear();
+    cache.worldShading.clear();
+  }
+  bool hasWorld = !cache.worldPrims.empty();
+  // The same instances of the same meshes over a tree made with this cache: refit the top level
+  // in place (records and boxes), unless its cost has grown past kRebuildGrowth times the
+  // rebuilt level's; then rebuild it.
+  constexpr double kRebuildGrowth = 1.5;
+  bool sameShape = cache.built && tree.instances == cache.itemOfRecord.size() &&
+                   tree.instanceBase + tree.instances <= tree.wide.size() &&
+                   scene.instances.size() == cache.meshOfInstance.size() && hasWorld == cache.hadWorld;
+  for (size_t i = 0; sameShape && i < scene.instances.size(); ++i)
+    sameShape = scene.instances[i].mesh == cache.meshOfInstance[i];
+  if (sameShape) {
+    auto tTop = std::chrono::steady_clock::now();
+    if (!worldSame) replaceWorld(cache, world, tree);
+    rewriteRecords(scene, cache, tree);
+    double cost = refitTop(scene, cache, tree);
+    if (cost <= kRebuildGrowth * cache.topCost) {
+      cache.refits += 1;
+      tree.stats.topBuildMs = msSince(tTop);
+      tree.stats.topRefits = cache.refits;
+      tree.stats.wideNodeCount = static_cast<uint32_t>(tree.wide.size());
+      tree.stats.references = static_cast<uint32_t>(tree.prims.size());
+      tree.stats.nodeBytes = tree.wide.size() * sizeof(gpu::GpuWideNode);
+      tree.stats.primBytes = tree.prims.size() * sizeof(gpu::GpuPrim);
+      tree.stats.buildMs = msSince(t0);
+      return;
+    }
+    // Grown too costly: a new top level (below), over the world's tree as it now is.
+  }
+  if (worldSame && hasWorld) {  // kept, but the arrays are made anew: build it again
+    world = buildBvh(cache.worldPrims, bottom);
+    world.shading = cache.worldShading;
+    world.objects.resize(world.prims.size());
+    for (size_t i = 0; i < world.prims.size(); ++i) world.objects[i] = objectOf[world.prims[i].original];
+    world.stats.droppedTriangles = dropped;
+  }
+  treeBounds(world, cache.worldLo, cache.worldHi);
+
   // The top level's items: every instance of a non-empty mesh, and the world.
-  struct Item {
-    uint32_t instance;  // into Scene::instances, or kWorld
-    glm::dmat4 toWorld;
-  };
-  constexpr uint32_t kWorld = 0xffffffffu;
-  std::vector<Item> items;
+  std::vector<uint32_t> items;  // into Scene::instances, or kWorld
   std::vector<gpu::GpuPrim> boxes;
-  auto addItem = [&](uint32_t instance, const glm::dmat4& m, const Bvh& t) {
-    glm::vec3 lo, hi, wlo, whi;
-    treeBounds(t, lo, hi);
-    if (!(lo.x <= hi.x)) return;
-    mapBox(m, lo, hi, wlo, whi);
+  items.reserve(scene.instances.size() + 1);
+  boxes.reserve(scene.instances.size() + 1);
+  auto addItem = [&](uint32_t item) {
+    glm::vec3 wlo, whi;
+    itemBox(scene, cache, item, wlo, whi);
+    if (!(wlo.x <= whi.x)) return;
     // A box as the triangle (lo, hi, lo), whose bounds are the box: without spatial splits the
     // builder reads nothing else of a primitive.
     gpu::GpuPrim p{};
@@ -143,15 +300,10 @@ Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomL
     p.kindMaterial = gpu::kPrimTriangle << 24;
     p.original = static_cast<uint32_t>(items.size());
     boxes.push_back(p);
-    items.push_back({instance, m});
+    items.push_back(item);
   };
-  if (hasWorld) addItem(kWorld, glm::dmat4(1.0), world);
-  for (size_t i = 0; i < scene.instances.size(); ++i) {
-    const MeshInstance& in = scene.instances[i];
-    if (in.mesh >= trees.meshes.size())
-      throw std::length_error("instance " + std::to_string(i) + ": no such mesh");
-    addItem(static_cast<uint32_t>(i), glm::dmat4(in.toWorld), trees.meshes[in.mesh]);
-  }
+  if (hasWorld) addItem(kWorld);
+  for (size_t i = 0; i < scene.instances.size(); ++i) addItem(static_cast<uint32_t>(i));
   size_t maxItems = size_t(1) << (gpu::kTopMaxDepth - 1);
   if (items.size() > maxItems)
     throw std::length_error(std::to_string(items.size()) + " instances, more than the top level holds (" +
@@ -164,14 +316,16 @@ Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomL
   topOptions.traversalCost = options.traversalCost;
   topOptions.intersectionCost = options.intersectionCost;
   Bvh top = buildBvh(std::move(boxes), topOptions);
-  double topMs = msSince(tTop);
 
-  Bvh out;
+  Bvh& out = tree;
+  out = Bvh();
   uint32_t topNodes = static_cast<uint32_t>(top.wide.size());
   uint32_t records = static_cast<uint32_t>(top.prims.size());
   if (size_t(topNodes) + records > size_t(gpu::kWideFirstMask))
     throw std::length_error(std::to_string(records) + " instances, more than the node array addresses");
-  out.nodes = top.nodes;
+  out.stats = BvhStats();
+  out.stats.nodeCount = static_cast<uint32_t>(top.nodes.size());
+  out.nodes = std::move(top.nodes);
   out.wide.reserve(topNodes + records);
   for (gpu::GpuWideNode n : top.wide) {
     for (int k = 0; k < 4; ++k)
@@ -181,57 +335,54 @@ Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomL
   }
   // The records, in the top level's leaf order; their roots are filled in as the trees go in.
   out.wide.resize(size_t(topNodes) + records);
-  uint32_t objectBase = static_cast<uint32_t>(scene.meshes.size() + scene.spheres.size());
-  std::vector<uint32_t> recordOfItem(items.size());
+  cache.itemOfRecord.assign(records, 0);
   for (uint32_t j = 0; j < records; ++j) {
-    const Item& it = items[top.prims[j].original];
-    recordOfItem[top.prims[j].original] = topNodes + j;
-    gpu::GpuInstance r{};
-    glm::dmat4 inv = glm::inverse(it.toWorld);
-    rowsOf(inv, r.toObject0, r.toObject1, r.toObject2);
-    rowsOf(it.toWorld, r.toWorld0, r.toWorld1, r.toWorld2);
-    bool isWorld = it.instance == kWorld;
-    uint32_t mesh = isWorld ? 0 : scene.instances[it.instance].mesh;
-    r.info = glm::uvec4(0u, isWorld ? 0xffffffffu : objectBase + it.instance,
-                        isWorld ? 0u : scene.instanceMeshes[mesh].material,
-                        isWorld ? gpu::kInstanceFlagWorld : 0u);
+    uint32_t item = items[top.prims[j].original];
+    cache.itemOfRecord[j] = item;
+    gpu::GpuInstance r = recordOf(scene, item);
     std::memcpy(&out.wide[topNodes + j], &r, sizeof r);
   }
-  // The bottom trees: the world's, then each instanced mesh's that some instance draws.
+  double topMs = msSince(tTop);
+  // The bottom trees: each instanced mesh's that some instance draws, then the world's (last,
+  // so that a world that moves is replaced in place: replaceWorld).
   uint32_t uniqueBase = 0;
   auto place = [&](const Bvh& t) {
     uint32_t root = static_cast<uint32_t>(out.wide.size());
     appendTree(t, out, uniqueBase);
     uniqueBase += static_cast<uint32_t>(t.prims.empty() ? 0 : uniquePrimitives(t).size());
-    out.stats.depth = std::max(out.stats.depth, t.stats.depth);
-    out.stats.wideDepth = std::max(out.stats.wideDepth, t.stats.wideDepth);
-    out.stats.leafCount += t.stats.leafCount;
-    out.stats.droppedTriangles += t.stats.droppedTriangles;
-    out.stats.spatialSplits += t.stats.spatialSplits;
-    out.stats.medianSplits += t.stats.medianSplits;
-    out.stats.bottomTrees += 1;
+    addTreeStats(t, out.stats);
     return root;
   };
-  std::vector<uint32_t> rootOfMesh(trees.meshes.size(), 0xffffffffu);
-  uint32_t worldRoot = hasWorld ? place(world) : 0u;
+  std::vector<uint32_t> rootOfMesh(cache.meshes.size(), 0xffffffffu);
   for (const MeshInstance& in : scene.instances)
-    if (rootOfMesh[in.mesh] == 0xffffffffu && !trees.meshes[in.mesh].prims.empty())
-      rootOfMesh[in.mesh] = place(trees.meshes[in.mesh]);
-  for (size_t k = 0; k < items.size(); ++k) {
+    if (rootOfMesh[in.mesh] == 0xffffffffu && !cache.meshes[in.mesh].prims.empty())
+      rootOfMesh[in.mesh] = place(cache.meshes[in.mesh]);
+  cache.worldNodeBase = static_cast<uint32_t>(out.wide.size());
+  cache.worldPrimBase = static_cast<uint32_t>(out.prims.size());
+  cache.worldShadingBase = static_cast<uint32_t>(out.shading.size());
+  cache.worldUniqueBase = uniqueBase;
+  uint32_t worldRoot = hasWorld ? place(world) : 0u;
+  for (uint32_t j = 0; j < records; ++j) {
     gpu::GpuInstance r;
-    std::memcpy(&r, &out.wide[recordOfItem[k]], sizeof r);
-    r.info.x = items[k].instance == kWorld ? worldRoot : rootOfMesh[scene.instances[items[k].instance].mesh];
-    std::memcpy(&out.wide[recordOfItem[k]], &r, sizeof r);
+    std::memcpy(&r, &out.wide[topNodes + j], sizeof r);
+    uint32_t item = cache.itemOfRecord[j];
+    r.info.x = item == kWorld ? worldRoot : rootOfMesh[scene.instances[item].mesh];
+    std::memcpy(&out.wide[topNodes + j], &r, sizeof r);
   }
   if (out.prims.size() > size_t(gpu::kWideFirstMask) + 1 || out.wide.size() > size_t(gpu::kWideLeaf))
     throw std::length_error(std::to_string(out.prims.size()) + " primitives, more than the BVH addresses (" +
                             std::to_string(gpu::kWideFirstMask + 1) + ")");
   out.instances = records;
   out.instanceBase = topNodes;
+  cache.built = true;
+  cache.hadWorld = hasWorld;
+  cache.meshOfInstance.clear();
+  for (const MeshInstance& in : scene.instances) cache.meshOfInstance.push_back(in.mesh);
+  cache.topCost = refitTop(scene, cache, out);  // the boxes as built; its cost
+  cache.refits = 0;
   out.stats.instances = records;
   out.stats.depth += top.stats.depth;
   out.stats.wideDepth += top.stats.wideDepth;
-  out.stats.nodeCount = static_cast<uint32_t>(top.nodes.size());
   out.stats.wideNodeCount = static_cast<uint32_t>(out.wide.size());
   out.stats.leafCount += top.stats.leafCount;
   out.stats.references = static_cast<uint32_t>(out.prims.size());
@@ -240,7 +391,6 @@ Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomL
   out.stats.sahCost = top.stats.sahCost;
   out.stats.topBuildMs = topMs;
   out.stats.buildMs = msSince(t0);
-  return out;
 }
 
 }  // namespace whitted::bvh

@@ -370,7 +370,7 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
     o.spatialSplitBudget = settings.bvhSplits >= 0.0f ? settings.bvhSplits : scene.animator ? 0.0f : 1.0f;
     if (twoLevel) {
       try {
-        c.bvh = bvh::buildTwoLevelBvh(scene, o, &c.bottom);
+        bvh::updateTwoLevelBvh(scene, o, c.bottom, c.bvh);
       } catch (const std::length_error& e) {
         return Error{world.source + ": " + e.what()};
       }

@@ -219,6 +219,49 @@ TEST(TwoLevel, BottomTreesAreKeptAcrossBuilds) {
   EXPECT_NE(std::memcmp(a.wide.data(), b.wide.data(), std::min(a.wide.size(), b.wide.size()) * 112), 0);
 }
 
+TEST(TwoLevel, RefitsInPlaceWhileTheInstancesMoveAndRebuildsWhenItPays) {
+  Rng rng(13);
+  Scene scene = instancedScene(rng, 40, false);
+  bvh::BottomLevelCache cache;
+  bvh::Bvh tree;
+  bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+  EXPECT_EQ(tree.stats.topRefits, 0u);
+  auto agrees = [&](const char* what) {
+    std::vector<gpu::GpuPrim> flat = flatPrims(scene);
+    int bad = 0;
+    for (int i = 0; i < 1500; ++i) {
+      bvh::Ray ray{rng.inBox(14.0f), rng.dir()};
+      bvh::Hit a = bvh::closestHit(tree, ray, 0.0f, 1e30f);
+      bvh::Hit b = bvh::closestHitBruteForce(flat, ray, 0.0f, 1e30f);
+      if (a.hit != b.hit || (a.hit && std::fabs(a.t - b.t) > 1e-3f * std::max(1.0f, b.t))) ++bad;
+    }
+    EXPECT_LE(bad, 3) << what;
+  };
+  // A small motion: the top level is refitted (records and boxes), and still finds every hit.
+  for (MeshInstance& in : scene.instances)
+    in.toWorld = glm::translate(glm::mat4(1.0f), rng.inBox(0.3f)) * in.toWorld;
+  bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+  EXPECT_EQ(tree.stats.topRefits, 1u);
+  agrees("refitted");
+  // The world's geometry moves too: its tree is replaced at the end of the arrays.
+  scene.spheres[0].center += vec3(0.5f, 0.0f, 0.0f);
+  bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+  EXPECT_EQ(tree.stats.topRefits, 2u);
+  agrees("refitted with the world rebuilt");
+  // Instances scattered far apart: the refitted level would cost too much, so it is rebuilt.
+  for (MeshInstance& in : scene.instances) in.toWorld = randomMap(rng, 8.0f, false);
+  for (int k = 0; k < 3; ++k)
+    scene.instances[k].toWorld = glm::translate(glm::mat4(1.0f), vec3(0, 0, -40.0f * float(k + 1)));
+  bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+  EXPECT_EQ(tree.stats.topRefits, 0u);
+  agrees("rebuilt");
+  // Another mesh for an instance: a new shape, built anew.
+  scene.instances[5].mesh = 1 - scene.instances[5].mesh;
+  bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+  EXPECT_EQ(tree.stats.topRefits, 0u);
+  agrees("new shape");
+}
+
 TEST(TwoLevel, ValidationRefusesBadInstances) {
   Rng rng(1);
   Scene s = instancedScene(rng, 2, false);
