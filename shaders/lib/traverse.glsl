@@ -184,7 +184,12 @@ uvec2 leafSpan(uint child) {
 // The traversal stack, one for every query of the invocation (queries do not nest): one
 // array that the kernel's entry zero-fills once, where a local array per inlined call site was
 // zero-filled once per site on lavapipe.
-uint gBvhStack[kBvhStackSize];
+// Two-level trees also keep the world ray and limits there, above the stack (kWorldSave):
+// in this array, which is indexed per lane and so lives in memory, they are no registers of the
+// step loop, which they are not needed in (the step loop of a two-level tree spilled with them,
+// 1.7-1.9x the time per sample of a still scene).
+const uint kWorldSave = kBvhStackSize;
+uint gBvhStack[kBvhStackSize + 9u];
 
 // Visits interior node `index`: the children the ray enters (boxes enlarged by the soft
 // shadow's pad; within [tMin, tBest]), nearest first. The nearest takes the slot of its kind
@@ -240,11 +245,12 @@ struct AlphaCandidate {
 // world's instance), and how many object-space units one unit of the world ray's length is.
 uint gInstance = kNoInstance;
 float gInstanceScale = 1.0;
+float gInstanceInvScale = 1.0;  // 1 / gInstanceScale: world distances of the hits
 
 // Records the hit of primitive i at distance t (in the current space), barycentrics uv.
 void acceptHit(uint i, float t, vec2 uv, inout float tBest, inout HitInfo hit, inout bool found) {
   tBest = t;
-  hit.t = kInstances ? t / gInstanceScale : t;
+  hit.t = kInstances ? t * gInstanceInvScale : t;
   hit.prim = i;
   hit.u = uv.x;
   hit.v = uv.y;
@@ -333,12 +339,12 @@ bool resolveCandidate(PrimBuffer prims, bool shadow, inout AlphaCandidate ask, i
 #endif
 
 // Takes the top of the stack into the empty slot it fits (interior -> node, leaf -> [cur, end)).
-// In a two-level tree kInstanceExit is never taken: leaving the instance pops it
-// (traverseBvh).
-void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp) {
+// Entries at or below `stackFloor` stay: in a two-level tree the instance's kInstanceExit lies
+// at stackFloor - 1, and leaving the instance pops it (traverseBvh); a one-level tree's floor is 0.
+void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp, uint stackFloor) {
   bool leafFree = cur >= end;
   uint e = gBvhStack[max(sp, 1u) - 1u];  // loaded whatever the branch decides: measured faster
-  if ((node == kNoNode || leafFree) && sp > 0u && !(kInstances && e == kInstanceExit)) {
+  if ((node == kNoNode || leafFree) && sp > stackFloor) {
     bool leaf = (e & kWideLeaf) != 0u;
     if (leaf && leafFree) {
       uvec2 span = leafSpan(e);
@@ -352,28 +358,30 @@ void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp) 
   }
 }
 
-// Enters the instance whose record is node `record` (a top-level leaf): the slot `node` (a
-// top-level node still to visit) and kInstanceExit are pushed, `node` becomes the root of the
-// instance's tree, and `ray` the world ray in the instance's space with a unit direction
-// (gInstanceScale its length there: distances along it are the world's times that). The world
-// instance takes the world ray as it is.
-void enterInstance(NodeBuffer nodes, RayInfo world, uint record, inout RayInfo ray, inout uint node, inout uint sp) {
+// Enters the instance whose record is node `record` (a top-level leaf): the slots (a top-level
+// node still to visit, what remains of a leaf) and kInstanceExit are pushed, `node` becomes the root of the
+// instance's tree, and `ray` the world ray (kept at kWorldSave) in the instance's space with a
+// unit direction (gInstanceScale its length there: distances along it are the world's times
+// that).
+void enterInstance(NodeBuffer nodes, uint record, inout RayInfo ray, inout uint node, inout uint cur, inout uint end,
+                   inout uint sp) {
+  vec3 origin = uintBitsToFloat(uvec3(gBvhStack[kWorldSave], gBvhStack[kWorldSave + 1u], gBvhStack[kWorldSave + 2u]));
+  vec3 dir = uintBitsToFloat(uvec3(gBvhStack[kWorldSave + 3u], gBvhStack[kWorldSave + 4u], gBvhStack[kWorldSave + 5u]));
   GpuInstance r = loadInstance(nodes, record);
   gBvhStack[sp] = node;
   sp += node != kNoNode ? 1u : 0u;
+  gBvhStack[sp] = kWideLeaf | ((end - cur - 1u) << kWideCountShift) | cur;  // what remains of the leaf slot
+  sp += cur < end ? 1u : 0u;
+  cur = end;
   gBvhStack[sp] = kInstanceExit;
   sp += 1u;
   node = r.info.x;
-  bool isWorld = (r.info.w & kInstanceFlagWorld) != 0u;
-  vec3 d = mapVector(r.toObject0, r.toObject1, r.toObject2, world.dir);
+  vec3 d = mapVector(r.toObject0, r.toObject1, r.toObject2, dir);
   float len = length(d);
-  if (isWorld) {
-    ray = world;
-  } else {
-    ray = makeRay(mapPoint(r.toObject0, r.toObject1, r.toObject2, world.origin), d / len);
-  }
-  gInstanceScale = isWorld ? 1.0 : len;
-  gInstance = isWorld ? kNoInstance : record;
+  ray = makeRay(mapPoint(r.toObject0, r.toObject1, r.toObject2, origin), d / len);
+  gInstanceScale = len;
+  gInstanceInvScale = 1.0 / len;
+  gInstance = record;
 }
 
 // Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
@@ -415,61 +423,102 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   ask.prim = 0u;
   ask.t = 0.0;
   ask.uv = vec2(0.0);
-  // Two-level trees (kInstances): a top-level leaf is an instance, entered in the step that
-  // would test a primitive (enterInstance); tMin, tMax, tBest and rL are then in the
-  // instance's units. Its tree is done when both slots are empty and kInstanceExit is on top:
-  // the step that finds so leaves it (not while an alpha candidate waits: its hit is the
-  // instance's). The world ray and the world's limits stay in `world`, tMinW, tMaxW, rLW.
-  RayInfo world = ray;
-  float tMinW = tMin, tMaxW = tMax, rLW = rL;
-  bool inside = false;
+  // Two-level trees (kInstances): a top-level leaf of kInstanceLeafCount is an instance (the
+  // world's own geometry is an ordinary subtree of the top level: no move, no round). Entering
+  // an instance (enterInstance) and leaving it (both slots empty, kInstanceExit on top) are done
+  // outside the step loop, as the alpha candidates are: a lane that must enter or leave ends
+  // its step loop, the lanes do so together, and go on. In the loop only the tests remain; the
+  // transform's code (a record of seven texels, the mapped ray, makeRay's divisions) runs once
+  // per round, where in the loop lavapipe ran it, masked, in every step of every lane. tMin,
+  // tMax, tBest and rL are in the instance's units inside it; the world ray and the world's
+  // limits wait at kWorldSave. (Not while an alpha candidate waits: its hit is the instance's.)
+  bool inside = false, enter = false;
+  uint record = 0u;      // the instance to enter (enter)
+  uint stackFloor = 0u;  // inside an instance: the stack height just above its kInstanceExit
   gInstance = kNoInstance;
   gInstanceScale = 1.0;
+  gInstanceInvScale = 1.0;
   bool more = true;
   do {
-    if (more) do {
+    if (more && !enter) do {
       steps += 1u;
       if (node != kNoNode && cur >= end) {
         uint visit = node;
         node = kNoNode;
         visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, end, sp);
       }
+      // An instance's leaf does not stay in the leaf slot: it is the instance to enter. (Selects,
+      // not a branch around the test below: that branch cost a fifth of a still scene's time.)
+      if (kInstances) {
+        bool instance = end - cur == kInstanceLeafCount;
+        enter = enter || instance;
+        record = instance ? cur : record;
+        cur = instance ? end : cur;
+      }
       if (cur < end) {
-        if (kInstances && !inside) {
-          enterInstance(nodes, world, cur, ray, node, sp);
-          float k = gInstanceScale;
-          tMin = tMinW * k;
-          tMax = tMaxW * k;
-          tBest *= k;
-          rL = rLW * k;
-          inside = true;
-          cur = end;
-        } else {
-          if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask)) return 0.0;
-          cur += 1u;
-        }
+        if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask)) return 0.0;
+        cur += 1u;
       }
-      if (kInstances && inside && node == kNoNode && cur >= end && !ask.pending &&
-          gBvhStack[max(sp, 1u) - 1u] == kInstanceExit) {
-        sp -= 1u;
-        inside = false;
-        ray = world;
-        tMin = tMinW;
-        tMax = tMaxW;
-        rL = rLW;
-        tBest = found ? hit.t : tMaxW;
-        gInstance = kNoInstance;
-        gInstanceScale = 1.0;
+      refillSlot(node, cur, end, sp, stackFloor);
+      if (kInstances && !enter) {  // (with one to enter, another waits in the slot: pushed back)
+        bool instance = end - cur == kInstanceLeafCount;
+        enter = instance;
+        record = instance ? cur : record;
+        cur = instance ? end : cur;
       }
-      refillSlot(node, cur, end, sp);
-      more = node != kNoNode || cur < end || (kInstances && inside);
-    } while (more && !ask.pending);
+      more = node != kNoNode || cur < end || enter;
+    } while (more && !ask.pending && !enter);
 #ifdef WHITTED_TRAVERSE_FILTER
     if ((kFeatures & kFeatureAlpha) != 0u && ask.pending) {
       steps += 1u;
       if (resolveCandidate(prims, shadow, ask, tBest, s, hit, found)) return 0.0;
     }
 #endif
+    if (kInstances && enter) {
+      steps += 1u;
+      gBvhStack[kWorldSave] = floatBitsToUint(ray.origin.x);
+      gBvhStack[kWorldSave + 1u] = floatBitsToUint(ray.origin.y);
+      gBvhStack[kWorldSave + 2u] = floatBitsToUint(ray.origin.z);
+      gBvhStack[kWorldSave + 3u] = floatBitsToUint(ray.dir.x);
+      gBvhStack[kWorldSave + 4u] = floatBitsToUint(ray.dir.y);
+      gBvhStack[kWorldSave + 5u] = floatBitsToUint(ray.dir.z);
+      gBvhStack[kWorldSave + 6u] = floatBitsToUint(tMin);
+      gBvhStack[kWorldSave + 7u] = floatBitsToUint(tMax);
+      gBvhStack[kWorldSave + 8u] = floatBitsToUint(rL);
+      enterInstance(nodes, record, ray, node, cur, end, sp);
+      float k = gInstanceScale;
+      tMin *= k;
+      tMax *= k;
+      tBest *= k;
+      rL *= k;
+      inside = true;
+      enter = false;
+      stackFloor = sp;
+    }
+    // Inside an instance the slots run empty with kInstanceExit on top (refillSlot leaves it):
+    // the instance is done.
+    if (kInstances && inside && node == kNoNode && cur >= end && sp == stackFloor) {
+      steps += 1u;
+      sp -= 1u;
+      inside = false;
+      ray = makeRay(uintBitsToFloat(uvec3(gBvhStack[kWorldSave], gBvhStack[kWorldSave + 1u], gBvhStack[kWorldSave + 2u])),
+                    uintBitsToFloat(uvec3(gBvhStack[kWorldSave + 3u], gBvhStack[kWorldSave + 4u], gBvhStack[kWorldSave + 5u])));
+      tMin = uintBitsToFloat(gBvhStack[kWorldSave + 6u]);
+      tMax = uintBitsToFloat(gBvhStack[kWorldSave + 7u]);
+      rL = uintBitsToFloat(gBvhStack[kWorldSave + 8u]);
+      tBest = found ? hit.t : tMax;
+      gInstance = kNoInstance;
+      gInstanceScale = 1.0;
+      gInstanceInvScale = 1.0;
+      stackFloor = 0u;
+      refillSlot(node, cur, end, sp, stackFloor);
+      more = node != kNoNode || cur < end;
+      if (!more) break;
+      bool instance = end - cur == kInstanceLeafCount;  // the next instance, straight from the stack
+      enter = instance;
+      record = instance ? cur : record;
+      cur = instance ? end : cur;
+    }
   } while (more);
   return shadow ? s : (found ? 1.0 : 0.0);
 }

@@ -174,28 +174,28 @@ struct GpuWideNode {
 
 // ---- Two-level trees (kFeatureInstances): the node array holds the top level first (node 0
 // its root), then one GpuInstance record per instance, then the bottom-level tree of every
-// mesh, each relocated to its place in the arrays (node indices, leaf primitive ranges). A
-// leaf child of a top-level node is the one instance whose record is node `first` (count 1).
-// The traversal enters it by moving the ray into the instance's space and pushing
-// kInstanceExit, on the same stack: the top level's leaves are at depth <= kTopMaxDepth and
-// a bottom level's at <= kBottomMaxDepth (binary levels), so that the stack holds
-// 3 (kTopMaxDepth + kBottomMaxDepth) / 2 + 2 <= kBvhStackSize entries.
+// instanced mesh and the world's own geometry's (spheres, meshes not instanced), each
+// relocated to its place in the arrays (node indices, leaf primitive ranges). A leaf child of
+// a top-level node with the count kInstanceLeafCount is the one instance whose record is node
+// `first`; the traversal enters it by moving the ray into the instance's space and pushing
+// kInstanceExit, on the same stack. The world's tree needs no move: its root is an interior
+// child of the top level, and the ray goes down into it as into any node. Leaves of primitives
+// therefore hold at most kInstanceLeafCount - 1 of them in a two-level tree. The top level's
+// leaves are at depth <= kTopMaxDepth and a bottom level's at <= kBottomMaxDepth (binary levels),
+// so that the stack holds 3 (kTopMaxDepth + kBottomMaxDepth) / 2 + 3 <= kBvhStackSize entries (the
+// three an instance's entry pushes: a node, a leaf's remainder, kInstanceExit).
 GPU_CONST uint kTopMaxDepth = 22u;
 GPU_CONST uint kBottomMaxDepth = 24u;
+GPU_CONST uint kInstanceLeafCount = 64u;
 GPU_CONST uint kInstanceExit = 0xfffffffeu;  // stack entry: back to the top level
 GPU_CONST uint kNoInstance = 0xffffffffu;    // a hit outside every instance (world space)
-// The world's own geometry (spheres, meshes that are not instanced) is one bottom-level tree
-// under an instance with the identity and this flag: the ray enters it unchanged, and its hits
-// report kNoInstance.
-GPU_CONST uint kInstanceFlagWorld = 1u;
 // A media entry (RayTask::media) is a primitive of the world tree, or kMediaInstance | the
 // record of an instance (the object and the material of its mesh).
 GPU_CONST uint kMediaInstance = 0x80000000u;
 // An instance, one GpuWideNode slot (7 texels) of the node array: the rows of its
 // world-to-object map (p_object[k] = dot(toObject[k].xyz, p) + toObject[k].w) and of its
 // object-to-world map, then info: x the root node of its bottom-level tree, y its object
-// (docs/MODEL.md, "Media"; for the world instance unused: the objects array says), z the
-// material of its mesh, w kInstanceFlag*.
+// (docs/MODEL.md, "Media"), z the material of its mesh, w unused.
 struct GpuInstance {
   vec4 toObject0;
   vec4 toObject1;

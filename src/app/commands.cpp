@@ -270,7 +270,7 @@ int render(const RenderArgs& args) {
       if (k == 0) j["load_ms"] = loadMs;
       if (k > 0) j["pose_ms"] = player.lastPoseMs();  // pose, BVH build and upload of this frame
       j["bvh_build_ms"] = compiled->buildMs;
-      if (compiled->bvh.instances > 0) {
+      if (compiled->bvh.twoLevel) {
         j["top_build_ms"] = compiled->bvh.stats.topBuildMs;  // or its refit's
         j["top_refits"] = compiled->bvh.stats.topRefits;
       }

@@ -72,10 +72,10 @@ struct Bvh {
   // sphere k is object (meshes + k). Media are tracked by object (docs/MODEL.md, "Media").
   std::vector<uint32_t> objects;
   // A two-level tree (gpu_types.h, kFeatureInstances): the number of instance records in
-  // `wide` (the world's included); 0 for a one-level tree. `nodes` then holds the top level's
-  // binary tree only.
+  // `wide`. `nodes` then holds the top level's binary tree only.
   uint32_t instances = 0;
   uint32_t instanceBase = 0;  // the node index of the first record
+  bool twoLevel = false;      // the layout of a two-level tree (with or without instances)
   BvhStats stats;
 };
 

@@ -38,7 +38,8 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
   float tMin = tMinW, tMax = tMaxW, rL = rLW;
   bool inside = false;
   uint32_t instance = gpu::kNoInstance;
-  float scale = 1.0f;  // object-space units per world unit along the ray
+  float scale = 1.0f;     // object-space units per world unit along the ray
+  float invScale = 1.0f;  // 1 / scale, as the device has it
   bool shadow = mode != Mode::Closest;
   bool soft = mode == Mode::ShadowSoft;
   // penumbraPad of traverse.glsl.
@@ -58,132 +59,8 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
   uint32_t sp = 0;
   uint32_t node = 0;
   uint32_t cur = 0, end = 0;  // the leaf being tested, one primitive per iteration
-  for (;;) {
-    if (node != kNoNode && cur >= end) {
-      const gpu::GpuWideNode& n = nodes[node];
-      float tn[4];
-      uint32_t child[4];
-      for (int k = 0; k < 4; ++k) {
-        glm::vec3 lo(n.loX[k], n.loY[k], n.loZ[k]), hi(n.hiX[k], n.hiY[k], n.hiZ[k]);
-        glm::vec3 pad = padFor(lo, hi);
-        float a, b;
-        bool h = ref::intersectAabb(ray, lo - pad, hi + pad, tMin, tBest, a, b);
-        tn[k] = h ? a : kMissed;
-        child[k] = n.child[k];
-      }
-      // The children hit, nearest first (the five comparators of a four-input sorting network;
-      // equal distances keep the node's order).
-      auto order = [&](int i, int j) {
-        if (tn[j] < tn[i]) {
-          std::swap(tn[i], tn[j]);
-          std::swap(child[i], child[j]);
-        }
-      };
-      order(0, 1);
-      order(2, 3);
-      order(0, 2);
-      order(1, 3);
-      order(1, 2);
-      // The nearest child hit takes its slot (both are free here); the others hit are pushed,
-      // nearer above farther, and the refill below takes the top if it fits the other slot.
-      node = kNoNode;
-      if (tn[0] < kMissed) {
-        if (child[0] & gpu::kWideLeaf) {
-          glm::uvec2 span = wideLeafSpan(child[0]);
-          cur = span.x;
-          end = span.y;
-        } else {
-          node = child[0];
-        }
-      }
-      // (The device has no such check: gpu_types.h's depth bound makes it unnecessary, and
-      // this one makes the tests of deep trees prove it.)
-      if (sp + 3 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
-      for (int k = 3; k >= 1; --k)
-        if (tn[k] < kMissed) stack[sp++] = child[k];
-    }
-    if (twoLevel && !inside && cur < end) {
-      // A top-level leaf: enter the instance whose record is node `cur` (enterInstance).
-      uint32_t record = cur;
-      gpu::GpuInstance r;
-      static_assert(sizeof r == sizeof(gpu::GpuWideNode));
-      std::memcpy(&r, &nodes.at(record), sizeof r);
-      if (sp + 2 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
-      if (node != kNoNode) stack[sp++] = node;
-      stack[sp++] = gpu::kInstanceExit;
-      node = r.info.x;
-      cur = end;
-      inside = true;
-      scale = 1.0f;
-      instance = gpu::kNoInstance;
-      if (!(r.info.w & gpu::kInstanceFlagWorld)) {
-        glm::vec3 d = mapVector(r, worldRay.dir);
-        scale = glm::length(d);
-        ray = ref::makeRay(mapPoint(r, worldRay.origin), d / scale);
-        instance = record;
-      }
-      tMin = tMinW * scale;
-      tMax = tMaxW * scale;
-      tBest *= scale;
-      rL = rLW * scale;
-    }
-    if (cur < end) {
-      uint32_t i = cur++;
-      const gpu::GpuPrim& p = prims[i];
-      // Ties: a hit at exactly tBest wins when its primitive comes first in leaf order (the
-      // least (t, primitive), whatever the visiting order), as in lib/traverse.glsl.
-      float tLimit = !shadow && found ? std::nextafter(tBest, std::numeric_limits<float>::infinity()) : tBest;
-      if (isSphere(p)) {
-        if (soft) {
-          s = std::min(s, ref::sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
-        } else {
-          float t;
-          if (ref::intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tLimit, t) &&
-              (t < tBest || i < hit.prim)) {
-            if (shadow) return 0.0f;
-            tBest = t;
-            hit.t = t / scale;
-            hit.prim = i;
-            hit.u = 0.0f;
-            hit.v = 0.0f;
-            hit.inst = instance;
-            found = true;
-          }
-        }
-      } else {
-        if (soft) {
-          s = std::min(s, ref::triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
-        } else {
-          float t;
-          glm::vec2 uv;
-          if (ref::intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tLimit, t, uv) &&
-              (t < tBest || i < hit.prim)) {
-            if (shadow) return 0.0f;
-            tBest = t;
-            hit.t = t / scale;
-            hit.prim = i;
-            hit.u = uv.x;
-            hit.v = uv.y;
-            hit.inst = instance;
-            found = true;
-          }
-        }
-      }
-      if (s == 0.0f) return 0.0f;
-    }
-    // Leave the instance whose tree is done: back to the world ray and the world's units.
-    if (inside && node == kNoNode && cur >= end && sp > 0 && stack[sp - 1] == gpu::kInstanceExit) {
-      --sp;
-      inside = false;
-      ray = worldRay;
-      tMin = tMinW;
-      tMax = tMaxW;
-      rL = rLW;
-      tBest = found ? hit.t : tMaxW;
-      scale = 1.0f;
-      instance = gpu::kNoInstance;
-    }
-    // Refill an empty slot from the top of the stack when the top fits it.
+  // Refill an empty slot from the top of the stack when the top fits it (never the marker).
+  auto refill = [&] {
     bool leafFree = cur >= end;
     if ((node == kNoNode || leafFree) && sp > 0 && !(twoLevel && stack[sp - 1] == gpu::kInstanceExit)) {
       uint32_t e = stack[sp - 1];
@@ -198,7 +75,150 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
         --sp;
       }
     }
-    if (node == kNoNode && cur >= end && !inside) break;
+  };
+  bool enter = false;
+  uint32_t record = 0;
+  // An instance's leaf does not stay in the leaf slot: it is the instance to enter.
+  auto takeInstance = [&] {
+    if (!twoLevel || end - cur != gpu::kInstanceLeafCount) return;
+    enter = true;
+    record = cur;
+    cur = end;
+  };
+  for (;;) {
+    if (!enter) {  // one step (its closing brace is the refill's)
+      if (node != kNoNode && cur >= end) {
+        const gpu::GpuWideNode& n = nodes[node];
+        float tn[4];
+        uint32_t child[4];
+        for (int k = 0; k < 4; ++k) {
+          glm::vec3 lo(n.loX[k], n.loY[k], n.loZ[k]), hi(n.hiX[k], n.hiY[k], n.hiZ[k]);
+          glm::vec3 pad = padFor(lo, hi);
+          float a, b;
+          bool h = ref::intersectAabb(ray, lo - pad, hi + pad, tMin, tBest, a, b);
+          tn[k] = h ? a : kMissed;
+          child[k] = n.child[k];
+        }
+        // The children hit, nearest first (the five comparators of a four-input sorting network;
+        // equal distances keep the node's order).
+        auto order = [&](int i, int j) {
+          if (tn[j] < tn[i]) {
+            std::swap(tn[i], tn[j]);
+            std::swap(child[i], child[j]);
+          }
+        };
+        order(0, 1);
+        order(2, 3);
+        order(0, 2);
+        order(1, 3);
+        order(1, 2);
+        // The nearest child hit takes its slot (both are free here); the others hit are pushed,
+        // nearer above farther, and the refill below takes the top if it fits the other slot.
+        node = kNoNode;
+        if (tn[0] < kMissed) {
+          if (child[0] & gpu::kWideLeaf) {
+            glm::uvec2 span = wideLeafSpan(child[0]);
+            cur = span.x;
+            end = span.y;
+          } else {
+            node = child[0];
+          }
+        }
+        // (The device has no such check: gpu_types.h's depth bound makes it unnecessary, and
+        // this one makes the tests of deep trees prove it.)
+        if (sp + 3 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
+        for (int k = 3; k >= 1; --k)
+          if (tn[k] < kMissed) stack[sp++] = child[k];
+      }
+      takeInstance();
+      if (cur < end) {
+        uint32_t i = cur++;
+        const gpu::GpuPrim& p = prims[i];
+        // Ties: a hit at exactly tBest wins when its primitive comes first in leaf order (the
+        // least (t, primitive), whatever the visiting order), as in lib/traverse.glsl.
+        float tLimit =
+            !shadow && found ? std::nextafter(tBest, std::numeric_limits<float>::infinity()) : tBest;
+        if (isSphere(p)) {
+          if (soft) {
+            s = std::min(s, ref::sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
+          } else {
+            float t;
+            if (ref::intersectSphere(ray.origin, ray.dir, p.p0, p.p1.x, tMin, tLimit, t) &&
+                (t < tBest || i < hit.prim)) {
+              if (shadow) return 0.0f;
+              tBest = t;
+              hit.t = t * invScale;
+              hit.prim = i;
+              hit.u = 0.0f;
+              hit.v = 0.0f;
+              hit.inst = instance;
+              found = true;
+            }
+          }
+        } else {
+          if (soft) {
+            s = std::min(s, ref::triangleShadowTerm(ray, tMax, rL, p.p0, p.p1, p.p2));
+          } else {
+            float t;
+            glm::vec2 uv;
+            if (ref::intersectTriangle(ray, p.p0, p.p1, p.p2, tMin, tLimit, t, uv) &&
+                (t < tBest || i < hit.prim)) {
+              if (shadow) return 0.0f;
+              tBest = t;
+              hit.t = t * invScale;
+              hit.prim = i;
+              hit.u = uv.x;
+              hit.v = uv.y;
+              hit.inst = instance;
+              found = true;
+            }
+          }
+        }
+        if (s == 0.0f) return 0.0f;
+      }
+      refill();
+      if (!enter) takeInstance();
+    }
+    if (enter) {
+      // Enter the instance whose record is node `record` (enterInstance): the slots and the
+      // marker are pushed, the ray is moved into its space.
+      gpu::GpuInstance r;
+      static_assert(sizeof r == sizeof(gpu::GpuWideNode));
+      std::memcpy(&r, &nodes.at(record), sizeof r);
+      if (sp + 3 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
+      if (node != kNoNode) stack[sp++] = node;
+      if (cur < end) stack[sp++] = gpu::kWideLeaf | ((end - cur - 1) << gpu::kWideCountShift) | cur;
+      stack[sp++] = gpu::kInstanceExit;
+      node = r.info.x;
+      cur = end;
+      inside = true;
+      enter = false;
+      glm::vec3 d = mapVector(r, worldRay.dir);
+      scale = glm::length(d);
+      invScale = 1.0f / scale;
+      ray = ref::makeRay(mapPoint(r, worldRay.origin), d / scale);
+      instance = record;
+      tMin = tMinW * scale;
+      tMax = tMaxW * scale;
+      tBest *= scale;
+      rL = rLW * scale;
+    }
+    // Leave the instance whose tree is done: back to the world ray and the world's units.
+    if (inside && node == kNoNode && cur >= end && sp > 0 && stack[sp - 1] == gpu::kInstanceExit) {
+      --sp;
+      inside = false;
+      ray = worldRay;
+      tMin = tMinW;
+      tMax = tMaxW;
+      rL = rLW;
+      tBest = found ? hit.t : tMaxW;
+      scale = 1.0f;
+      invScale = 1.0f;
+      instance = gpu::kNoInstance;
+      refill();
+      takeInstance();
+    }
+    if (node == kNoNode && cur >= end && !inside && !enter) break;
   }
   return shadow ? s : (found ? 1.0f : 0.0f);
 }
@@ -222,11 +242,11 @@ float shadowQuery(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<
 }
 
 Hit closestHit(const Bvh& bvh, const Ray& ray, float tMin, float tMax) {
-  return closestHit(bvh.wide, bvh.prims, ray, tMin, tMax, bvh.instances > 0);
+  return closestHit(bvh.wide, bvh.prims, ray, tMin, tMax, bvh.twoLevel);
 }
 
 float shadowQuery(const Bvh& bvh, glm::vec3 origin, glm::vec3 dir, float dist, float lightRadius, bool soft) {
-  return shadowQuery(bvh.wide, bvh.prims, origin, dir, dist, lightRadius, soft, bvh.instances > 0);
+  return shadowQuery(bvh.wide, bvh.prims, origin, dir, dist, lightRadius, soft, bvh.twoLevel);
 }
 
 Hit closestHitBruteForce(const std::vector<gpu::GpuPrim>& prims, const Ray& ray, float tMin, float tMax) {

@@ -114,18 +114,20 @@ void itemBox(const Scene& scene, const BottomLevelCache& cache, uint32_t item, g
   mapBox(glm::dmat4(scene.instances[item].toWorld), a, b, lo, hi);
 }
 
-// The record of an item (its root filled in by the caller).
+// The record of instance `item` (its root filled in by the caller).
 gpu::GpuInstance recordOf(const Scene& scene, uint32_t item) {
   gpu::GpuInstance r{};
-  glm::dmat4 m = item == kWorld ? glm::dmat4(1.0) : glm::dmat4(scene.instances[item].toWorld);
+  glm::dmat4 m(scene.instances[item].toWorld);
   rowsOf(glm::inverse(m), r.toObject0, r.toObject1, r.toObject2);
   rowsOf(m, r.toWorld0, r.toWorld1, r.toWorld2);
   uint32_t objectBase = static_cast<uint32_t>(scene.meshes.size() + scene.spheres.size());
-  bool isWorld = item == kWorld;
-  r.info = glm::uvec4(0u, isWorld ? 0xffffffffu : objectBase + item,
-                      isWorld ? 0u : scene.instanceMeshes[scene.instances[item].mesh].material,
-                      isWorld ? gpu::kInstanceFlagWorld : 0u);
+  r.info = glm::uvec4(0u, objectBase + item, scene.instanceMeshes[scene.instances[item].mesh].material, 0u);
   return r;
+}
+
+// A top-level leaf child: the one instance whose record is node `record`.
+uint32_t instanceLeaf(uint32_t record) {
+  return gpu::kWideLeaf | ((gpu::kInstanceLeafCount - 1u) << gpu::kWideCountShift) | record;
 }
 
 // Sets the boxes of the top level's nodes [0, topNodes) from the records' items, children
@@ -148,8 +150,11 @@ double refitTop(const Scene& scene, const BottomLevelCache& cache, Bvh& tree) {
       if (!(node.loX[k] <= node.hiX[k])) continue;  // empty: stays so
       uint32_t c = node.child[k];
       glm::vec3 a, b;
-      bool leaf = (c & gpu::kWideLeaf) != 0;
-      if (leaf) itemBox(scene, cache, cache.itemOfRecord[(c & gpu::kWideFirstMask) - topNodes], a, b);
+      // An instance's leaf, the world's tree (an interior child past the top level), or a node.
+      bool leaf = (c & gpu::kWideLeaf) != 0 || c >= topNodes;
+      if (c & gpu::kWideLeaf)
+        itemBox(scene, cache, cache.itemOfRecord[(c & gpu::kWideFirstMask) - topNodes], a, b);
+      else if (c >= topNodes) itemBox(scene, cache, kWorld, a, b);
       else a = lo[c], b = hi[c];
       node.loX[k] = a.x, node.loY[k] = a.y, node.loZ[k] = a.z;
       node.hiX[k] = b.x, node.hiY[k] = b.y, node.hiZ[k] = b.z;
@@ -212,6 +217,8 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   auto t0 = std::chrono::steady_clock::now();
   BvhBuildOptions bottom = options;
   bottom.maxDepth = std::min<uint32_t>(options.maxDepth, gpu::kBottomMaxDepth);
+  // A leaf of kInstanceLeafCount is an instance's.
+  bottom.maxLeafSize = std::min<int>(options.maxLeafSize, int(gpu::kInstanceLeafCount) - 1);
   // One tree per instanced mesh, built once (kept in the cache where the meshes are the same).
   if (!cache.valid || cache.meshes.size() != scene.instanceMeshes.size()) {
     cache = BottomLevelCache();
@@ -320,26 +327,34 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   Bvh& out = tree;
   out = Bvh();
   uint32_t topNodes = static_cast<uint32_t>(top.wide.size());
-  uint32_t records = static_cast<uint32_t>(top.prims.size());
+  // One record per instance, in the top level's leaf order; the world's item has none.
+  uint32_t records = static_cast<uint32_t>(top.prims.size()) - (hasWorld ? 1u : 0u);
   if (size_t(topNodes) + records > size_t(gpu::kWideFirstMask))
     throw std::length_error(std::to_string(records) + " instances, more than the node array addresses");
   out.stats = BvhStats();
   out.stats.nodeCount = static_cast<uint32_t>(top.nodes.size());
   out.nodes = std::move(top.nodes);
+  std::vector<uint32_t> recordOfLeaf(top.prims.size(), kWorld);
+  cache.itemOfRecord.clear();
+  for (uint32_t j = 0; j < top.prims.size(); ++j) {
+    uint32_t item = items[top.prims[j].original];
+    if (item == kWorld) continue;
+    recordOfLeaf[j] = topNodes + static_cast<uint32_t>(cache.itemOfRecord.size());
+    cache.itemOfRecord.push_back(item);
+  }
+  // The world's leaf becomes the world tree's root (filled in once placed: kWorld for now).
   out.wide.reserve(topNodes + records);
   for (gpu::GpuWideNode n : top.wide) {
     for (int k = 0; k < 4; ++k)
-      if (n.child[k] & gpu::kWideLeaf)
-        n.child[k] = gpu::kWideLeaf | (topNodes + (n.child[k] & gpu::kWideFirstMask));
+      if ((n.child[k] & gpu::kWideLeaf) && n.loX[k] <= n.hiX[k]) {
+        uint32_t record = recordOfLeaf[n.child[k] & gpu::kWideFirstMask];
+        n.child[k] = record == kWorld ? kWorld : instanceLeaf(record);
+      }
     out.wide.push_back(n);
   }
-  // The records, in the top level's leaf order; their roots are filled in as the trees go in.
   out.wide.resize(size_t(topNodes) + records);
-  cache.itemOfRecord.assign(records, 0);
   for (uint32_t j = 0; j < records; ++j) {
-    uint32_t item = items[top.prims[j].original];
-    cache.itemOfRecord[j] = item;
-    gpu::GpuInstance r = recordOf(scene, item);
+    gpu::GpuInstance r = recordOf(scene, cache.itemOfRecord[j]);
     std::memcpy(&out.wide[topNodes + j], &r, sizeof r);
   }
   double topMs = msSince(tTop);
@@ -362,11 +377,13 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   cache.worldShadingBase = static_cast<uint32_t>(out.shading.size());
   cache.worldUniqueBase = uniqueBase;
   uint32_t worldRoot = hasWorld ? place(world) : 0u;
+  for (uint32_t n = 0; n < topNodes; ++n)
+    for (int k = 0; k < 4; ++k)
+      if (out.wide[n].child[k] == kWorld) out.wide[n].child[k] = worldRoot;
   for (uint32_t j = 0; j < records; ++j) {
     gpu::GpuInstance r;
     std::memcpy(&r, &out.wide[topNodes + j], sizeof r);
-    uint32_t item = cache.itemOfRecord[j];
-    r.info.x = item == kWorld ? worldRoot : rootOfMesh[scene.instances[item].mesh];
+    r.info.x = rootOfMesh[scene.instances[cache.itemOfRecord[j]].mesh];
     std::memcpy(&out.wide[topNodes + j], &r, sizeof r);
   }
   if (out.prims.size() > size_t(gpu::kWideFirstMask) + 1 || out.wide.size() > size_t(gpu::kWideLeaf))
@@ -374,6 +391,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
                             std::to_string(gpu::kWideFirstMask + 1) + ")");
   out.instances = records;
   out.instanceBase = topNodes;
+  out.twoLevel = true;
   cache.built = true;
   cache.hadWorld = hasWorld;
   cache.meshOfInstance.clear();

@@ -486,9 +486,7 @@ void instanceMedia(CompiledScene& c, const Scene& scene) {
   for (uint32_t j = 0; j < c.bvh.instances; ++j) {
     gpu::GpuInstance r;
     std::memcpy(&r, &c.bvh.wide.at(c.bvh.instanceBase + j), sizeof r);
-    if ((r.info.w & gpu::kInstanceFlagWorld) || r.info.z >= scene.materials.size() ||
-        !makesMedium(scene.materials[r.info.z]))
-      continue;
+    if (r.info.z >= scene.materials.size() || !makesMedium(scene.materials[r.info.z])) continue;
     CompiledScene::Medium m;
     m.object = r.info.y;
     m.record = c.bvh.instanceBase + j;

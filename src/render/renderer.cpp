@@ -91,8 +91,8 @@ std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const Re
                    int(frame.regionWidth),
                    int(frame.regionHeight)};
   std::vector<float> covered = tileCoverage(
-      compiled_.bvh.wide, compiled_.bvh.instances > 0 ? std::vector<gpu::GpuPrim>{} : compiled_.bvh.prims,
-      cam, s.tileSize);
+      compiled_.bvh.wide, compiled_.bvh.twoLevel ? std::vector<gpu::GpuPrim>{} : compiled_.bvh.prims, cam,
+      s.tileSize);
   for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
   return plan;
 }

@@ -95,7 +95,7 @@ TEST(TwoLevel, ClosestHitsAndShadowsMatchBruteForceOverTheFlattenedScene) {
   Rng rng(7);
   Scene scene = instancedScene(rng, 60, false);
   bvh::Bvh tree = bvh::buildTwoLevelBvh(scene);
-  ASSERT_EQ(tree.instances, 61u);  // 60 and the world's
+  ASSERT_EQ(tree.instances, 60u);
   std::vector<gpu::GpuPrim> flat = flatPrims(scene);
   int hits = 0, mismatches = 0, rays = 4000;
   for (int i = 0; i < rays; ++i) {
@@ -161,21 +161,25 @@ TEST(TwoLevel, ArraysFollowTheLayout) {
     glm::mat4 id = o * w;
     for (int c = 0; c < 4; ++c)
       for (int k = 0; k < 4; ++k) EXPECT_NEAR(id[c][k], c == k ? 1.0f : 0.0f, 1e-4f);
-    if (r.info.w & gpu::kInstanceFlagWorld) ++records;
+    ++records;
   }
-  EXPECT_EQ(records, 1u) << "one world instance";
+  EXPECT_EQ(records, 9u) << "a record per instance";
+  int worldRoots = 0;
   for (uint32_t n = 0; n < tree.instanceBase; ++n)
     for (int k = 0; k < 4; ++k) {
       uint32_t c = tree.wide[n].child[k];
       if (!(tree.wide[n].loX[k] <= tree.wide[n].hiX[k])) continue;
       if (c & gpu::kWideLeaf) {
-        EXPECT_EQ((c >> gpu::kWideCountShift) & gpu::kWideCountMask, 0u) << "one instance per leaf";
+        EXPECT_EQ(((c >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1, gpu::kInstanceLeafCount)
+            << "an instance's leaf";
         EXPECT_GE(c & gpu::kWideFirstMask, tree.instanceBase);
         EXPECT_LT(c & gpu::kWideFirstMask, tree.instanceBase + tree.instances);
-      } else {
-        EXPECT_LT(c, tree.instanceBase);
+      } else if (c >= tree.instanceBase) {
+        ++worldRoots;  // the world's tree, grafted
+        EXPECT_GE(c, tree.instanceBase + tree.instances);
       }
     }
+  EXPECT_EQ(worldRoots, 1);
   // Each instanced mesh is stored once, however many instances draw it.
   EXPECT_EQ(bvh::uniquePrimitives(tree).size(), storedPrims(scene));
 }
