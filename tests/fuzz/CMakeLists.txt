@@ -23,6 +23,8 @@ endforeach()
 foreach(name json nff ply gltf)
   target_link_libraries(fuzz_${name} PRIVATE whitted_scene)
 endforeach()
+# The glTF fuzzer also builds the two-level BVH of the instances it loads.
+target_link_libraries(fuzz_gltf PRIVATE whitted_bvh)
 # The command line's CLI11 glue lives in src/app/cli.cpp, the knob table in render/settings.cpp
 # and the value parsers in util/parse.cpp: those three are compiled in, not whitted_render (the
 # commands, the renderer and its shaders are not what this fuzzer reaches; `ninja fuzz` then
