@@ -122,6 +122,10 @@ target_link_libraries(whitted_bench ${scope} whitted_render)
 whitted_room(whitted_tradeoff ${CMAKE_SOURCE_DIR}/src/tradeoff/*.cpp)
 target_link_libraries(whitted_tradeoff ${scope} whitted_render nlohmann_json::nlohmann_json)
 
+# The cost model, the quality ladder and the choice for a time budget (src/budget/, issue 29).
+whitted_room(whitted_budget ${CMAKE_SOURCE_DIR}/src/budget/*.cpp)
+target_link_libraries(whitted_budget ${scope} whitted_render nlohmann_json::nlohmann_json)
+
 # The viewer: window (the only room that includes GLFW), frame loop, camera rig, present pass,
 # frameless scheduling, the frameless study.
 whitted_room(whitted_viewer ${CMAKE_SOURCE_DIR}/src/viewer/*.cpp)
@@ -130,7 +134,7 @@ target_link_libraries(whitted_viewer ${scope} whitted_render glfw)
 file(GLOB WHITTED_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(whitted ${WHITTED_APP_SOURCES})
 target_include_directories(whitted SYSTEM PRIVATE ${CLI11_INCLUDE_DIR})
-target_link_libraries(whitted PRIVATE whitted_render whitted_viewer whitted_bench whitted_tradeoff)
+target_link_libraries(whitted PRIVATE whitted_render whitted_viewer whitted_bench whitted_tradeoff whitted_budget)
 
 # ---- Tests: CPU tests and device tests (shader harness, render tests), all through ctest.
 enable_testing()
@@ -152,7 +156,7 @@ function(whitted_suite_tests target label)
 endfunction()
 file(GLOB WHITTED_CPU_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cpu/*.cpp)
 add_executable(test_cpu ${WHITTED_CPU_TESTS} ${CMAKE_SOURCE_DIR}/src/viewer/frameless.cpp)
-target_link_libraries(test_cpu PRIVATE whitted_render GTest::gtest_main OpenEXR::OpenEXR)
+target_link_libraries(test_cpu PRIVATE whitted_render whitted_budget GTest::gtest_main OpenEXR::OpenEXR)
 target_compile_definitions(test_cpu PRIVATE WHITTED_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # BvhSlow.* (the 5M-triangle build) is not listed: it is one entry labelled `slow`, below.
 whitted_suite_tests(test_cpu cpu FILTER "-BvhSlow.*")

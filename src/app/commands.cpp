@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/budget_cli.h"
 #include "app/cli.h"
 #include "render/gpu_scene.h"
 #include "render/passes.h"
@@ -36,6 +37,14 @@ struct RenderArgs {
   double fps = 0.0;
   bool stats = false;
   bool progress = isatty(STDERR_FILENO) != 0;
+  BudgetArgs budget;  // --budget-ms, --quality
+};
+
+// info's options: --predict takes the render knobs too.
+struct InfoArgs {
+  CommonOptions o;
+  bool predict = false;
+  std::vector<std::string> given;
 };
 
 int selfcheck(const CommonOptions& o) {
@@ -56,7 +65,10 @@ int selfcheck(const CommonOptions& o) {
   return validationVerdict(c, 0);
 }
 
-int info(const CommonOptions& o) {
+int info(const InfoArgs& a) {
+  if (std::string problem = infoKnobProblem(a.given, a.predict); !problem.empty()) return usageError(problem);
+  const CommonOptions& o = a.o;
+  if (a.predict) return printPrediction(o.scene, o.settings, o.context);
   auto t0 = std::chrono::steady_clock::now();
   auto scene = loadSceneFor(o.scene, o.settings);
   if (!scene) {
@@ -141,6 +153,7 @@ int render(const RenderArgs& args) {
   const bool stats = args.stats, progress = args.progress;
   if (png.empty() && hdr.empty() && depth.empty() && normal.empty() && exr.empty() && !stats)
     return usageError("render: give at least one of -o, --hdr, --depth, --normal, --exr or --stats");
+  if (std::string problem = budgetUsageProblem(args.budget); !problem.empty()) return usageError(problem);
   auto times = renderTimes(args);
   if (!times) return usageError(times.error().message);
   if (times->empty()) return usageError("--time-range " + args.timeRange + ": no frame");
@@ -195,6 +208,12 @@ int render(const RenderArgs& args) {
   // One renderer for the whole sequence: its pipelines are compiled once. The feature mask
   // only grows, so a frame that needs less reuses the kernels of the frames before it.
   Renderer renderer(**ctx, *compiled, *gpuScene);
+  // --quality, --budget-ms: the rung's knobs (for every frame of a sequence).
+  auto rung = applyRung(args.budget, **ctx, renderer, *camera, o.scene, s);
+  if (!rung) {
+    std::fprintf(stderr, "whitted: %s\n", rung.error().message.c_str());
+    return validationVerdict(**ctx, 1);
+  }
   ScenePlayer player(**ctx, *scene, *compiled, *gpuScene, s);
   const bool aov = !depth.empty() || !normal.empty() || !exr.empty();
   const size_t frames = times->size();
@@ -280,6 +299,7 @@ int render(const RenderArgs& args) {
       j["resume_submissions"] = out->resumeSubmissions;
       j["truncated_invocations"] = out->rays.truncated;
       j["device"] = (*ctx)->deviceName();
+      addRungStats(j, *rung);
       std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
       std::fflush(stdout);
     }
@@ -345,16 +365,21 @@ void addRenderCommand(CLI::App& app, Run& run) {
   addFlag(
       *cmd, "--no-progress", [p = &a->progress] { *p = false; }, "no percentage")
       .group(out);
+  addBudgetOptions(*cmd, a->budget);
   addContextOptions(*cmd, a->o.context);
-  addKnobs(*cmd, a->o.settings, kKnobAll);
+  addKnobs(*cmd, a->o.settings, kKnobAll, &a->budget.given);
 }
 
 void addInfoCommand(CLI::App& app, Run& run) {
-  auto o = std::make_shared<CommonOptions>();
+  auto a = std::make_shared<InfoArgs>();
   CLI::App* cmd =
-      addCommand(app, "info", "scene and BVH statistics as one JSON line", run, [o] { return info(*o); });
-  addSceneArg(*cmd, o->scene);
-  addKnobs(*cmd, o->settings, kKnobScene | kKnobBvh);
+      addCommand(app, "info", "scene and BVH statistics as one JSON line", run, [a] { return info(*a); });
+  addSceneArg(*cmd, a->o.scene);
+  addFlag(*cmd, "--predict", a->predict,
+          "print the cost model's predicted render time of the knobs' settings and its parts, one line each "
+          "(runs the pilots the model lacks; docs/quality.md)");
+  addContextOptions(*cmd, a->o.context);
+  addKnobs(*cmd, a->o.settings, kKnobAll, &a->given);
 }
 
 void addSelfcheckCommand(CLI::App& app, Run& run) {

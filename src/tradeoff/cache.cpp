@@ -8,6 +8,7 @@
 #include <iterator>
 
 #include "tradeoff/sweep.h"
+#include "util/cache_dir.h"
 #include "vk/spirv.h"
 
 namespace whitted::tradeoff {
@@ -63,12 +64,7 @@ std::string referenceKey(const std::string& sceneBytes, const Camera& cam, const
   return k.hex();
 }
 
-std::string defaultCacheDir() {
-  if (const char* d = std::getenv("WHITTED_CACHE"); d && *d) return std::string(d) + "/tradeoff";
-  if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return std::string(d) + "/whitted/tradeoff";
-  if (const char* d = std::getenv("HOME"); d && *d) return std::string(d) + "/.cache/whitted/tradeoff";
-  return ".whitted-cache/tradeoff";
-}
+std::string defaultCacheDir() { return cacheDir("tradeoff"); }
 
 Result<CachedImage> cachedRender(Renderer& r, const std::string& cacheDir, const std::string& sceneBytes,
                                  const Camera& cam, const RenderSettings& s, const std::string& what) {

@@ -40,7 +40,7 @@ expect 2 "SCENE is required" bench --runs 1
 expect 2 "expected a .png" render "$scene" -o /tmp/x.jpg
 expect 2 "unknown option --bogus" view "$scene" --bogus
 expect 2 "unexpected argument 'extra.json'" render "$scene" extra.json -o /tmp/x.png
-expect 2 "unknown option --spp" info "$scene" --spp 4
+expect 2 "\-\-spp: info takes the render knobs only with --predict" info "$scene" --spp 4
 expect 2 "unknown option --width" selfcheck --width 4
 expect 2 "\-\-frames" view "$scene" --frames 1.5
 expect 2 "\-\-vsync" view "$scene" --vsync maybe
@@ -53,6 +53,15 @@ expect 2 "\-\-bins" tradeoff "$scene" --bvh --bins 2,0
 expect 2 "\-\-splits" tradeoff "$scene" --bvh --splits 0,5
 expect 2 "\-\-bvh-splits" render "$scene" --bvh-splits -1
 expect 2 "\-\-ref-min-weight" tradeoff "$scene" --ref-min-weight 2
+expect 2 "\-\-budget-ms" render "$scene" --stats --budget-ms 0
+expect 2 "\-\-budget-ms" render "$scene" --stats --budget-ms abc
+expect 2 "\-\-budget-ms" render "$scene" --stats --budget-ms
+expect 2 "\-\-quality" render "$scene" --stats --quality ultra
+expect 2 "\-\-budget-ms and --quality: give one or the other" render "$scene" --stats --budget-ms 50 --quality draft
+expect 2 "\-\-spp: set by --quality" render "$scene" --stats --quality draft --spp 4
+expect 2 "\-\-ambient: set by --budget-ms" render "$scene" --stats --budget-ms 50 --ambient exact
+expect 2 "\-\-max-depth: info takes the render knobs only with --predict" info "$scene" --max-depth 2
+expect 2 "unknown option --budget-ms" info "$scene" --predict --budget-ms 5
 expect 2 "unknown command 'frobnicate'" frobnicate
 expect 2 "unknown option --bogus" --bogus
 expect 2 "Usage" 

@@ -1,0 +1,102 @@
+#include "budget/ladder.h"
+
+#include "shared/gpu_types.h"
+
+namespace whitted::budget {
+
+namespace {
+
+// One rung's knobs (the rest from the base).
+struct Step {
+  const char* name;
+  int spp, depth;
+  float minWeight;
+  ShadowMode shadows;
+  int lightSamples;
+  AmbientMode ambient;
+  int ambientSamples;
+};
+
+// The rungs and why each is there: docs/quality.md (figures of docs/tradeoff/*.csv, 160x120).
+// 0: glass needs depth 2 to show what is behind the glass (RMSE 0.227 at depth 1, 0.105 at
+//    2); hard shadows and the exact ambient are the cheapest forms (exact costs what paper
+//    does and is 3x closer on an unoccluded sky).
+// 1: depth 4 (glass 0.068; nothing measurable beyond), area x4 (soft_shadows 0.052 -> 0.034
+//    for +14 % of the time).
+// 2: spp 4 ("soft+exact spp 4" is on the front of balls_s1, BoxTextured, tradeoff_ambient).
+// 3-5: "area x4+traced x4 spp 4", "area x16+traced x16 spp 4", "area x4+traced x4 spp 16",
+//    the fronts' accurate ends in soft_shadows, glass and balls_s1.
+// 6: the sweep's own reference without its spp (not on a measured front: interpolated).
+// 7: referenceSettings().
+constexpr Step kSteps[] = {
+    {"draft", 1, 2, 0.1f, ShadowMode::Hard, 1, AmbientMode::Exact, 1},
+    {"interactive", 1, 4, 0.02f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
+    {"spp 4", 4, 4, 0.02f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
+    {"spp 4, traced x4", 4, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4},
+    {"spp 4, x16", 4, 8, 0.02f, ShadowMode::Area, 16, AmbientMode::Traced, 16},
+    {"final", 16, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4},
+    {"spp 16, x32, depth 16", 16, 16, 0.001f, ShadowMode::Area, 32, AmbientMode::Traced, 32},
+};
+
+}  // namespace
+
+std::vector<Rung> fullLadder(const RenderSettings& base) {
+  std::vector<Rung> out;
+  for (const Step& st : kSteps) {
+    RenderSettings s = base;
+    s.spp = st.spp;
+    s.maxDepth = st.depth;
+    s.minWeight = st.minWeight;
+    s.shadows = st.shadows;
+    s.lightSamples = st.lightSamples;
+    s.ambient = st.ambient;
+    s.ambientSamples = st.ambientSamples;
+    out.push_back({st.name, s});
+  }
+  out.push_back({"reference", referenceSettings(base)});
+  return out;
+}
+
+RenderSettings effectiveSettings(RenderSettings s, uint32_t features) {
+  // The sample counts of a mode that does not use them.
+  if (s.shadows != ShadowMode::Area) s.lightSamples = RenderSettings{}.lightSamples;
+  if (s.ambient != AmbientMode::Traced) s.ambientSamples = RenderSettings{}.ambientSamples;
+  if ((features & gpu::kFeatureSphereLights) == 0u) {
+    s.shadows = ShadowMode::Hard;
+    s.lightSamples = RenderSettings{}.lightSamples;
+  }
+  const uint32_t spawning =
+      gpu::kFeatureMetal | gpu::kFeaturePolished | gpu::kFeatureDielectric | gpu::kFeatureBlend;
+  if ((features & spawning) == 0u) {
+    s.maxDepth = 1;
+    s.minWeight = RenderSettings{}.minWeight;
+  }
+  return s;
+}
+
+std::vector<Rung> sceneLadder(const RenderSettings& base, uint32_t features) {
+  std::vector<Rung> out;
+  for (Rung r : fullLadder(base)) {
+    r.s = effectiveSettings(r.s, features);
+    if (!out.empty() && out.back().s == r.s) out.back().name = r.name;
+    else out.push_back(r);
+  }
+  return out;
+}
+
+Result<Rung> namedRung(const std::string& name, const RenderSettings& base) {
+  for (Rung& r : fullLadder(base))
+    if (r.name == name) return r;
+  return Error{"--quality: expected draft, interactive, final or reference, got '" + name + "'"};
+}
+
+int chooseRung(const std::vector<double>& predictedMs, double budgetMs) {
+  int best = -1;
+  for (size_t i = 0; i < predictedMs.size(); ++i) {
+    if (predictedMs[i] < 0.0) break;
+    if (predictedMs[i] <= budgetMs) best = static_cast<int>(i);
+  }
+  return best;
+}
+
+}  // namespace whitted::budget

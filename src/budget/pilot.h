@@ -1,0 +1,65 @@
+// The pilots of the cost model (cost_model.h) on the device, the model's cache, and the choice
+// of a rung for a time budget (ladder.h).
+//
+// The model is kept as JSON in cacheDir("cost") (util/cache_dir.h), one file per device,
+// driver, scene file (its SHA-256), render kernel (its SPIR-V) and model version: a pilot is
+// run once per settings variant and scene on a machine, and later processes predict without
+// rendering.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "budget/cost_model.h"
+#include "budget/ladder.h"
+#include "render/renderer.h"
+
+namespace whitted::budget {
+
+class CostPilot {
+ public:
+  // The model of this device and scene: from the cache when there, else empty. `cache` is the
+  // folder ("" for cacheDir("cost")).
+  static Result<CostPilot> open(vk::Context& ctx, Renderer& renderer, const Camera& camera,
+                                const std::string& scenePath, const std::string& cache = "");
+
+  // The prediction for `s` (size resolved), running the calibration and the pilot of its
+  // variant first where the model lacks them (and saving the model).
+  Result<Prediction> predict(const RenderSettings& s);
+
+  const CostModel& model() const { return model_; }
+  int pilotsRun() const { return pilots_; }  // renders run by this object
+  double pilotWallMs() const { return pilotWallMs_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  CostPilot(Renderer& r, const Camera& c) : renderer_(&r), camera_(&c) {}
+  Status calibrate(const RenderSettings& s);
+  Result<PilotRow> measure(const RenderSettings& pilot);
+  Status save() const;
+
+  Renderer* renderer_;
+  const Camera* camera_;
+  CostModel model_;
+  bool calibrated_ = false;
+  std::string path_;
+  int pilots_ = 0;
+  double pilotWallMs_ = 0;
+};
+
+// What --budget-ms chose.
+struct BudgetChoice {
+  Rung rung;
+  int index = -1;                   // in the scene's ladder
+  double predictedMs = 0;           // of the chosen rung
+  bool fits = false;                // predicted within the budget (else the cheapest rung is taken)
+  std::vector<double> predictions;  // per rung, cheapest first; -1: not predicted (above the budget)
+};
+
+// The most accurate rung of the scene's ladder (sceneLadder of `base` and `features`) whose
+// predicted time is at most `budgetMs`; rungs are predicted cheapest first until one exceeds the
+// budget. Without any that fits, the cheapest.
+Result<BudgetChoice> chooseForBudget(CostPilot& pilot, const RenderSettings& base, uint32_t features,
+                                     double budgetMs);
+
+}  // namespace whitted::budget
