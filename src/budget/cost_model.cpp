@@ -76,19 +76,25 @@ std::array<double, kRayKinds> kindCosts(const CostModel& m) {
   std::array<bool, kRayKinds> active{};
   for (int k = 0; k < kRayKinds; ++k)
     for (const PilotRow& r : m.rows) active[k] = active[k] || r.rays[k] > 0;
-  // Fewer pilots than kinds traced cannot tell the kinds apart: one cost per ray for all of them
-  // (the work over the rays) until more pilots are run.
+  // One cost per ray for all kinds: the work over the rays.
+  double work = 0, rays = 0;
+  for (const PilotRow& r : m.rows) {
+    work += pilotWork(m, r);
+    for (double n : r.rays) rays += n;
+  }
+  const double shared = rays > 0 ? work / rays : 0.0;
+  // Fewer pilots than kinds traced cannot tell the kinds apart: the shared cost until more
+  // pilots are run.
   if (m.rows.size() < size_t(std::count(active.begin(), active.end(), true))) {
-    double work = 0, rays = 0;
-    for (const PilotRow& r : m.rows) {
-      work += pilotWork(m, r);
-      for (double n : r.rays) rays += n;
-    }
-    for (int k = 0; k < kRayKinds; ++k) cost[k] = active[k] && rays > 0 ? work / rays : 0.0;
+    for (int k = 0; k < kRayKinds; ++k) cost[k] = active[k] ? shared : 0.0;
     return cost;
   }
   // Non-negative least squares by elimination of the most negative coefficient: at most four
-  // unknowns, so the normal equations are solved afresh each round.
+  // unknowns, so the normal equations are solved afresh each round. A ridge term of weight
+  // kRidge pulls each cost towards the shared one, scaled by its column's mean square: the
+  // ladder's pilots vary the kinds together (more samples, more of every kind), and without it
+  // their noise decides the split.
+  constexpr double kRidge = 0.02;
   for (int round = 0; round < kRayKinds; ++round) {
     std::vector<int> idx;
     for (int k = 0; k < kRayKinds; ++k)
@@ -104,6 +110,15 @@ std::array<double, kRayKinds> kindCosts(const CostModel& m) {
         for (size_t j = 0; j < n; ++j) a[i * (n + 1) + j] += xi * r.rays[idx[j]] / px;
         a[i * (n + 1) + n] += xi * y;
       }
+    }
+    for (size_t i = 0; i < n; ++i) {
+      double meanSquare = 0;
+      for (const PilotRow& r : m.rows) {
+        const double xi = r.rays[idx[i]] / std::max(1.0, double(r.width) * r.height);
+        meanSquare += xi * xi / double(m.rows.size());
+      }
+      a[i * (n + 1) + i] += kRidge * double(m.rows.size()) * meanSquare;
+      a[i * (n + 1) + n] += kRidge * double(m.rows.size()) * meanSquare * shared;
     }
     bool singular = false;
     for (size_t c = 0; c < n && !singular; ++c) {  // Gauss-Jordan with partial pivoting

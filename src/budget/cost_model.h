@@ -29,7 +29,7 @@
 namespace whitted::budget {
 
 // Bumped whenever what a cached model means changes: an older file is measured again.
-constexpr int kModelVersion = 1;
+constexpr int kModelVersion = 3;
 
 // The ray kinds of the split (render --stats "rays"; reflection and refraction together).
 enum RayKind { kPrimaryRays = 0, kShadowRays = 1, kSecondaryRays = 2, kSkyRays = 3, kRayKinds = 4 };
@@ -39,7 +39,7 @@ const char* rayKindName(int kind);
 struct PilotRow {
   std::string variant;  // variantKey of its settings
   int width = 0, height = 0;
-  double ms = 0;           // GPU time (median of the timed runs)
+  double ms = 0;           // GPU time (the fastest of the timed runs)
   double submissions = 0;  // per tile and sample: 1 + the resume submissions
   std::array<double, kRayKinds> rays{};
 };
@@ -65,7 +65,7 @@ struct Prediction {
 };
 
 // A pilot is this many pixels wide, with the target's aspect (8 to 640 rows).
-constexpr int kPilotWidth = 160;
+constexpr int kPilotWidth = 256;
 // The pilot of a target's settings: the pilot's size, one sample per pixel, one tile, no region.
 RenderSettings pilotSettings(RenderSettings target);
 // The key of a target's pilot row: the variant and the pilot's size.
@@ -83,8 +83,8 @@ double coherence(double edge, double pixels);
 // The edge term from the work of the same settings at two sizes (pixels p1 < p2), clamped to
 // [0, 1e4]: w/p = a (1 + e/sqrt(p)) at both.
 double fitEdge(double p1, double w1, double p2, double w2);
-// Per-ray costs (ms) by kind, least squares over the rows' work per pixel, none negative; a kind
-// no row traces costs 0.
+// Per-ray costs (ms) by kind, least squares over the rows' work per pixel (pulled towards one
+// cost for all kinds by a small ridge term), none negative; a kind no row traces costs 0.
 std::array<double, kRayKinds> kindCosts(const CostModel& m);
 // The prediction for `s` (size resolved) from its pilot row; an error when the model has none.
 Result<Prediction> predict(const CostModel& m, const RenderSettings& s);

@@ -9,7 +9,6 @@
 
 #include "util/cache_dir.h"
 #include "util/sha256.h"
-#include "util/stats.h"
 #include "vk/spirv.h"
 
 namespace whitted::budget {
@@ -23,6 +22,13 @@ constexpr int kCalibrationRounds = 3;
 // A pilot's timed runs: five below 50 ms of warm-up render (the cheap rungs, where the load's
 // noise is largest relative to the time), three below 500 ms, else one.
 int pilotRuns(double warmMs) { return warmMs < 50 ? 5 : warmMs < 500 ? 3 : 1; }
+
+// The fastest of repeated timings: on a shared machine another process's load only ever adds
+// time, and it comes in bursts of seconds that a median of runs in a row does not remove (a
+// cached pilot measured in one would make every later prediction of the scene too slow).
+double fastest(const std::vector<double>& v) {
+  return v.empty() ? -1.0 : *std::min_element(v.begin(), v.end());
+}
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -91,7 +97,7 @@ Result<PilotRow> CostPilot::measure(const RenderSettings& pilot) {
     const RayCounts& r = out->rays;
     row.rays = {double(r.primary), double(r.shadow), double(r.reflection + r.refraction), double(r.other)};
   }
-  row.ms = median(ms);
+  row.ms = fastest(ms);
   row.submissions = 1.0 + resumes / runs;
   return row;
 }
@@ -125,10 +131,10 @@ Status CostPilot::calibrate(const RenderSettings& target) {
     }
   }
   model_.submitMs =
-      subsMany > subsOne ? std::max(0.0, (median(many) - median(one)) / (subsMany - subsOne)) : 0.0;
+      subsMany > subsOne ? std::max(0.0, (fastest(many) - fastest(one)) / (subsMany - subsOne)) : 0.0;
   const double p1 = double(c.width) * c.height, p2 = double(large.width) * large.height;
-  model_.edge = fitEdge(p1, std::max(0.0, median(one) - model_.submitMs * subsOne), p2,
-                        std::max(0.0, median(big) - model_.submitMs * subsBig));
+  model_.edge = fitEdge(p1, std::max(0.0, fastest(one) - model_.submitMs * subsOne), p2,
+                        std::max(0.0, fastest(big) - model_.submitMs * subsBig));
   calibrated_ = true;
   return okStatus();
 }

@@ -41,31 +41,35 @@ TEST(CostModel, VariantKeyIgnoresWhatThePredictionScales) {
   RenderSettings c = sized(640, 480);  // another aspect: another pilot (another framing)
   EXPECT_NE(pilotKey(a), pilotKey(c));
   EXPECT_EQ(pilotSettings(a).width, kPilotWidth);
-  EXPECT_EQ(pilotSettings(a).height, 90);
+  EXPECT_EQ(pilotSettings(a).height, kPilotWidth * 9 / 16);
   EXPECT_EQ(pilotSettings(a).spp, 1);
 }
 
 TEST(CostModel, PredictionScalesThePilotByPixelsAndSamples) {
-  RenderSettings t = sized(320, 180);
+  RenderSettings t = sized(1280, 720);
   t.spp = 2;
   t.tileSize = 128;
-  CostModel m = oneRow(t, 10.0, {14400, 28800, 0, 0});
+  const RenderSettings pilot = pilotSettings(t);
+  const double pilotPx = double(pilot.width) * pilot.height;
+  CostModel m = oneRow(t, 10.0, {pilotPx, 2 * pilotPx, 0, 0});
   auto p = predict(m, t);
   ASSERT_TRUE(p.ok()) << p.error().message;
-  // Submissions: 3 x 2 tiles x 2 samples + the last timestamp's = 13, at 0.5 ms.
+  // Submissions: 10 x 6 tiles x 2 samples + the last timestamp's = 121, at 0.5 ms.
   ASSERT_EQ(p->parts.size(), 1u + kRayKinds);
   EXPECT_EQ(p->parts[0].name, "submissions");
-  EXPECT_DOUBLE_EQ(p->parts[0].count, 13.0);
-  EXPECT_DOUBLE_EQ(p->parts[0].ms, 6.5);
-  // Work: 10 ms less two submissions = 9 ms for 14400 pixel samples, times 57600 x 2 / 14400.
-  EXPECT_NEAR(p->ms, 6.5 + 72.0, 1e-9);
+  EXPECT_DOUBLE_EQ(p->parts[0].count, 121.0);
+  EXPECT_DOUBLE_EQ(p->parts[0].ms, 60.5);
+  // Work: 10 ms less two submissions = 9 ms for the pilot's pixels, times the target's pixel
+  // samples over them.
+  const double scale = 1280.0 * 720.0 * 2 / pilotPx;
+  EXPECT_NEAR(p->ms, 60.5 + 9.0 * scale, 1e-9);
   double sum = 0;
   for (const Component& c : p->parts) sum += c.ms;
   EXPECT_NEAR(sum, p->ms, 1e-9);
   // One row cannot tell the kinds apart: one cost per ray, so the shadow rays (twice as many)
   // take two thirds of the work.
-  EXPECT_NEAR(p->parts[1 + kShadowRays].ms, 48.0, 1e-9);
-  EXPECT_NEAR(p->parts[1 + kShadowRays].count, 28800.0 * 8, 1e-6);
+  EXPECT_NEAR(p->parts[1 + kShadowRays].ms, 6.0 * scale, 1e-9);
+  EXPECT_NEAR(p->parts[1 + kShadowRays].count, 2 * pilotPx * scale, 1e-6);
 }
 
 TEST(CostModel, CoherenceLowersThePerPixelCostWithTheResolution) {
@@ -74,7 +78,9 @@ TEST(CostModel, CoherenceLowersThePerPixelCostWithTheResolution) {
   m.edge = 60.0;
   auto p = predict(m, t);
   ASSERT_TRUE(p.ok());
-  const double want = (1.0 + 60.0 / std::sqrt(640.0 * 360.0)) / (1.0 + 60.0 / std::sqrt(160.0 * 90.0));
+  const RenderSettings pilot = pilotSettings(t);
+  const double want =
+      (1.0 + 60.0 / std::sqrt(640.0 * 360.0)) / (1.0 + 60.0 / std::sqrt(double(pilot.width) * pilot.height));
   EXPECT_NEAR(p->coherence, want, 1e-12);
   EXPECT_LT(p->coherence, 1.0);
   // fitEdge recovers the edge term of w = a p (1 + e / sqrt p).
@@ -99,7 +105,8 @@ TEST(CostModel, KindCostsRecoverTheCostsThatMadeTheRows) {
     m.rows.push_back({"v" + std::to_string(i++), 160, 90, work + 2 * m.submitMs, 1.0, rays});
   }
   std::array<double, kRayKinds> got = kindCosts(m);
-  for (int k = 0; k < kRayKinds; ++k) EXPECT_NEAR(got[k], c[k], 1e-12) << rayKindName(k);
+  // Within the pull of the ridge term towards one shared cost.
+  for (int k = 0; k < kRayKinds; ++k) EXPECT_NEAR(got[k], c[k], 0.1 * c[k]) << rayKindName(k);
 }
 
 TEST(CostModel, MissingPilotAndBadFilesAreErrors) {
