@@ -77,6 +77,7 @@ Result<RungReport> applyRung(const BudgetArgs& a, vk::Context& ctx, Renderer& re
   r.fits = choice->fits;
   r.pilots = pilot->pilotsRun();
   r.pilotWallMs = pilot->pilotWallMs();
+  r.load = pilot->load();
   if (!r.fits)
     std::fprintf(stderr, "whitted: %s: no rung is predicted to fit %g ms; the cheapest (%s) is %.1f ms\n",
                  scenePath.c_str(), a.budgetMs, r.rung.c_str(), r.predictedMs);
@@ -92,6 +93,7 @@ void addRungStats(nlohmann::ordered_json& j, const RungReport& r) {
   j["budget_fits"] = r.fits;
   j["pilot_renders"] = r.pilots;
   j["pilot_wall_ms"] = r.pilotWallMs;
+  j["load_factor"] = r.load;
 }
 
 std::string infoKnobProblem(const std::vector<std::string>& given, bool predict) {
@@ -135,8 +137,8 @@ int printPrediction(const std::string& scenePath, const RenderSettings& settings
               describe(s).c_str());
   for (const budget::Component& c : p->parts)
     std::printf("  %-15s %12.0f x %9.6f ms = %9.2f ms\n", c.name.c_str(), c.count, c.unitMs, c.ms);
-  std::printf("  pilot %dx%d: %.2f ms measured; coherence factor %.3f (edge %.1f); %s\n",
-              row ? row->width : 0, row ? row->height : 0, row ? row->ms : 0.0, p->coherence, m.edge,
+  std::printf("  pilot %dx%d: %.2f ms measured; coherence factor %.3f (edge %.1f); load factor %.2f; %s\n",
+              row ? row->width : 0, row ? row->height : 0, row ? row->ms : 0.0, p->coherence, m.edge, p->load,
               pilot->pilotsRun() > 0
                   ? ("measured now: " + std::to_string(pilot->pilotsRun()) + " pilot renders").c_str()
                   : "from the cache");

@@ -28,7 +28,8 @@ struct RungReport {
   double budgetMs = 0, predictedMs = -1;
   bool fits = true;
   int pilots = 0;          // renders the pilots ran in this process
-  double pilotWallMs = 0;  // their wall time
+  double pilotWallMs = 0;  // their wall time and the load probe's
+  double load = 1;         // the load factor of the predictions
 };
 
 // --budget-ms and --quality on `cmd` (render).

@@ -161,7 +161,7 @@ std::array<double, kRayKinds> kindCosts(const CostModel& m) {
   return cost;
 }
 
-Result<Prediction> predict(const CostModel& m, const RenderSettings& s) {
+Result<Prediction> predict(const CostModel& m, const RenderSettings& s, double load) {
   if (s.width <= 0 || s.height <= 0) return Error{"predict: image size not resolved"};
   const PilotRow* row = m.find(pilotKey(s));
   if (!row) return Error{"predict: no pilot of these settings in the model"};
@@ -188,7 +188,12 @@ Result<Prediction> predict(const CostModel& m, const RenderSettings& s) {
     const double ms = work * share;
     p.parts.push_back({rayKindName(k), count, count > 0 ? ms / count : 0.0, ms});
   }
-  for (const Component& part : p.parts) p.ms += part.ms;
+  p.load = load;
+  for (Component& part : p.parts) {
+    part.ms *= load;
+    part.unitMs *= load;
+    p.ms += part.ms;
+  }
   return p;
 }
 
@@ -199,6 +204,8 @@ nlohmann::json toJson(const CostModel& m) {
   j["scene_sha256"] = m.sceneSha;
   j["submit_ms"] = m.submitMs;
   j["edge"] = m.edge;
+  j["probe_ms"] = m.probeMs;
+  j["probe_size"] = {m.probeWidth, m.probeHeight};
   nlohmann::json rows = nlohmann::json::array();
   for (const PilotRow& r : m.rows)
     rows.push_back({{"variant", r.variant},
@@ -220,6 +227,9 @@ Result<CostModel> modelFromJson(const nlohmann::json& j) {
     m.sceneSha = j.at("scene_sha256").get<std::string>();
     m.submitMs = j.at("submit_ms").get<double>();
     m.edge = j.at("edge").get<double>();
+    m.probeMs = j.at("probe_ms").get<double>();
+    m.probeWidth = j.at("probe_size").at(0).get<int>();
+    m.probeHeight = j.at("probe_size").at(1).get<int>();
     for (const nlohmann::json& r : j.at("pilots")) {
       PilotRow row;
       row.variant = r.at("variant").get<std::string>();

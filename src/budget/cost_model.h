@@ -12,7 +12,9 @@
 // the lanes of a SIMD group diverge at the image's edges, whose pixels grow as sqrt(P) (glass.json
 // at 128x72, 256x144, 640x360 and 1280x720: 1003, 859, 709 and 696 ns per pixel). The pilot's
 // ray counts by kind, scaled the same way, split the work into what it is made of, at per-kind
-// costs fitted over all pilots of the scene.
+// costs fitted over all pilots of the scene. All of it is multiplied by a load factor: the time
+// of the calibration's pilot now over its time when the model was made (a machine shared with
+// other work renders the same pixels up to 2-3x slower from one minute to the next).
 //
 // This file is arithmetic only (no device): the pilots are run by budget/pilot.h.
 #pragma once
@@ -29,7 +31,7 @@
 namespace whitted::budget {
 
 // Bumped whenever what a cached model means changes: an older file is measured again.
-constexpr int kModelVersion = 3;
+constexpr int kModelVersion = 4;
 
 // The ray kinds of the split (render --stats "rays"; reflection and refraction together).
 enum RayKind { kPrimaryRays = 0, kShadowRays = 1, kSecondaryRays = 2, kSkyRays = 3, kRayKinds = 4 };
@@ -47,8 +49,10 @@ struct PilotRow {
 struct CostModel {
   int version = kModelVersion;
   std::string device, sceneSha;
-  double submitMs = 0;  // one submission: record, submit, wait, and the dispatch's tail
-  double edge = 0;      // the coherence term's sqrt(pixels) (0: per-pixel cost flat)
+  double submitMs = 0;                  // one submission: record, submit, wait, and the dispatch's tail
+  double edge = 0;                      // the coherence term's sqrt(pixels) (0: per-pixel cost flat)
+  double probeMs = 0;                   // the calibration's pilot (the fastest run) when the model was made
+  int probeWidth = 0, probeHeight = 0;  // its size
   std::vector<PilotRow> rows;
   const PilotRow* find(const std::string& variant) const;
 };
@@ -61,6 +65,7 @@ struct Component {
 struct Prediction {
   double ms = 0;
   double coherence = 1;  // coherence(target) / coherence(pilot), applied to the ray work
+  double load = 1;       // the load factor the parts include
   std::vector<Component> parts;
 };
 
@@ -86,8 +91,9 @@ double fitEdge(double p1, double w1, double p2, double w2);
 // Per-ray costs (ms) by kind, least squares over the rows' work per pixel (pulled towards one
 // cost for all kinds by a small ridge term), none negative; a kind no row traces costs 0.
 std::array<double, kRayKinds> kindCosts(const CostModel& m);
-// The prediction for `s` (size resolved) from its pilot row; an error when the model has none.
-Result<Prediction> predict(const CostModel& m, const RenderSettings& s);
+// The prediction for `s` (size resolved) from its pilot row, every part times `load`; an error
+// when the model has none.
+Result<Prediction> predict(const CostModel& m, const RenderSettings& s, double load = 1.0);
 
 nlohmann::json toJson(const CostModel& m);
 // An error for a file that is not a model of this version.

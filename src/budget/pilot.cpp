@@ -9,6 +9,7 @@
 
 #include "util/cache_dir.h"
 #include "util/sha256.h"
+#include "util/stats.h"
 #include "vk/spirv.h"
 
 namespace whitted::budget {
@@ -47,6 +48,18 @@ std::string modelKey(const vk::Context& ctx, const std::string& sceneSha) {
   h.update(s.data(), s.size());
   if (const vk::SpirvModule* m = vk::findSpirv("render")) h.update(m->words, m->wordCount * 4);
   return h.hex().substr(0, 16);
+}
+
+// The calibration's cheap variant of a target: hard shadows, closed-form ambient, depth 2, at
+// the pilot's size (or the given one: the probe of a cached model).
+RenderSettings probeSettings(const RenderSettings& target, int width = 0, int height = 0) {
+  RenderSettings c = pilotSettings(target);
+  c.shadows = ShadowMode::Hard;
+  c.ambient = AmbientMode::Exact;
+  c.maxDepth = 2;
+  c.minWeight = RenderSettings{}.minWeight;
+  if (width > 0 && height > 0) c.width = width, c.height = height;
+  return c;
 }
 
 }  // namespace
@@ -103,11 +116,7 @@ Result<PilotRow> CostPilot::measure(const RenderSettings& pilot) {
 }
 
 Status CostPilot::calibrate(const RenderSettings& target) {
-  // A cheap variant of the target: hard shadows, closed-form ambient, depth 2.
-  RenderSettings c = pilotSettings(target);
-  c.shadows = ShadowMode::Hard;
-  c.ambient = AmbientMode::Exact;
-  c.maxDepth = std::min(c.maxDepth, 2);
+  RenderSettings c = probeSettings(target);
   RenderSettings tiled = c, large = c;
   tiled.tileSize = 16;
   large.width *= 2;
@@ -135,7 +144,26 @@ Status CostPilot::calibrate(const RenderSettings& target) {
   const double p1 = double(c.width) * c.height, p2 = double(large.width) * large.height;
   model_.edge = fitEdge(p1, std::max(0.0, fastest(one) - model_.submitMs * subsOne), p2,
                         std::max(0.0, fastest(big) - model_.submitMs * subsBig));
+  model_.probeMs = fastest(one);
+  model_.probeWidth = c.width;
+  model_.probeHeight = c.height;
   calibrated_ = true;
+  load_ = 1.0;
+  return okStatus();
+}
+
+Status CostPilot::probeLoad(const RenderSettings& target) {
+  const RenderSettings c = probeSettings(target, model_.probeWidth, model_.probeHeight);
+  std::vector<double> ms;
+  for (int run = 0; run <= kCalibrationRounds; ++run) {  // a warm-up, then timed runs
+    auto t0 = std::chrono::steady_clock::now();
+    auto out = renderer_->render(*camera_, c, false);
+    pilotWallMs_ += msSince(t0);
+    if (!out) return out.error();
+    if (run > 0) ms.push_back(out->gpuMs > 0 ? out->gpuMs : out->wallMs);
+  }
+  // The median, not the fastest: this is the level of load the render that follows will meet.
+  load_ = model_.probeMs > 0 ? std::clamp(median(ms) / model_.probeMs, 0.5, 5.0) : 1.0;
   return okStatus();
 }
 
@@ -170,7 +198,9 @@ Result<Prediction> CostPilot::predict(const RenderSettings& s) {
   // A cache that cannot be written only costs the pilots again next time.
   if (changed)
     if (Status st = save(); !st) std::fprintf(stderr, "whitted: %s\n", st.error().message.c_str());
-  return budget::predict(model_, s);
+  if (load_ < 0)
+    if (Status st = probeLoad(s); !st) return st.error();
+  return budget::predict(model_, s, load_);
 }
 
 Result<BudgetChoice> chooseForBudget(CostPilot& pilot, const RenderSettings& base, uint32_t features,

@@ -28,13 +28,17 @@ class CostPilot {
   Result<Prediction> predict(const RenderSettings& s);
 
   const CostModel& model() const { return model_; }
-  int pilotsRun() const { return pilots_; }  // renders run by this object
-  double pilotWallMs() const { return pilotWallMs_; }
+  int pilotsRun() const { return pilots_; }            // pilot renders run for the model by this object
+  double pilotWallMs() const { return pilotWallMs_; }  // their wall time and the load probe's
   const std::string& path() const { return path_; }
+  // The load factor of this process's predictions (1 before the first, and when the model was
+  // calibrated by this process).
+  double load() const { return load_ > 0 ? load_ : 1.0; }
 
  private:
   CostPilot(Renderer& r, const Camera& c) : renderer_(&r), camera_(&c) {}
   Status calibrate(const RenderSettings& s);
+  Status probeLoad(const RenderSettings& s);
   Result<PilotRow> measure(const RenderSettings& pilot);
   Status save() const;
 
@@ -42,6 +46,7 @@ class CostPilot {
   const Camera* camera_;
   CostModel model_;
   bool calibrated_ = false;
+  double load_ = -1;  // not probed yet
   std::string path_;
   int pilots_ = 0;
   double pilotWallMs_ = 0;
