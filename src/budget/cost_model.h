@@ -31,7 +31,7 @@
 namespace whitted::budget {
 
 // Bumped whenever what a cached model means changes: an older file is measured again.
-constexpr int kModelVersion = 4;
+constexpr int kModelVersion = 5;
 
 // The ray kinds of the split (render --stats "rays"; reflection and refraction together).
 enum RayKind { kPrimaryRays = 0, kShadowRays = 1, kSecondaryRays = 2, kSkyRays = 3, kRayKinds = 4 };
@@ -41,7 +41,7 @@ const char* rayKindName(int kind);
 struct PilotRow {
   std::string variant;  // variantKey of its settings
   int width = 0, height = 0;
-  double ms = 0;           // GPU time (the fastest of the timed runs)
+  double ms = 0;           // GPU time (median of the timed runs) at the calibration's load
   double submissions = 0;  // per tile and sample: 1 + the resume submissions
   std::array<double, kRayKinds> rays{};
 };

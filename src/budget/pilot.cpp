@@ -24,9 +24,8 @@ constexpr int kCalibrationRounds = 3;
 // noise is largest relative to the time), three below 500 ms, else one.
 int pilotRuns(double warmMs) { return warmMs < 50 ? 5 : warmMs < 500 ? 3 : 1; }
 
-// The fastest of repeated timings: on a shared machine another process's load only ever adds
-// time, and it comes in bursts of seconds that a median of runs in a row does not remove (a
-// cached pilot measured in one would make every later prediction of the scene too slow).
+// The fastest of repeated timings (the calibration's): on a shared machine another process's
+// load only ever adds time.
 double fastest(const std::vector<double>& v) {
   return v.empty() ? -1.0 : *std::min_element(v.begin(), v.end());
 }
@@ -110,7 +109,7 @@ Result<PilotRow> CostPilot::measure(const RenderSettings& pilot) {
     const RayCounts& r = out->rays;
     row.rays = {double(r.primary), double(r.shadow), double(r.reflection + r.refraction), double(r.other)};
   }
-  row.ms = fastest(ms);
+  row.ms = median(ms);
   row.submissions = 1.0 + resumes / runs;
   return row;
 }
@@ -144,7 +143,7 @@ Status CostPilot::calibrate(const RenderSettings& target) {
   const double p1 = double(c.width) * c.height, p2 = double(large.width) * large.height;
   model_.edge = fitEdge(p1, std::max(0.0, fastest(one) - model_.submitMs * subsOne), p2,
                         std::max(0.0, fastest(big) - model_.submitMs * subsBig));
-  model_.probeMs = fastest(one);
+  model_.probeMs = median(one);
   model_.probeWidth = c.width;
   model_.probeHeight = c.height;
   calibrated_ = true;
@@ -189,9 +188,14 @@ Result<Prediction> CostPilot::predict(const RenderSettings& s) {
   }
   const std::string key = pilotKey(s);
   if (!model_.find(key)) {
+    // The machine's load now, then the pilot: its time is kept as at the calibration's load
+    // (the load switches between levels for seconds to minutes at a time on a shared machine,
+    // and a pilot measured at twice the calibration's load would stay twice too slow).
+    if (Status st = probeLoad(s); !st) return st.error();
     auto row = measure(pilotSettings(s));
     if (!row) return row.error();
     row->variant = key;
+    row->ms /= load_;
     model_.rows.push_back(*row);
     changed = true;
   }
