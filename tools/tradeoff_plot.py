@@ -32,6 +32,7 @@ GROUP_COLOURS = {
     "specialize": "#e377c2",
     "metal": "#7f7f7f",
     "combo": "#ff7f0e",
+    "ladder": "#17becf",  # the quality ladder's rungs (docs/quality.md), joined in their order
 }
 LEAF_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"]
 PARETO = "#ff7f0e"
@@ -139,6 +140,11 @@ def plot_sweep(data):
                 zorder=2)
         ax.plot([p["gpu_ms"] for p in front], [rmse(p) for p in front], "o", markersize=12,
                 markerfacecolor="none", markeredgecolor=PARETO, markeredgewidth=2, zorder=2)
+    # The quality ladder, cheapest rung first, against the front.
+    rungs = [p for p in pts if p["group"] == "ladder"]
+    if rungs:
+        ax.plot([p["gpu_ms"] for p in rungs], [rmse(p) for p in rungs], "-", color=GROUP_COLOURS["ladder"],
+                linewidth=1.5, zorder=2)
     if floor:
         ax.axhline(floor, color="#999999", linewidth=1, linestyle=(0, (5, 4)), zorder=1)
     # Limits on quarter decades around the data (and the noise floor), as the old plots had.
@@ -160,6 +166,9 @@ def plot_sweep(data):
                       label=g) for g in groups]
     handles.append(Line2D([], [], color=PARETO, linewidth=2, marker="o", markersize=12, markerfacecolor="none",
                           markeredgewidth=2, label="Pareto front"))
+    if rungs:
+        handles.append(Line2D([], [], color=GROUP_COLOURS["ladder"], linewidth=1.5, marker="o", markersize=6,
+                              label="quality ladder"))
     handles.append(Line2D([], [], color="#999999", linewidth=1, linestyle=(0, (5, 4)), label="reference noise"))
     fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.795, 0.88), frameon=False)
     return fig

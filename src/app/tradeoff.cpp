@@ -28,6 +28,7 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
+#include "budget/ladder.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "tradeoff/bvh_sweep.h"
@@ -52,7 +53,10 @@ struct Point {
   RenderSettings s;
 };
 
-std::vector<Point> sweepPoints(const RenderSettings& base) {
+// The points of the sweep; `features` (the scene's kFeature* bits) choose the rungs of the
+// quality ladder (budget/ladder.h) that are swept with them, group "ladder", to be drawn against
+// the front of the others.
+std::vector<Point> sweepPoints(const RenderSettings& base, uint32_t features) {
   std::vector<Point> pts;
   auto add = [&](const std::string& name, const std::string& group, auto&& edit) {
     RenderSettings s = base;
@@ -118,6 +122,8 @@ std::vector<Point> sweepPoints(const RenderSettings& base) {
     s.ambientSamples = 4;
     s.spp = 16;
   });
+  for (const budget::Rung& r : budget::sceneLadder(base, features))
+    if (r.name != "reference") pts.push_back({"ladder: " + r.name, "ladder", r.s});
   return pts;
 }
 
@@ -206,7 +212,7 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
     uint64_t lost = 0;  // camera rays missing from width * height * spp
   };
   std::vector<Row> rows;
-  for (const Point& p : sweepPoints(base)) {
+  for (const Point& p : sweepPoints(base, (*first)->compiled.features)) {
     if (!opt.only.empty() && p.name.find(opt.only) == std::string::npos && p.group != opt.only &&
         p.group != "default")
       continue;
@@ -258,15 +264,32 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
                  "whitted: tradeoff: %-12s specialize A/B (%d pairs): on %.2f ms, off %.2f ms, off/on %.3f\n",
                  stem.c_str(), abPairs, abOn, abOff, abOff / abOn);
   }
-  // Pareto front: no other point is at least as fast and at least as accurate, and better in one.
+  // Pareto front of the sweep (the ladder's rungs are measured against it, not part of it): no
+  // other point is at least as fast and at least as accurate, and better in one.
+  auto onLadder = [](const Row& r) { return r.p.group == "ladder"; };
   for (Row& a : rows) {
-    a.pareto = true;
+    a.pareto = !onLadder(a);
     for (const Row& b : rows)
-      if (&a != &b && b.t.gpuMs <= a.t.gpuMs && b.e.rmse <= a.e.rmse &&
-          (b.t.gpuMs < a.t.gpuMs || b.e.rmse < a.e.rmse)) {
+      if (a.pareto && &a != &b && !onLadder(b) && b.t.gpuMs <= a.t.gpuMs && b.e.rmse <= a.e.rmse &&
+          (b.t.gpuMs < a.t.gpuMs || b.e.rmse < a.e.rmse))
         a.pareto = false;
-        break;
-      }
+  }
+  // Each rung beside the best error of the sweep within the rung's time (issue 29's "budget
+  // spent well": at most 1.25x).
+  nlohmann::ordered_json ladder = nlohmann::ordered_json::array();
+  for (const Row& r : rows) {
+    if (!onLadder(r)) continue;
+    double best = -1;
+    for (const Row& b : rows)
+      if (!onLadder(b) && b.t.gpuMs <= r.t.gpuMs && (best < 0 || b.e.rmse < best)) best = b.e.rmse;
+    ladder.push_back({{"name", r.p.name},
+                      {"gpu_ms", jsonNum(r.t.gpuMs)},
+                      {"rmse", jsonNum(r.e.rmse)},
+                      {"best_sweep_rmse_within_time", jsonNum(best)},
+                      {"ratio", jsonNum(best > 0 ? r.e.rmse / best : -1.0)}});
+    std::fprintf(stderr, "whitted: tradeoff: %-12s %-28s rmse %.5f, the sweep's best within %.2f ms: %s\n",
+                 stem.c_str(), r.p.name.c_str(), r.e.rmse, r.t.gpuMs,
+                 best > 0 ? std::to_string(best).c_str() : "none as fast");
   }
 
   std::ostringstream csv;
@@ -304,6 +327,7 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
                          {"off_ms", jsonNum(abOff)},
                          {"off_over_on", jsonNum(abOn > 0 ? abOff / abOn : -1.0)},
                          {"features", (*first)->compiled.features}};
+  js["ladder"] = ladder;
   js["points"] = nlohmann::ordered_json::array();
   for (const Row& r : rows)
     js["points"].push_back({{"name", r.p.name},

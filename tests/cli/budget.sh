@@ -52,5 +52,31 @@ stats="$("$whitted" render "$scene" "${size[@]}" --quality draft --stats -o "$tm
 if [ "$rc" -ne 0 ] || ! grep -q '"rung": *"draft"' <<<"$stats" || [ ! -s "$tmp/draft.png" ]; then
   echo "FAIL: render --quality draft -> exit $rc: $stats"; fail=1
 fi
+# The ladder in the trade-off study: its rungs (but the reference) are points of group "ladder",
+# none on the sweep's front, each beside the sweep's best error within its time.
+if "$whitted" tradeoff "$root/scenes/tradeoff_ambient.json" --width 16 --height 12 --runs 1 --warmup 0 \
+    --only ladder --ref-spp 1 --ref-light-samples 1 --ref-ambient-samples 1 --no-ref-check \
+    --cache "$tmp/refs" --out "$tmp/trade" 2>"$tmp/trade.err"; then
+  python3 - "$tmp/trade/tradeoff_ambient.json" <<'EOF' || fail=1
+import json, sys
+j = json.load(open(sys.argv[1]))
+rungs = [p for p in j["points"] if p["group"] == "ladder"]
+names = [p["name"] for p in rungs]
+problems = []
+if len(rungs) < 4 or "ladder: interactive" not in names or "ladder: final" not in names:
+    problems.append("rungs %s" % names)
+if any(p["pareto"] for p in rungs):
+    problems.append("a rung on the front")
+if [l["name"] for l in j.get("ladder", [])] != names:
+    problems.append("ladder table %s" % j.get("ladder"))
+for l in j.get("ladder", []):
+    if not (l["ratio"] == -1 or l["ratio"] > 0) or l["rmse"] <= 0:
+        problems.append("entry %s" % l)
+if problems:
+    print("FAIL: tradeoff --only ladder:", "; ".join(problems)); sys.exit(1)
+EOF
+else
+  echo "FAIL: tradeoff --only ladder: $(cat "$tmp/trade.err")"; fail=1
+fi
 if [ "$fail" -ne 0 ]; then exit 1; fi
-echo "budget: usage errors, predictions with their parts, the model's cache, the cheapest rung"
+echo "budget: predictions with their parts, the model's cache, the cheapest rung, the ladder in tradeoff"
