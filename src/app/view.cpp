@@ -10,6 +10,7 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
+#include "budget/pilot.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "viewer/study.h"
@@ -30,6 +31,35 @@ struct ViewArgs {
   viewer::ViewOptions o;
   std::string vsync = "on";
 };
+
+// --target-fps: the scene's ladder for moving frames (one sample per pixel, at the render size),
+// cheapest first, each with its predicted frame time, up to the first that misses the rate.
+Status predictRungs(vk::Context& c, Renderer& renderer, const Camera& camera, const std::string& scenePath,
+                    const RenderSettings& s, viewer::ViewOptions& o) {
+  auto pilot = budget::CostPilot::open(c, renderer, camera, scenePath);
+  if (!pilot) return pilot.error();
+  const double frameMs = 1000.0 / o.targetFps;
+  for (const budget::Rung& r : budget::sceneLadder(s, renderer.compiled().features)) {
+    RenderSettings m = r.s;
+    m.spp = 1;
+    m.width = std::max(1, static_cast<int>(std::lround(s.width * o.scale)));
+    m.height = std::max(1, static_cast<int>(std::lround(s.height * o.scale)));
+    auto p = pilot->predict(m);
+    if (!p) return p.error();
+    m.width = s.width, m.height = s.height;  // the viewer's settings keep the window's size
+    o.rungs.push_back({r.name, m, p->ms});
+    if (p->ms > frameMs) break;
+  }
+  std::string line;
+  for (const auto& r : o.rungs) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s%s %.1f ms", line.empty() ? "" : ", ", r.name.c_str(), r.predictedMs);
+    line += buf;
+  }
+  std::fprintf(stderr, "whitted: view: target %.4g fps (%.1f ms): rungs predicted (%d pilot renders): %s\n",
+               o.targetFps, frameMs, pilot->pilotsRun(), line.c_str());
+  return okStatus();
+}
 
 int view(ViewArgs& args) {
   const CommonOptions& common = args.common;
@@ -83,6 +113,13 @@ int view(ViewArgs& args) {
     Status st = viewer::runStudy(c, renderer, rig, s, o, sceneName);
     if (!st) return fail(st.error().message);
     return validationVerdict(c, 0);
+  }
+  // (A scripted run without --orbit never moves: no rung is needed, and no pilot is run.)
+  if (o.targetFps > 0.0 && (o.frames == 0 || o.orbitDegPerS != 0.0)) {
+    Status st = predictRungs(c, renderer, *camera, common.scene, s, o);
+    if (!st)
+      std::fprintf(stderr, "whitted: %s: --target-fps off: %s\n", common.scene.c_str(),
+                   st.error().message.c_str());
   }
   ScenePlayer player(c, *scene, *compiled, *gpuScene, s);
   auto rc = viewer::runWindow(c, display, renderer, &player, rig, s, o, sceneName);
@@ -139,6 +176,15 @@ void addViewCommand(CLI::App& app, Run& run) {
       .group(group);
   addInt(*cmd, "--study-ref-spp", o.studyRefSpp, 1, 4096,
          "frameless study: samples per pixel of the reference")
+      .group(group);
+  addNumber(*cmd, "--target-fps", o.targetFps, 0.0, 1000.0,
+            "while the camera moves, render the highest rung of the quality ladder that the cost model "
+            "predicts to hold this frame rate (adapted to the measured frame time), and the given knobs, "
+            "accumulating, when it stops; a knob key turns it off; 0: off (docs/quality.md)")
+      .group(group);
+  addNumber(*cmd, "--orbit", o.orbitDegPerS, -3600.0, 3600.0,
+            "a scripted motion: orbit about the camera's target at this many degrees per second (with "
+            "--frames N: prints the frame rate and the rungs used)")
       .group(group);
   addContextOptions(*cmd, a->common.context);
   addKnobs(*cmd, a->common.settings, kKnobAll);

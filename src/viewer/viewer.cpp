@@ -79,6 +79,25 @@ class Viewer {
     if (!scripted_) settings_.spp = std::clamp(settings_.spp, 1, kMaxSppPerFrame);
     playing_ = player_ && !options.paused;
     if (player_) time_ = firstTime_ = player_->time();
+    userSettings_ = settings_;
+    autoRung_ = options.targetFps > 0.0 && !options.rungs.empty();
+    baseScaleIndex_ = scaleIndex_;
+    rungUse_.assign(options.rungs.size(), 0);
+    // The first rung for moving frames: the highest predicted to hold the rate, else the cheapest.
+    for (size_t i = 0; i < options.rungs.size(); ++i)
+      if (options.rungs[i].predictedMs <= 1000.0 / options.targetFps) rung_ = static_cast<int>(i);
+    rung_ = std::max(rung_, 0);
+    // No rung predicted to hold it: the largest resolution scale at which the cheapest is (its
+    // time taken as proportional to the pixels), else the smallest.
+    if (autoRung_ && options.rungs[0].predictedMs > 1000.0 / options.targetFps) {
+      const double need = 1000.0 / options.targetFps / options.rungs[0].predictedMs;
+      scaleIndex_ = 0;
+      for (int i = 0; i < 4; ++i)
+        if (kScales[i] <= options.scale &&
+            double(kScales[i] * kScales[i]) / (options.scale * options.scale) <= need)
+          scaleIndex_ = i;
+      scale_ = kScales[scaleIndex_];
+    }
   }
 
   ~Viewer() {
@@ -191,6 +210,7 @@ class Viewer {
       if (frame_ == 1) steadyStart = now;
       if (frameless_ && frame_ >= 2)
         perFrame_ = adaptPixelCount(perFrame_, frameMs_, options_.targetMs, kFramelessMinPixels, listSize());
+      if (frame_ >= 1) adaptRung(ms);
       ++frame_;
       slot_ = (slot_ + 1) % 2;
 
@@ -225,6 +245,16 @@ class Viewer {
           double(rays_.total()) / std::max(frame_, 1) / (avg * 1e3),
           vk::presentModeName(swapchain_.presentMode()));
       if (frameless_) std::printf("whitted view: frameless, %u pixels per frame at the end\n", perFrame_);
+      if (options_.targetFps > 0.0 && !options_.rungs.empty()) {
+        std::string used;
+        for (size_t i = 0; i < rungUse_.size(); ++i)
+          if (rungUse_[i] > 0)
+            used += (used.empty() ? "" : "; ") + options_.rungs[i].name + ": " + std::to_string(rungUse_[i]) +
+                    " frames";
+        std::printf("whitted view: target %.4g fps: moving frames by rung: %s%s; lowest scale %.2f\n",
+                    options_.targetFps, used.empty() ? "none" : used.c_str(),
+                    autoRung_ ? "" : " (a knob key took over)", lowestScale_);
+      }
       if (poses_ > 0)
         std::printf(
             "whitted view: animation played from %.3f to %.3f s, %d poses, %.2f ms per pose (pose, BVH, "
@@ -380,6 +410,14 @@ class Viewer {
     std::vector<int> keys;
     keys.swap(events_.keys);
     bool changed = false;
+    // A knob key takes over from the rung choice: the keys change the user's settings.
+    for (int key : keys)
+      if (autoRung_ && ((key >= GLFW_KEY_1 && key <= GLFW_KEY_7) || key == GLFW_KEY_LEFT_BRACKET ||
+                        key == GLFW_KEY_RIGHT_BRACKET || key == GLFW_KEY_MINUS || key == GLFW_KEY_EQUAL)) {
+        autoRung_ = false;
+        settings_ = userSettings_;
+        changed = true;
+      }
     for (int key : keys) {
       switch (key) {
         case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window_, GLFW_TRUE); break;
@@ -403,14 +441,7 @@ class Viewer {
         case GLFW_KEY_COMMA:
         case GLFW_KEY_PERIOD: {
           int i = std::clamp(scaleIndex_ + (key == GLFW_KEY_PERIOD ? 1 : -1), 0, 3);
-          if (i != scaleIndex_ || std::abs(scale_ - kScales[i]) > 1e-3f) {
-            scaleIndex_ = i;
-            scale_ = kScales[i];
-            vkDeviceWaitIdle(ctx_.device);
-            for (FrameSlot& f : slots_) waitSlot(f);
-            Status st = rebuild();
-            if (!st) throw std::runtime_error(st.error().message);
-          }
+          if (i != scaleIndex_ || std::abs(scale_ - kScales[i]) > 1e-3f) setScale(i);
           break;
         }
         case GLFW_KEY_M: frameless_ = !frameless_, changed = true; break;
@@ -433,9 +464,66 @@ class Viewer {
       }
     }
 
-    // The camera: mouse drags since the last frame, scroll, the fly keys.
-    if (rig_.apply(display_.rigInput(), dt)) changed = true, followCamera_ = false;
+    // The camera: mouse drags since the last frame, scroll, the fly keys, the scripted orbit.
+    bool moved = rig_.apply(display_.rigInput(), dt);
+    if (options_.orbitDegPerS != 0.0) {
+      const float yaw = static_cast<float>(glm::radians(options_.orbitDegPerS) * dt);
+      rig_.camera.from = rig_.camera.at + turn(rig_.camera.from - rig_.camera.at, rig_.up(), yaw, 0.0f);
+      moved = true;
+    }
+    if (moved) changed = true, followCamera_ = false;
+    if (autoRung_) {
+      // Moving: the rung that holds the rate (one sample a frame); still again: the settings
+      // given, accumulating from a restart.
+      if (moved) settings_ = options_.rungs[size_t(rung_)].s;
+      else if (moving_) settings_ = userSettings_, changed = true;
+    }
+    if (!autoRung_) userSettings_ = settings_;
+    moving_ = moved;
     if (changed) restart();
+  }
+
+  // After a moving frame of the rung choice: counts it, and steps the rung down when the frames
+  // (after two that may include the new rung's kernel compilation) run slower than 1.2x the
+  // target, up when the next rung, at the ratio of measured to predicted time of this one, is
+  // predicted within 0.9x of it; below the cheapest rung the resolution scale steps down, and
+  // comes back up first when the frames are fast enough.
+  void adaptRung(double ms) {
+    if (!autoRung_ || !moving_) return;
+    ++rungUse_[size_t(rung_)];
+    if (++rungFrames_ <= 2) return;
+    rungMs_ = rungFrames_ == 3 ? ms : 0.7 * rungMs_ + 0.3 * ms;
+    if (rungMs_ > 0) lowestScale_ = std::min(lowestScale_, scale_);
+    if (rungFrames_ < 5) return;
+    const double target = 1000.0 / options_.targetFps;
+    if (rungMs_ > 1.2 * target) {
+      if (rung_ > 0) --rung_;
+      else if (scaleIndex_ > 0) setScale(scaleIndex_ - 1);
+      else return;
+      rungFrames_ = 0;
+      return;
+    }
+    // Fast enough: the resolution comes back first (its time taken as proportional to the
+    // pixels), then the rungs climb.
+    if (scaleIndex_ < baseScaleIndex_) {
+      const double grow = double(kScales[scaleIndex_ + 1] * kScales[scaleIndex_ + 1]) / (scale_ * scale_);
+      if (rungMs_ * grow < 0.9 * target) setScale(scaleIndex_ + 1), rungFrames_ = 0;
+      return;
+    }
+    const double ratio = rungMs_ / std::max(1e-3, options_.rungs[size_t(rung_)].predictedMs);
+    if (size_t(rung_ + 1) < options_.rungs.size() &&
+        options_.rungs[size_t(rung_ + 1)].predictedMs * ratio < 0.9 * target)
+      ++rung_, rungFrames_ = 0;
+  }
+
+  // The resolution scale kScales[i], the target rebuilt (after the frames in flight).
+  void setScale(int i) {
+    scaleIndex_ = i;
+    scale_ = kScales[i];
+    vkDeviceWaitIdle(ctx_.device);
+    for (FrameSlot& f : slots_) waitSlot(f);
+    Status st = rebuild();
+    if (!st) throw std::runtime_error(st.error().message);
   }
 
   // Records frame work into f.cmd: samples (or frameless pixels), the present kernel, and the
@@ -607,6 +695,15 @@ class Viewer {
   double stallMs_ = 0.0;  // longest interval between two event polls in the frame loop
   double waitMs_ = 0.0;   // longest wait for one frame slot
   RayCounts rays_;
+  // Holding a frame rate (ViewOptions::targetFps): the settings given, whether the rung choice
+  // is on, the rung of moving frames, frames at it, their smoothed time, moving frames by rung.
+  RenderSettings userSettings_;
+  bool autoRung_ = false, moving_ = false;
+  int rung_ = -1, rungFrames_ = 0;
+  int baseScaleIndex_ = 3;    // the scale asked for: the rung choice lowers it, and restores it
+  float lowestScale_ = 1.0f;  // the lowest scale a moving frame was rendered at
+  double rungMs_ = 0.0;
+  std::vector<int> rungUse_;
 };
 
 }  // namespace

@@ -37,6 +37,20 @@ struct ViewOptions {
   double studyMs = 2000.0;
   int studyRefSpp = 64;
   bool paused = false;  // an animated scene starts paused (Space plays)
+  // Holding a frame rate (issue 29): while the camera moves, the highest rung of `rungs` that
+  // holds targetFps; when it stops, the given settings, accumulating. 0: off. A knob key turns
+  // it off for the session.
+  double targetFps = 20.0;
+  double orbitDegPerS = 0.0;  // a scripted orbit about the camera's target, every frame
+  // The quality ladder's rungs for moving frames (one sample per pixel), cheapest first, with
+  // their predicted frame times at the render size: filled by the command line from the cost
+  // model (budget/pilot.h), which the viewer's room does not link.
+  struct MovingRung {
+    std::string name;
+    RenderSettings s;
+    double predictedMs = 0;
+  };
+  std::vector<MovingRung> rungs;
 };
 
 // The key bindings as --help and docs/cli.md state them (the frame loop implements them).

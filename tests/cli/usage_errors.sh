@@ -62,6 +62,8 @@ expect 2 "\-\-spp: set by --quality" render "$scene" --stats --quality draft --s
 expect 2 "\-\-ambient: set by --budget-ms" render "$scene" --stats --budget-ms 50 --ambient exact
 expect 2 "\-\-max-depth: info takes the render knobs only with --predict" info "$scene" --max-depth 2
 expect 2 "unknown option --budget-ms" info "$scene" --predict --budget-ms 5
+expect 2 "\-\-target-fps" view "$scene" --target-fps -1
+expect 2 "\-\-orbit" view "$scene" --orbit fast
 expect 2 "unknown command 'frobnicate'" frobnicate
 expect 2 "unknown option --bogus" --bogus
 expect 2 "Usage" 
