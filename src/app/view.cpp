@@ -114,8 +114,9 @@ int view(ViewArgs& args) {
     if (!st) return fail(st.error().message);
     return validationVerdict(c, 0);
   }
-  // (A scripted run without --orbit never moves: no rung is needed, and no pilot is run.)
-  if (o.targetFps > 0.0 && (o.frames == 0 || o.orbitDegPerS != 0.0)) {
+  // (A scripted run without --orbit of a still or paused scene never moves: no rung is needed,
+  // and no pilot is run.)
+  if (o.targetFps > 0.0 && (o.frames == 0 || o.orbitDegPerS != 0.0 || (scene->animator && !o.paused))) {
     Status st = predictRungs(c, renderer, *camera, common.scene, s, o);
     if (!st)
       std::fprintf(stderr, "whitted: %s: --target-fps off: %s\n", common.scene.c_str(),

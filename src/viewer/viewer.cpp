@@ -472,14 +472,16 @@ class Viewer {
       moved = true;
     }
     if (moved) changed = true, followCamera_ = false;
+    // The camera or the scene's objects (a playing animation) move.
+    const bool moving = moved || (player_ && playing_);
     if (autoRung_) {
       // Moving: the rung that holds the rate (one sample a frame); still again: the settings
       // given, accumulating from a restart.
-      if (moved) settings_ = options_.rungs[size_t(rung_)].s;
+      if (moving) settings_ = options_.rungs[size_t(rung_)].s;
       else if (moving_) settings_ = userSettings_, changed = true;
     }
     if (!autoRung_) userSettings_ = settings_;
-    moving_ = moved;
+    moving_ = moving;
     if (changed) restart();
   }
 
