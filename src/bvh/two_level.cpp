@@ -100,6 +100,12 @@ Bvh meshTree(const Scene& scene, const Mesh& mesh, const BvhBuildOptions& o) {
   return t;
 }
 
+// Whether two arrays hold the same bytes (empty ones included: memcmp must not see their null data).
+template <class T>
+bool sameBytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
 constexpr uint32_t kWorld = 0xffffffffu;  // the item of the world's own geometry
 
 // The world box of an item: its tree's box under its map.
@@ -233,12 +239,8 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   uint32_t dropped = 0;
   std::vector<uint32_t> objectOf;
   std::vector<gpu::GpuPrim> worldPrims = primsFromScene(scene, &shading, &dropped, &objectOf);
-  bool worldSame = cache.built && worldPrims.size() == cache.worldPrims.size() &&
-                   shading.size() == cache.worldShading.size() &&
-                   std::memcmp(worldPrims.data(), cache.worldPrims.data(),
-                               worldPrims.size() * sizeof(gpu::GpuPrim)) == 0 &&
-                   std::memcmp(shading.data(), cache.worldShading.data(),
-                               shading.size() * sizeof(gpu::GpuTriShading)) == 0;
+  bool worldSame =
+      cache.built && sameBytes(worldPrims, cache.worldPrims) && sameBytes(shading, cache.worldShading);
   Bvh world;
   if (!worldSame && !worldPrims.empty()) {
     cache.worldPrims = worldPrims;
