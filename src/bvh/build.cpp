@@ -56,6 +56,14 @@ struct Split {
 
 constexpr int kMaxBins = 64;
 
+// The bin of a centroid's scaled position x in [0, bins): clamped, and 0 for NaN (a float
+// beyond int's range or NaN must not reach the conversion: a fuzzed glTF file's instances
+// brought NaN here, and the index went out of the bins).
+int binIndex(float x, int bins) {
+  if (!(x > 0.0f)) return 0;
+  return x >= static_cast<float>(bins - 1) ? bins - 1 : static_cast<int>(x);
+}
+
 // ---- Spatial splits (Stich, Friedrich and Dietrich 2009, "Spatial Splits in Bounding Volume
 // Hierarchies"): where the two children of the best object split overlap, a plane may instead
 // cut the node's space, and a triangle that straddles it goes to both children, each under the
@@ -444,7 +452,7 @@ class Builder {
         glm::vec3 c = r.centroid();
         for (int a = 0; a < 3; ++a) {
           if (scale[a] == 0.0f) continue;
-          int k = std::min(bins_ - 1, static_cast<int>((c[a] - cb.lo[a]) * scale[a]));
+          int k = binIndex((c[a] - cb.lo[a]) * scale[a], bins_);
           Bin& b = bins[a][k];
           b.lo = glm::min(b.lo, r.lo);
           b.hi = glm::max(b.hi, r.hi);
@@ -494,7 +502,7 @@ class Builder {
       int nb2 = bins_;
       Ref* mid = std::partition(refs_.data() + begin, refs_.data() + end, [&](const Ref& r) {
         float c = 0.5f * (r.lo[bestAxis] + r.hi[bestAxis]);
-        return std::min(nb2 - 1, static_cast<int>((c - lo) * sc)) <= bestBin;
+        return binIndex((c - lo) * sc, nb2) <= bestBin;
       });
       s.lb = begin;
       s.le = s.rb = static_cast<size_t>(mid - refs_.data());

@@ -117,7 +117,14 @@ void itemBox(const Scene& scene, const BottomLevelCache& cache, uint32_t item, g
   }
   glm::vec3 a, b;
   treeBounds(cache.meshes[scene.instances[item].mesh], a, b);
+  lo = glm::vec3(INFINITY);
+  hi = glm::vec3(-INFINITY);
+  if (!(a.x <= b.x)) return;  // an empty mesh: no box
   mapBox(glm::dmat4(scene.instances[item].toWorld), a, b, lo, hi);
+  // A finite map may still carry a finite mesh past the float range (the builder bins centroids).
+  for (int k = 0; k < 3; ++k)
+    if (!std::isfinite(lo[k]) || !std::isfinite(hi[k]))
+      throw std::length_error("instance " + std::to_string(item) + ": placed beyond the float range");
 }
 
 // The record of instance `item` (its root filled in by the caller).

@@ -70,6 +70,14 @@ void checkJsonDepth(const char* text, size_t size) {
 
 namespace {
 
+// Positions within +-1e30 of the scene's origin: the builder's box sums and centroids and the
+// traversal's products then stay finite (near the float maximum they overflow to inf and NaN).
+constexpr float kMaxCoordinate = 1e30f;
+bool inRange(const glm::vec3& v) {
+  return std::fabs(v.x) <= kMaxCoordinate && std::fabs(v.y) <= kMaxCoordinate &&
+         std::fabs(v.z) <= kMaxCoordinate;
+}
+
 using namespace scene_detail;
 
 std::string describeMesh(size_t i, const Mesh& m) {
@@ -144,8 +152,10 @@ void checkMesh(const Mesh& m, size_t i, size_t materialCount) {
     fail(what + ": normal count differs from position count");
   if (!m.uvs.empty() && m.uvs.size() != m.positions.size())
     fail(what + ": texture coordinate count differs from position count");
-  for (const glm::vec3& p : m.positions)
+  for (const glm::vec3& p : m.positions) {
     if (!isFinite(p)) fail(what + ": non-finite vertex position");
+    if (!inRange(p)) fail(what + ": a vertex beyond 1e30 from the origin");
+  }
   for (const glm::vec3& n : m.normals)
     if (!isFinite(n)) fail(what + ": non-finite normal");
   if (!m.uvs1.empty() && m.uvs1.size() != m.positions.size())
@@ -197,10 +207,28 @@ void validateOrThrow(const Scene& s) {
     if (!(glm::determinant(glm::dmat3(glm::mat3(in.toWorld))) > 0.0))
       fail(what + ": the transform is singular or mirrors");
   }
+  // Each mesh's box once, then each instance's corners through its map: a finite map may still
+  // carry a finite mesh past the float range.
+  std::vector<std::pair<glm::vec3, glm::vec3>> boxes;
+  for (const Mesh& m : s.instanceMeshes) {
+    glm::vec3 lo(INFINITY), hi(-INFINITY);
+    for (const glm::vec3& p : m.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    boxes.push_back({lo, hi});
+  }
+  for (size_t i = 0; i < s.instances.size(); ++i) {
+    auto [lo, hi] = boxes[s.instances[i].mesh];
+    if (!(lo.x <= hi.x)) continue;
+    for (int c = 0; c < 8; ++c) {
+      glm::vec3 corner(c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z);
+      if (!inRange(glm::vec3(s.instances[i].toWorld * glm::vec4(corner, 1.0f))))
+        fail("instance " + std::to_string(i) + ": its mesh is placed beyond 1e30 from the origin");
+    }
+  }
   for (size_t i = 0; i < s.spheres.size(); ++i) {
     const Sphere& sp = s.spheres[i];
     std::string what = "sphere " + std::to_string(i);
     if (!isFinite(sp.center)) fail(what + ": non-finite centre");
+    if (!inRange(sp.center) || !(sp.radius <= kMaxCoordinate)) fail(what + ": beyond 1e30 from the origin");
     if (!std::isfinite(sp.radius) || sp.radius <= 0.0f) fail(what + ": radius must be > 0");
     if (sp.material >= s.materials.size()) fail(what + ": material index out of range");
   }
@@ -208,6 +236,7 @@ void validateOrThrow(const Scene& s) {
     const Light& l = s.lights[i];
     std::string what = "light " + std::to_string(i);
     if (!isFinite(l.position)) fail(what + ": non-finite position");
+    if (!inRange(l.position)) fail(what + ": beyond 1e30 from the origin");
     checkColor(l.color, what + " colour");
     if (!std::isfinite(l.radius) || l.radius < 0.0f) fail(what + ": radius must be >= 0");
     if (l.spot) {

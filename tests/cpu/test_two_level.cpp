@@ -279,6 +279,11 @@ TEST(TwoLevel, ValidationRefusesBadInstances) {
   bad = s;
   bad.instances[1].toWorld[3].x = NAN;
   EXPECT_FALSE(whitted::validateScene(bad));
+  // A finite map that carries the mesh past the float range (the fuzzer's find: the top level's
+  // centroids became NaN).
+  bad = s;
+  bad.instances[0].toWorld = glm::scale(glm::mat4(1.0f), vec3(3e38f));
+  EXPECT_FALSE(whitted::validateScene(bad));
 }
 
 }  // namespace
