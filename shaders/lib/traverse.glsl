@@ -358,6 +358,15 @@ void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp, 
   }
 }
 
+// An instance's leaf in the leaf slot [cur, end) becomes the instance to enter: `enter` set,
+// `record` its record, the slot emptied. Selects, no branch (see traverseBvh).
+void takeInstance(inout bool enter, inout uint record, inout uint cur, uint end) {
+  bool instance = end - cur == kInstanceLeafCount;
+  enter = enter || instance;
+  record = instance ? cur : record;
+  cur = instance ? end : cur;
+}
+
 // Enters the instance whose record is node `record` (a top-level leaf): the slots (a top-level
 // node still to visit, what remains of a leaf) and kInstanceExit are pushed, `node` becomes the root of the
 // instance's tree, and `ray` the world ray (kept at kWorldSave) in the instance's space with a
@@ -449,23 +458,13 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
       }
       // An instance's leaf does not stay in the leaf slot: it is the instance to enter. (Selects,
       // not a branch around the test below: that branch cost a fifth of a still scene's time.)
-      if (kInstances) {
-        bool instance = end - cur == kInstanceLeafCount;
-        enter = enter || instance;
-        record = instance ? cur : record;
-        cur = instance ? end : cur;
-      }
+      if (kInstances) takeInstance(enter, record, cur, end);
       if (cur < end) {
         if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask)) return 0.0;
         cur += 1u;
       }
       refillSlot(node, cur, end, sp, stackFloor);
-      if (kInstances && !enter) {  // (with one to enter, another waits in the slot: pushed back)
-        bool instance = end - cur == kInstanceLeafCount;
-        enter = instance;
-        record = instance ? cur : record;
-        cur = instance ? end : cur;
-      }
+      if (kInstances && !enter) takeInstance(enter, record, cur, end);  // (else it waits: pushed back)
       more = node != kNoNode || cur < end || enter;
     } while (more && !ask.pending && !enter);
 #ifdef WHITTED_TRAVERSE_FILTER
@@ -514,10 +513,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
       refillSlot(node, cur, end, sp, stackFloor);
       more = node != kNoNode || cur < end;
       if (!more) break;
-      bool instance = end - cur == kInstanceLeafCount;  // the next instance, straight from the stack
-      enter = instance;
-      record = instance ? cur : record;
-      cur = instance ? end : cur;
+      takeInstance(enter, record, cur, end);  // the next instance, straight from the stack
     }
   } while (more);
   return shadow ? s : (found ? 1.0 : 0.0);

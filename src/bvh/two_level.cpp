@@ -192,6 +192,14 @@ void rewriteRecords(const Scene& scene, const BottomLevelCache& cache, Bvh& tree
   }
 }
 
+// The statistics of the arrays as they stand (after a build or a refit).
+void arrayStats(Bvh& t) {
+  t.stats.wideNodeCount = static_cast<uint32_t>(t.wide.size());
+  t.stats.references = static_cast<uint32_t>(t.prims.size());
+  t.stats.nodeBytes = t.wide.size() * sizeof(gpu::GpuWideNode);
+  t.stats.primBytes = t.prims.size() * sizeof(gpu::GpuPrim);
+}
+
 void addTreeStats(const Bvh& t, BvhStats& s) {
   s.depth = std::max(s.depth, t.stats.depth);
   s.wideDepth = std::max(s.wideDepth, t.stats.wideDepth);
@@ -248,15 +256,20 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   std::vector<gpu::GpuPrim> worldPrims = primsFromScene(scene, &shading, &dropped, &objectOf);
   bool worldSame =
       cache.built && sameBytes(worldPrims, cache.worldPrims) && sameBytes(shading, cache.worldShading);
+  // The world's tree over `prims` (as buildSceneBvh makes it: shading, objects, dropped count).
+  auto buildWorld = [&](std::vector<gpu::GpuPrim> prims, std::vector<gpu::GpuTriShading> records) {
+    Bvh w = buildBvh(std::move(prims), bottom);
+    w.shading = std::move(records);
+    w.objects.resize(w.prims.size());
+    for (size_t i = 0; i < w.prims.size(); ++i) w.objects[i] = objectOf[w.prims[i].original];
+    w.stats.droppedTriangles = dropped;
+    return w;
+  };
   Bvh world;
   if (!worldSame && !worldPrims.empty()) {
     cache.worldPrims = worldPrims;
     cache.worldShading = shading;
-    world = buildBvh(std::move(worldPrims), bottom);
-    world.shading = std::move(shading);
-    world.objects.resize(world.prims.size());
-    for (size_t i = 0; i < world.prims.size(); ++i) world.objects[i] = objectOf[world.prims[i].original];
-    world.stats.droppedTriangles = dropped;
+    world = buildWorld(std::move(worldPrims), std::move(shading));
   } else if (!worldSame) {
     cache.worldPrims.clear();
     cache.worldShading.clear();
@@ -280,21 +293,14 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
       cache.refits += 1;
       tree.stats.topBuildMs = msSince(tTop);
       tree.stats.topRefits = cache.refits;
-      tree.stats.wideNodeCount = static_cast<uint32_t>(tree.wide.size());
-      tree.stats.references = static_cast<uint32_t>(tree.prims.size());
-      tree.stats.nodeBytes = tree.wide.size() * sizeof(gpu::GpuWideNode);
-      tree.stats.primBytes = tree.prims.size() * sizeof(gpu::GpuPrim);
+      arrayStats(tree);
       tree.stats.buildMs = msSince(t0);
       return;
     }
     // Grown too costly: a new top level (below), over the world's tree as it now is.
   }
   if (worldSame && hasWorld) {  // kept, but the arrays are made anew: build it again
-    world = buildBvh(cache.worldPrims, bottom);
-    world.shading = cache.worldShading;
-    world.objects.resize(world.prims.size());
-    for (size_t i = 0; i < world.prims.size(); ++i) world.objects[i] = objectOf[world.prims[i].original];
-    world.stats.droppedTriangles = dropped;
+    world = buildWorld(cache.worldPrims, cache.worldShading);
   }
   treeBounds(world, cache.worldLo, cache.worldHi);
 
@@ -410,11 +416,8 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   out.stats.instances = records;
   out.stats.depth += top.stats.depth;
   out.stats.wideDepth += top.stats.wideDepth;
-  out.stats.wideNodeCount = static_cast<uint32_t>(out.wide.size());
   out.stats.leafCount += top.stats.leafCount;
-  out.stats.references = static_cast<uint32_t>(out.prims.size());
-  out.stats.nodeBytes = out.wide.size() * sizeof(gpu::GpuWideNode);
-  out.stats.primBytes = out.prims.size() * sizeof(gpu::GpuPrim);
+  arrayStats(out);
   out.stats.sahCost = top.stats.sahCost;
   out.stats.topBuildMs = topMs;
   out.stats.buildMs = msSince(t0);
