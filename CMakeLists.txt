@@ -107,7 +107,7 @@ whitted_room(whitted_scene ${CMAKE_SOURCE_DIR}/src/scene/*.cpp)
 target_link_libraries(whitted_scene ${scope} whitted_thirdparty nlohmann_json::nlohmann_json)
 
 whitted_room(whitted_bvh ${CMAKE_SOURCE_DIR}/src/bvh/*.cpp)
-target_link_libraries(whitted_bvh ${scope} whitted_ref whitted_scene)
+target_link_libraries(whitted_bvh ${scope} whitted_ref whitted_scene Threads::Threads)
 
 whitted_room(whitted_render ${CMAKE_SOURCE_DIR}/src/render/*.cpp)
 target_link_libraries(whitted_render ${scope} whitted_vk whitted_bvh whitted_scene whitted_ref)

@@ -3,13 +3,20 @@
 // depth-first into the two-box nodes of gpu_types.h (Aila and Laine 2009 node layout; the
 // leaf-order primitive array as in madmann91/bvh and tinybvh). See bvh.h for the contract.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
+#include <exception>
 #include <limits>
+#include <memory>
+#include <system_error>
+#include <thread>
 
 #include "bvh/bvh.h"
 #include "ref/geometry.h"
+#include "util/memory.h"
 
 namespace whitted::bvh {
 
@@ -40,13 +47,16 @@ struct Ref {
   float pad;
   glm::vec3 centroid() const { return 0.5f * (lo + hi); }
 };
+static_assert(sizeof(Ref) == 32 && offsetof(Ref, hi) == 16, "refLanes reads lo and hi as 16 bytes each");
 
-// A node's two children: their refs are Builder::refs_[lb, le) and [rb, re), their boxes, and
-// how they were chosen. An object or median split partitions the node's range in place
-// (re == rb's end of the node); a spatial split appends both children's refs at the end of the
-// array, and the builder drops them again once both subtrees are built.
+// A node's two children: their refs are base[lb, le) and [rb, re), their boxes, and how they
+// were chosen. An object or median split partitions the node's range in place (base is the
+// node's array); a spatial split, which may send a reference to both sides, puts both
+// children's refs in `storage`, freed once both subtrees are built.
 struct Split {
   size_t lb = 0, le = 0, rb = 0, re = 0;
+  Ref* base = nullptr;
+  std::vector<Ref> storage;
   Box left, right;
   bool median = false;
   bool spatial = false;
@@ -54,15 +64,66 @@ struct Split {
   size_t rightCount() const { return re - rb; }
 };
 
-constexpr int kMaxBins = 64;
+// What every builder of one tree shares: the options, the primitives, and the threads still
+// free to take a subtree (BvhBuildOptions::threads).
+struct BuildContext {
+  const BvhBuildOptions& opt;
+  const std::vector<gpu::GpuPrim>& prims;
+  int bins = 16;
+  uint32_t leaf = 4;
+  uint32_t maxDepth = 46;
+  float rootArea = 0.0f;
+  std::atomic<int> freeThreads{0};
+  bool takeThread() {
+    int f = freeThreads.load();
+    while (f > 0)
+      if (freeThreads.compare_exchange_weak(f, f - 1)) return true;
+    return false;
+  }
+};
 
-// The bin of a centroid's scaled position x in [0, bins): clamped, and 0 for NaN (a float
-// beyond int's range or NaN must not reach the conversion: a fuzzed glTF file's instances
-// brought NaN here, and the index went out of the bins).
-int binIndex(float x, int bins) {
-  if (!(x > 0.0f)) return 0;
-  return x >= static_cast<float>(bins - 1) ? bins - 1 : static_cast<int>(x);
+// Nodes with at least this many references give their second child to a builder of its own
+// (a task), on another thread where one is free. Which nodes do depends on their size alone, so
+// the tree is the same for any number of threads (BvhBuildOptions::threads).
+constexpr size_t kTaskRefs = size_t(1) << 14;
+
+constexpr int kMaxBins = 64;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Four float lanes (GCC and Clang vector extensions: SSE on x86, NEON on Arm). A Ref's lo or hi
+// with the word after it is one: its fourth lane is padding, never read.
+using F4 = float __attribute__((vector_size(16)));
+using I4 = int32_t __attribute__((vector_size(16)));
+F4 splat(float x) { return F4{x, x, x, x}; }
+F4 lanes(const glm::vec3& v) { return F4{v.x, v.y, v.z, 0.0f}; }
+// A ref's lo (which 0) or hi (1) in one 16-byte load, the word after it (prim, pad) masked to 0
+// (a primitive index read as a float is a denormal, slow to add).
+F4 refLanes(const void* ref, int which) {
+  I4 bits;
+  std::memcpy(&bits, static_cast<const char*>(ref) + 16 * which, sizeof bits);
+  bits &= I4{-1, -1, -1, 0};
+  F4 f;
+  std::memcpy(&f, &bits, sizeof f);
+  return f;
 }
+// glm::min and glm::max lane by lane (the first operand kept where the second is NaN).
+F4 lanesMin(F4 a, F4 b) { return b < a ? b : a; }
+F4 lanesMax(F4 a, F4 b) { return a < b ? b : a; }
+glm::vec3 vec3Of(F4 f) { return {f[0], f[1], f[2]}; }
+
+// The bin of a ref's centroid on each axis: ((lo + hi) / 2 - centroid lo) * scale, clamped to
+// [0, bins - 1], and 0 for NaN (a float beyond int's range or NaN must not reach the
+// conversion: a fuzzed glTF file's instances brought NaN here, and the index went out of the
+// bins).
+struct CentroidBins {
+  F4 lo, scale, top;
+  I4 of(F4 refLo, F4 refHi) const {
+    F4 x = ((refLo + refHi) * 0.5f - lo) * scale;
+    x = x > 0.0f ? x : splat(0.0f);
+    x = x >= top ? top : x;
+    return __builtin_convertvector(x, I4);
+  }
+};
 
 // ---- Spatial splits (Stich, Friedrich and Dietrich 2009, "Spatial Splits in Bounding Volume
 // Hierarchies"): where the two children of the best object split overlap, a plane may instead
@@ -123,7 +184,6 @@ Box slab(Box b, int axis, float lo, float hi) {
 // its slab on one side of a plane). False when empty.
 bool polygonBox(const Polygon& poly, const Box& limit, Box& out) {
   if (poly.empty()) return false;
-  constexpr float kInf = std::numeric_limits<float>::infinity();
   glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
   for (int i = 0; i < poly.n; ++i) lo = glm::min(lo, poly.v[i]), hi = glm::max(hi, poly.v[i]);
   for (int a = 0; a < 3; ++a) {
@@ -172,33 +232,63 @@ int sweepBins(int bins, BoxOf boxOf, Enter enter, Leave leave, float& bestCost) 
   return best;
 }
 
+// Builds a tree, or a subtree of a task, depth-first into its own arrays. `spare`: the
+// references that spatial splits may still add in it.
 class Builder {
  public:
-  Builder(const BvhBuildOptions& o, const std::vector<gpu::GpuPrim>& prims, std::vector<Ref> refs,
-          BvhStats& stats)
-      : opt_(o), prims_(prims), refs_(std::move(refs)), stats_(stats) {
-    bins_ = std::clamp(o.bins, 2, kMaxBins);
-    leaf_ = static_cast<uint32_t>(std::max(1, o.maxLeafSize));
-    maxDepth_ = std::max<uint32_t>(1, o.maxDepth);
-    size_t cap = size_t(gpu::kWideFirstMask) + 1;
-    double budget = std::max(0.0, static_cast<double>(o.spatialSplitBudget));
-    refLimit_ = std::min(cap, static_cast<size_t>(static_cast<double>(refs_.size()) * (1.0 + budget)));
-    refLimit_ = std::max(refLimit_, refs_.size());
-    Box root = bounds(0, refs_.size());
-    rootArea_ = root.area();
+  Builder(BuildContext& ctx, Ref* refs, size_t spare)
+      : ctx_(ctx),
+        opt_(ctx.opt),
+        prims_(ctx.prims),
+        refs_(refs),
+        bins_(ctx.bins),
+        leaf_(ctx.leaf),
+        maxDepth_(ctx.maxDepth),
+        spare_(spare),
+        rootArea_(ctx.rootArea) {}
+
+  // The builder's output is its own nodes and leaf order (the primitives of its leaves' refs)
+  // with its tasks' outputs spliced in where they were appended (emit() writes it out once).
+  // Indices in them count the whole output: the nodes and leaf entries of the tasks before.
+  std::vector<gpu::GpuBvhNode> nodes;
+  std::vector<uint32_t> order;
+  struct Splice {
+    size_t node = 0, order = 0;  // before own node `node` and own leaf entry `order`
+    std::unique_ptr<Builder> task;
+  };
+  std::vector<Splice> splices;
+  BvhStats stats;  // leafCount, depth, leafSizes, medianSplits, spatialSplits
+  size_t outputNodes() const { return nodes.size() + nodeShift_; }
+  size_t outputOrder() const { return order.size() + orderShift_; }
+
+  // Writes the output to the ends of `out` and `outOrder`; a task's placeholder node 0 is left
+  // out (its one slot is in the parent).
+  void emit(std::vector<gpu::GpuBvhNode>& out, std::vector<uint32_t>& outOrder, bool task) const {
+    uint32_t nodeBase = static_cast<uint32_t>(out.size()) - (task ? 1u : 0u);
+    uint32_t orderBase = static_cast<uint32_t>(outOrder.size());
+    size_t nextNode = task ? 1 : 0, nextOrder = 0;
+    auto own = [&](size_t nodeEnd, size_t orderEnd) {
+      for (; nextNode < nodeEnd; ++nextNode) {
+        gpu::GpuBvhNode n = nodes[nextNode];
+        n.aIndex += n.aCount ? orderBase : nodeBase;
+        n.bIndex += n.bCount ? orderBase : nodeBase;
+        out.push_back(n);
+      }
+      outOrder.insert(outOrder.end(), order.begin() + static_cast<std::ptrdiff_t>(nextOrder),
+                      order.begin() + static_cast<std::ptrdiff_t>(orderEnd));
+      nextOrder = orderEnd;
+    };
+    for (const Splice& sp : splices) {
+      own(sp.node, sp.order);
+      sp.task->emit(out, outOrder, true);
+    }
+    own(nodes.size(), order.size());
   }
 
-  std::vector<gpu::GpuBvhNode> nodes;
-  std::vector<Ref> order;  // the refs in leaf order
-
-  void build() {
-    uint32_t n = static_cast<uint32_t>(refs_.size());
-    refCount_ = n;
-    nodes.reserve(n / std::max<uint32_t>(1, leaf_ / 2) + 2);
-    order.reserve(refLimit_);
-    // Room for the spatial splits' copies along a path (a tree without them needs none: the
-    // reserve would copy every reference once more, and touch three times their pages).
-    if (refLimit_ > refs_.size()) refs_.reserve(refs_.size() * 3);
+  // The whole tree over refs_[0, n).
+  void build(size_t n) {
+    reserveHuge(nodes, n / std::max<uint32_t>(1, leaf_ / 2) + 2);
+    reserveHuge(order, n);
     nodes.emplace_back();
     if (n <= leaf_) {
       Box b = bounds(0, n);
@@ -207,10 +297,17 @@ class Builder {
       setEmpty(0, 1);
       return;
     }
-    size_t top = refs_.size();
     Split s = findSplit(0, n, 1);
     setChildren(0, s, 1);
-    refs_.resize(top);
+  }
+
+  // A task's subtree: refs_[0, n) under `box` at `depth`, made slot 0 of a placeholder node 0
+  // (append() moves it into the parent's arrays).
+  void buildSubtree(size_t n, const Box& box, uint32_t depth) {
+    reserveHuge(nodes, n / std::max<uint32_t>(1, leaf_ / 2) + 2);
+    reserveHuge(order, n);
+    nodes.emplace_back();
+    setChild(0, 0, 0, n, box, depth);
   }
 
  private:
@@ -254,19 +351,84 @@ class Builder {
   // the leaf order).
   void setLeaf(uint32_t node, int which, size_t begin, size_t end, const Box& b, uint32_t depth) {
     uint32_t count = static_cast<uint32_t>(end - begin);
-    setSlot(node, which, b.lo, b.hi, static_cast<uint32_t>(order.size()), count);
-    order.insert(order.end(), refs_.begin() + static_cast<std::ptrdiff_t>(begin),
-                 refs_.begin() + static_cast<std::ptrdiff_t>(end));
-    ++stats_.leafCount;
-    stats_.depth = std::max(stats_.depth, depth);
-    if (stats_.leafSizes.size() <= count) stats_.leafSizes.resize(count + 1, 0);
-    ++stats_.leafSizes[count];
+    setSlot(node, which, b.lo, b.hi, static_cast<uint32_t>(outputOrder()), count);
+    for (size_t i = begin; i < end; ++i) order.push_back(refs_[i].prim);
+    ++stats.leafCount;
+    stats.depth = std::max(stats.depth, depth);
+    if (stats.leafSizes.size() <= count) stats.leafSizes.resize(count + 1, 0);
+    ++stats.leafSizes[count];
   }
 
   // Children of `node` are the two sides of split s, at depth `depth`.
-  void setChildren(uint32_t node, const Split& s, uint32_t depth) {
-    setChild(node, 0, s.lb, s.le, s.left, depth);
-    setChild(node, 1, s.rb, s.re, s.right, depth);
+  // A large node's second child is a task (kTaskRefs) with its share of the spatial splits'
+  // references, built on a free thread while this one builds the first, or after it; its
+  // arrays are then appended, so the layout is the depth-first one of a single builder.
+  void setChildren(uint32_t node, Split& s, uint32_t depth) {
+    Ref* saved = refs_;
+    refs_ = s.base;
+    size_t total = s.leftCount() + s.rightCount();
+    if (total < kTaskRefs) {
+      setChild(node, 0, s.lb, s.le, s.left, depth);
+      setChild(node, 1, s.rb, s.re, s.right, depth);
+      refs_ = saved;
+      return;
+    }
+    size_t share = static_cast<size_t>(uint64_t(spare_) * s.rightCount() / total);
+    spare_ -= share;
+    auto right = std::make_unique<Builder>(ctx_, refs_ + s.rb, share);
+    std::exception_ptr failed;
+    auto work = [&] {
+      try {
+        right->buildSubtree(s.rightCount(), s.right, depth);
+      } catch (...) {
+        failed = std::current_exception();
+      }
+    };
+    std::thread thread;
+    if (ctx_.takeThread()) {
+      try {
+        thread = std::thread(work);
+      } catch (const std::system_error&) {
+        ++ctx_.freeThreads;
+      }
+    }
+    auto join = [&] {
+      if (!thread.joinable()) return;
+      thread.join();
+      ++ctx_.freeThreads;
+    };
+    try {
+      setChild(node, 0, s.lb, s.le, s.left, depth);
+    } catch (...) {
+      join();
+      throw;
+    }
+    if (thread.joinable()) join();
+    else work();
+    if (failed) std::rethrow_exception(failed);
+    append(std::move(right), node, 1);
+    refs_ = saved;
+  }
+
+  // Puts a task's subtree in slot `which` of `node`, and its output after this builder's so
+  // far, where a single builder would have made it.
+  void append(std::unique_ptr<Builder> task, uint32_t node, int which) {
+    // The task's output index k (its placeholder is 0) is this output's k + base.
+    uint32_t nodeBase = static_cast<uint32_t>(outputNodes()) - 1,
+             orderBase = static_cast<uint32_t>(outputOrder());
+    const gpu::GpuBvhNode& root = task->nodes[0];
+    setSlot(node, which, root.aMin, root.aMax, root.aIndex + (root.aCount ? orderBase : nodeBase),
+            root.aCount);
+    nodeShift_ += task->outputNodes() - 1;
+    orderShift_ += task->outputOrder();
+    const BvhStats& t = task->stats;
+    stats.leafCount += t.leafCount;
+    stats.depth = std::max(stats.depth, t.depth);
+    if (stats.leafSizes.size() < t.leafSizes.size()) stats.leafSizes.resize(t.leafSizes.size(), 0);
+    for (size_t k = 0; k < t.leafSizes.size(); ++k) stats.leafSizes[k] += t.leafSizes[k];
+    stats.medianSplits += t.medianSplits;
+    stats.spatialSplits += t.spatialSplits;
+    splices.push_back({nodes.size(), order.size(), std::move(task)});
   }
 
   void setChild(uint32_t node, int which, size_t begin, size_t end, const Box& box, uint32_t depth) {
@@ -275,7 +437,6 @@ class Builder {
       setLeaf(node, which, begin, end, box, depth);
       return;
     }
-    size_t top = refs_.size();  // a spatial split's refs are appended above it
     Split s = findSplit(begin, end, depth + 1);
     bool leaf = false;
     if (n <= leaf_ && !s.median) {
@@ -292,19 +453,17 @@ class Builder {
       leaf = true;  // coincident centroids: splitting by index gains nothing
     }
     if (leaf) {
-      refs_.resize(top);
       setLeaf(node, which, begin, end, box, depth);
       return;
     }
     if (s.spatial) {
-      refCount_ += s.leftCount() + s.rightCount() - n;
-      stats_.spatialSplits += 1;
+      spare_ -= s.leftCount() + s.rightCount() - n;
+      stats.spatialSplits += 1;
     }
     uint32_t child = static_cast<uint32_t>(nodes.size());
     nodes.emplace_back();
-    setSlot(node, which, box.lo, box.hi, child, 0);
+    setSlot(node, which, box.lo, box.hi, static_cast<uint32_t>(child + nodeShift_), 0);
     setChildren(child, s, depth + 1);
-    refs_.resize(top);
   }
 
   // A triangle's reference may be split: spheres and alpha-tested or blended triangles never
@@ -392,7 +551,6 @@ class Builder {
       if (toLeft && toRight) {
         Box rb{r.lo, r.hi}, lb, hb;
         Polygon poly = refPolygon(prims_[r.prim], r);
-        constexpr float kInf = std::numeric_limits<float>::infinity();
         bool hasL = polygonBox(clipPolygon(poly, axis, pos, true), slab(rb, axis, -kInf, pos), lb);
         bool hasR = polygonBox(clipPolygon(poly, axis, pos, false), slab(rb, axis, pos, kInf), hb);
         if (!hasL && !hasR) hasL = true, lb = rb;  // never lose a reference
@@ -413,6 +571,7 @@ class Builder {
       // Two references and leaves of one: the split is theirs, in order (half of the nodes of
       // a tree of one-primitive leaves, such as a two-level tree's top level).
       Split s;
+      s.base = refs_;
       s.lb = begin;
       s.le = s.rb = begin + 1;
       s.re = end;
@@ -420,42 +579,50 @@ class Builder {
       s.right.grow(refs_[begin + 1].lo, refs_[begin + 1].hi);
       return s;
     }
-    Box cb, nb;
+    // The centroids' and the refs' bounds, four lanes at a time (the fourth is padding).
+    F4 clo = splat(kInf), chi = splat(-kInf), nlo = clo, nhi = chi;
     for (size_t i = begin; i < end; ++i) {
-      glm::vec3 c = refs_[i].centroid();
-      cb.grow(c, c);
-      nb.grow(refs_[i].lo, refs_[i].hi);
+      F4 lo = refLanes(&refs_[i], 0), hi = refLanes(&refs_[i], 1), c = (lo + hi) * 0.5f;
+      clo = lanesMin(clo, c);
+      chi = lanesMax(chi, c);
+      nlo = lanesMin(nlo, lo);
+      nhi = lanesMax(nhi, hi);
     }
+    Box cb{vec3Of(clo), vec3Of(chi)}, nb{vec3Of(nlo), vec3Of(nhi)};
     glm::vec3 ext = cb.hi - cb.lo;
+    // Fewer bins for a small node: its fixed cost (the bins' set-up and sweeps) is most of a
+    // large tree's build, and a node of n refs has at most n - 1 distinct splits.
+    const int binCount = std::min(bins_, std::max(2, static_cast<int>(n) + 1));
     // Trivial members: only the bins in use are initialised (this runs once per node).
     struct Bin {
-      glm::vec3 lo, hi;
+      F4 lo, hi;
       uint32_t count;
-      Box box() const { return count ? Box{lo, hi} : Box(); }
+      Box box() const { return count ? Box{vec3Of(lo), vec3Of(hi)} : Box(); }
     };
     Bin bins[3][kMaxBins];
     for (int a = 0; a < 3; ++a)
-      for (int k = 0; k < bins_; ++k) {
-        bins[a][k].lo = glm::vec3(std::numeric_limits<float>::infinity());
-        bins[a][k].hi = -bins[a][k].lo;
+      for (int k = 0; k < binCount; ++k) {
+        bins[a][k].lo = splat(kInf);
+        bins[a][k].hi = splat(-kInf);
         bins[a][k].count = 0;
       }
     glm::vec3 scale(0.0f);
     for (int a = 0; a < 3; ++a)
-      scale[a] = ext[a] > 0.0f ? static_cast<float>(bins_) * (1.0f - 1e-6f) / ext[a] : 0.0f;
+      scale[a] = ext[a] > 0.0f ? static_cast<float>(binCount) * (1.0f - 1e-6f) / ext[a] : 0.0f;
     bool any = ext.x > 0.0f || ext.y > 0.0f || ext.z > 0.0f;
     float bestCost = std::numeric_limits<float>::infinity();
     int bestAxis = -1, bestBin = 0;
+    const CentroidBins binning{lanes(cb.lo), lanes(scale), splat(static_cast<float>(binCount - 1))};
     if (any) {
+      bool use[3] = {scale.x != 0.0f, scale.y != 0.0f, scale.z != 0.0f};
       for (size_t i = begin; i < end; ++i) {
-        const Ref& r = refs_[i];
-        glm::vec3 c = r.centroid();
+        F4 lo = refLanes(&refs_[i], 0), hi = refLanes(&refs_[i], 1);
+        I4 k = binning.of(lo, hi);
         for (int a = 0; a < 3; ++a) {
-          if (scale[a] == 0.0f) continue;
-          int k = binIndex((c[a] - cb.lo[a]) * scale[a], bins_);
-          Bin& b = bins[a][k];
-          b.lo = glm::min(b.lo, r.lo);
-          b.hi = glm::max(b.hi, r.hi);
+          if (!use[a]) continue;
+          Bin& b = bins[a][k[a]];
+          b.lo = lanesMin(b.lo, lo);
+          b.hi = lanesMax(b.hi, hi);
           ++b.count;
         }
       }
@@ -463,7 +630,7 @@ class Builder {
         if (scale[a] == 0.0f) continue;
         auto count = [&](int b) { return bins[a][b].count; };
         int k = sweepBins(
-            bins_, [&](int b) { return bins[a][b].box(); }, count, count, bestCost);
+            binCount, [&](int b) { return bins[a][b].box(); }, count, count, bestCost);
         if (k >= 0) {
           bestAxis = a;
           bestBin = k;
@@ -472,13 +639,13 @@ class Builder {
     }
     Split s;
     if (bestAxis >= 0) {
-      for (int k = 0; k < bins_; ++k) (k <= bestBin ? s.left : s.right).grow(bins[bestAxis][k].box());
+      for (int k = 0; k < binCount; ++k) (k <= bestBin ? s.left : s.right).grow(bins[bestAxis][k].box());
       // A spatial split is tried where the object split's children overlap by more than a
       // fraction of the root's area (Stich et al.'s alpha), and while the reference budget lasts.
       Box overlap{glm::max(s.left.lo, s.right.lo), glm::min(s.left.hi, s.right.hi)};
       bool overlapping =
           overlap.lo.x <= overlap.hi.x && overlap.lo.y <= overlap.hi.y && overlap.lo.z <= overlap.hi.z;
-      if (overlapping && overlap.area() > kSpatialAlpha * rootArea_ && refCount_ + n <= refLimit_) {
+      if (overlapping && overlap.area() > kSpatialAlpha * rootArea_ && n <= spare_) {
         SpatialChoice sp = findSpatial(begin, end, nb);
         if (sp.axis >= 0 && sp.cost < bestCost) {
           std::vector<Ref> left, right;
@@ -487,41 +654,42 @@ class Builder {
           if (!left.empty() && !right.empty() && big < n && childDepth + needed(big) <= maxDepth_) {
             Split t;
             t.spatial = true;
-            t.lb = refs_.size();
-            refs_.insert(refs_.end(), left.begin(), left.end());
-            t.le = t.rb = refs_.size();
-            refs_.insert(refs_.end(), right.begin(), right.end());
-            t.re = refs_.size();
+            t.storage.reserve(left.size() + right.size());
+            t.storage.insert(t.storage.end(), left.begin(), left.end());
+            t.le = t.rb = t.storage.size();
+            t.storage.insert(t.storage.end(), right.begin(), right.end());
+            t.re = t.storage.size();
+            t.base = t.storage.data();
             for (const Ref& r : left) t.left.grow(r.lo, r.hi);
             for (const Ref& r : right) t.right.grow(r.lo, r.hi);
             return t;
           }
         }
       }
-      float lo = cb.lo[bestAxis], sc = scale[bestAxis];
-      int nb2 = bins_;
-      Ref* mid = std::partition(refs_.data() + begin, refs_.data() + end, [&](const Ref& r) {
-        float c = 0.5f * (r.lo[bestAxis] + r.hi[bestAxis]);
-        return binIndex((c - lo) * sc, nb2) <= bestBin;
+      // The same bins as above, computed the same way: each ref goes to the side whose box
+      // was grown by it.
+      Ref* mid = std::partition(refs_ + begin, refs_ + end, [&](const Ref& r) {
+        return binning.of(refLanes(&r, 0), refLanes(&r, 1))[bestAxis] <= bestBin;
       });
+      s.base = refs_;
       s.lb = begin;
-      s.le = s.rb = static_cast<size_t>(mid - refs_.data());
+      s.le = s.rb = static_cast<size_t>(mid - refs_);
       s.re = end;
       uint32_t big = static_cast<uint32_t>(std::max(s.leftCount(), s.rightCount()));
       if (childDepth + needed(big) <= maxDepth_) return s;
     }
     // Median split: by position along the widest centroid axis, or by index when all the
     // centroids coincide. Halving keeps the depth bound (needed(ceil(n/2)) = needed(n) - 1).
-    ++stats_.medianSplits;
+    ++stats.medianSplits;
     s = Split();
+    s.base = refs_;
     s.median = true;
     size_t mid = begin + n / 2;
     if (any) {
       int axis = (ext.x >= ext.y && ext.x >= ext.z) ? 0 : (ext.y >= ext.z ? 1 : 2);
-      std::nth_element(
-          refs_.begin() + static_cast<std::ptrdiff_t>(begin),
-          refs_.begin() + static_cast<std::ptrdiff_t>(mid), refs_.begin() + static_cast<std::ptrdiff_t>(end),
-          [axis](const Ref& x, const Ref& y) { return x.lo[axis] + x.hi[axis] < y.lo[axis] + y.hi[axis]; });
+      std::nth_element(refs_ + begin, refs_ + mid, refs_ + end, [axis](const Ref& x, const Ref& y) {
+        return x.lo[axis] + x.hi[axis] < y.lo[axis] + y.hi[axis];
+      });
     }
     s.lb = begin;
     s.le = s.rb = mid;
@@ -533,15 +701,16 @@ class Builder {
 
   static constexpr float kSpatialAlpha = 1e-3f;
 
+  BuildContext& ctx_;
   const BvhBuildOptions& opt_;
   const std::vector<gpu::GpuPrim>& prims_;
-  std::vector<Ref> refs_;
-  BvhStats& stats_;
-  int bins_ = 16;
-  uint32_t leaf_ = 4;
-  uint32_t maxDepth_ = 46;
-  size_t refLimit_ = 0, refCount_ = 0;
-  float rootArea_ = 0.0f;
+  Ref* refs_;  // the array the ranges of the node being built index
+  int bins_;
+  uint32_t leaf_;
+  uint32_t maxDepth_;
+  size_t spare_;
+  float rootArea_;
+  size_t nodeShift_ = 0, orderShift_ = 0;  // the tasks' nodes and leaf entries in the output
 };
 
 }  // namespace
@@ -560,18 +729,84 @@ void primBounds(const gpu::GpuPrim& p, glm::vec3& lo, glm::vec3& hi) {
 Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   auto start = std::chrono::steady_clock::now();
   Bvh bvh;
-  std::vector<Ref> refs(prims.size());
-  for (size_t i = 0; i < prims.size(); ++i) {
-    primBounds(prims[i], refs[i].lo, refs[i].hi);
-    refs[i].prim = static_cast<uint32_t>(i);
-    refs[i].pad = 0.0f;
+  size_t n = prims.size();
+  int threads = options.threads > 0 ? options.threads : hardwareThreads();
+  std::vector<Ref> refs;
+  reserveHuge(refs, n);
+  refs.resize(n);
+  // The refs and the root's box, chunk by chunk (the boxes' union is exact in any order).
+  constexpr size_t kChunk = size_t(1) << 16;
+  std::vector<Box> chunkBoxes((n + kChunk - 1) / kChunk);
+  std::vector<uint8_t> chunkSplittable(chunkBoxes.size(), 0);
+  parallelChunks(chunkBoxes.size(), threads, 4, [&](size_t c0, size_t c1) {
+    for (size_t c = c0; c < c1; ++c)
+      for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+        primBounds(prims[i], refs[i].lo, refs[i].hi);
+        refs[i].prim = static_cast<uint32_t>(i);
+        refs[i].pad = 0.0f;
+        chunkBoxes[c].grow(refs[i].lo, refs[i].hi);
+        const uint32_t kind = prims[i].kindMaterial;
+        if ((kind >> 24) != gpu::kPrimSphere && (kind & gpu::kPrimFlagAlpha) == 0u) chunkSplittable[c] = 1;
+      }
+  });
+  Box root;
+  bool splittable = false;
+  for (size_t c = 0; c < chunkBoxes.size(); ++c)
+    root.grow(chunkBoxes[c]), splittable |= chunkSplittable[c] != 0;
+  BuildContext ctx{options, prims};
+  ctx.bins = std::clamp(options.bins, 2, kMaxBins);
+  ctx.leaf = static_cast<uint32_t>(std::max(1, options.maxLeafSize));
+  ctx.maxDepth = std::max<uint32_t>(1, options.maxDepth);
+  ctx.rootArea = root.area();
+  ctx.freeThreads = threads - 1;
+  // The references spatial splits may add: none where no primitive can be split (spheres,
+  // alpha-tested triangles), and none past what the nodes address.
+  size_t spare = 0;
+  if (splittable) {
+    double budget = std::max(0.0, static_cast<double>(options.spatialSplitBudget));
+    size_t cap = size_t(gpu::kWideFirstMask) + 1;
+    size_t limit = std::min(cap, static_cast<size_t>(static_cast<double>(n) * (1.0 + budget)));
+    spare = limit > n ? limit - n : 0;
   }
-  Builder b(options, prims, std::move(refs), bvh.stats);
-  b.build();
-  bvh.nodes = std::move(b.nodes);
-  bvh.prims.resize(b.order.size());
-  for (size_t i = 0; i < b.order.size(); ++i) bvh.prims[i] = prims[b.order[i].prim];
-  bvh.stats.references = static_cast<uint32_t>(b.order.size());
+  std::vector<uint32_t> order;
+  {
+    Builder b(ctx, refs.data(), spare);
+    b.build(n);
+    std::vector<Ref>().swap(refs);
+    reserveHuge(bvh.nodes, b.outputNodes());
+    reserveHuge(order, b.outputOrder());
+    b.emit(bvh.nodes, order, false);
+    bvh.stats.leafCount = b.stats.leafCount;
+    bvh.stats.depth = b.stats.depth;
+    bvh.stats.leafSizes = std::move(b.stats.leafSizes);
+    bvh.stats.medianSplits = b.stats.medianSplits;
+    bvh.stats.spatialSplits = b.stats.spatialSplits;
+  }
+  if (order.size() == n) {
+    // Each primitive once: put them in leaf order in place (one array of them, not two).
+    std::vector<bool> done(n, false);
+    for (size_t i = 0; i < n; ++i) {
+      if (done[i]) continue;
+      gpu::GpuPrim first = prims[i];
+      for (size_t j = i;;) {
+        done[j] = true;
+        size_t k = order[j];
+        if (k == i) {
+          prims[j] = first;
+          break;
+        }
+        prims[j] = prims[k];
+        j = k;
+      }
+    }
+    bvh.prims = std::move(prims);
+  } else {
+    bvh.prims.resize(order.size());
+    for (size_t i = 0; i < order.size(); ++i) bvh.prims[i] = prims[order[i]];
+    std::vector<gpu::GpuPrim>().swap(prims);
+  }
+  std::vector<uint32_t>().swap(order);
+  bvh.stats.references = static_cast<uint32_t>(bvh.prims.size());
   bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
   bvh.wide = collapseWide(bvh.nodes, &bvh.stats.wideDepth);
   bvh.stats.wideNodeCount = static_cast<uint32_t>(bvh.wide.size());

@@ -38,6 +38,9 @@ struct BvhBuildOptions {
   // is referenced from both sides, each reference the whole triangle under the box of its
   // part, so Bvh::prims then holds it more than once.
   float spatialSplitBudget = 0.0f;
+  // Threads the build may use (0: one per core). The tree is the same for any number: which
+  // subtrees are built as tasks depends on their size alone (build.cpp, kTaskRefs).
+  int threads = 0;
 };
 
 struct BvhStats {

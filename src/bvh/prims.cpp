@@ -6,6 +6,7 @@
 #include <glm/gtc/packing.hpp>
 
 #include "bvh/bvh.h"
+#include "util/memory.h"
 
 namespace whitted::bvh {
 
@@ -116,7 +117,7 @@ uint32_t appendMeshPrims(const Scene& scene, const Mesh& mesh, uint32_t object,
 std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::GpuTriShading>* shading,
                                          uint32_t* dropped, std::vector<uint32_t>* objects) {
   std::vector<gpu::GpuPrim> prims;
-  prims.reserve(scene.triangleCount() + scene.spheres.size());
+  reserveHuge(prims, scene.triangleCount() + scene.spheres.size());
   uint32_t droppedCount = 0;
   for (size_t mi = 0; mi < scene.meshes.size(); ++mi)
     droppedCount +=

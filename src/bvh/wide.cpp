@@ -9,6 +9,7 @@
 
 #include "bvh/bvh.h"
 #include "ref/geometry.h"
+#include "util/memory.h"
 
 namespace whitted::bvh {
 
@@ -103,7 +104,7 @@ class Collapser {
 std::vector<gpu::GpuWideNode> collapseWide(const std::vector<gpu::GpuBvhNode>& binary, uint32_t* depth) {
   Collapser c(binary);
   if (!binary.empty()) {
-    c.wide.reserve(binary.size() / 2 + 1);
+    reserveHuge(c.wide, binary.size() / 2 + 1);
     c.emit(0, 1);
   }
   if (depth) *depth = c.depth;

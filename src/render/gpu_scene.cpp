@@ -366,6 +366,7 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
                    ")"};
     bvh::BvhBuildOptions o;
     o.bins = settings.bvhBins;
+    o.threads = settings.bvhThreads;
     o.maxLeafSize = settings.bvhLeafSize;
     o.spatialSplitBudget = settings.bvhSplits >= 0.0f ? settings.bvhSplits : scene.animator ? 0.0f : 1.0f;
     if (twoLevel) {

@@ -247,6 +247,9 @@ const std::vector<KnobInfo>& knobTable() {
        "spatial splits: the primitive references they may add, as a fraction of the primitives (0: "
        "none); build time and memory against tree quality",
        kKnobBvh, [](S& s, const K& k, const V& v) { return setNumber(s.bvhSplits, k, v); }},
+      {"--bvh-threads", "N", ints(0, 1024), "0",
+       "threads of the BVH build, 0 one per core (the tree is the same for any number)", kKnobBvh,
+       [](S& s, const K& k, const V& v) { return setInt(s.bvhThreads, k, v); }},
       {"--from",
        "x,y,z",
        {},

@@ -82,6 +82,7 @@ struct RenderSettings {
   // docs/bench/optimizations.md).
   PrimaryPass primaryPass = PrimaryPass::Auto;
   int bvhBins = 16;     // binned SAH: bins per axis
+  int bvhThreads = 0;   // threads of the build (0: one per core)
   int bvhLeafSize = 4;  // binned SAH: largest leaf
   // Spatial splits: reference budget (bvh::BvhBuildOptions::spatialSplitBudget); -1: the
   // scene's, 1 for a still scene and 0 for an animated one (rebuilt every frame: on a skinned

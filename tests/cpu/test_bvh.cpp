@@ -516,6 +516,49 @@ TEST(Bvh, PrimsFromSceneEncoding) {
 // A generated mesh of about one million triangles and a 5-million-triangle soup build in
 // reasonable time (figures printed for the performance notes; ~1.4 s and ~13 s single-threaded
 // on the 2-core development VM).
+// The parallel build (BvhBuildOptions::threads) makes the same tree, byte for byte, whatever the
+// number of threads: above kTaskRefs (16384) references a node's second child is a task, here
+// on a few of them, and with spatial splits sharing out their budget among tasks.
+TEST(Bvh, SameTreeForAnyThreadCount) {
+  Rng rng(21);
+  std::vector<gpu::GpuPrim> input = soup(rng, 36000, 8000, 50.0f, 0.8f);
+  for (int i = 0; i < 1000; ++i) {  // slivers, for spatial splits
+    vec3 a = rng.inBox(50.0f), b = rng.inBox(50.0f);
+    input.push_back(triangle(a, b, a + 0.4f * rng.dir(), static_cast<uint32_t>(input.size())));
+  }
+  bvh::BvhBuildOptions opt;
+  opt.spatialSplitBudget = 0.3f;
+  opt.threads = 1;
+  bvh::Bvh one = bvh::buildBvh(input, opt);
+  EXPECT_GT(one.stats.spatialSplits, 0u);
+  EXPECT_GT(one.prims.size(), input.size());
+  compareWithBruteForce(one, input, 50.0f, 300, 22);
+  auto bytes = [](const auto& v) {
+    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof v[0]);
+  };
+  for (int threads : {2, 5}) {
+    opt.threads = threads;
+    bvh::Bvh many = bvh::buildBvh(input, opt);
+    EXPECT_TRUE(bytes(many.nodes) == bytes(one.nodes)) << threads << " threads: binary nodes differ";
+    EXPECT_TRUE(bytes(many.wide) == bytes(one.wide)) << threads << " threads: wide nodes differ";
+    EXPECT_TRUE(bytes(many.prims) == bytes(one.prims)) << threads << " threads: leaf order differs";
+    EXPECT_EQ(many.stats.leafCount, one.stats.leafCount);
+    EXPECT_EQ(many.stats.leafSizes, one.stats.leafSizes);
+    EXPECT_EQ(many.stats.spatialSplits, one.stats.spatialSplits);
+    EXPECT_EQ(many.stats.depth, one.stats.depth);
+  }
+  // Spheres only: no spatial splits, leaf order made in place.
+  std::vector<gpu::GpuPrim> balls = soup(rng, 0, 40000, 50.0f, 0.5f);
+  opt.threads = 1;
+  bvh::Bvh a = bvh::buildBvh(balls, opt);
+  opt.threads = 4;
+  bvh::Bvh b = bvh::buildBvh(balls, opt);
+  EXPECT_EQ(a.stats.spatialSplits, 0u);
+  EXPECT_TRUE(bytes(a.wide) == bytes(b.wide) && bytes(a.prims) == bytes(b.prims));
+  checkTree(b, opt, balls.size());
+  compareWithBruteForce(b, balls, 50.0f, 300, 23);
+}
+
 TEST(Bvh, MillionTriangleMeshBuildsAndTraces) {
   auto mesh = bumpySphere(700, 720, vec3(0.0f), 10.0f);  // ~1.0M triangles
   bvh::Bvh b = bvh::buildBvh(mesh, {});
