@@ -380,6 +380,10 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
     } else {
       c.bottom = {};
       c.bvh = bvh::buildSceneBvh(scene, o);
+      // The binary tree has served (the SAH and the four-wide tree are made from it); a
+      // one-level scene keeps only what the device and the coverage plans read (26 B a
+      // sphere less at the peak of a large cloud).
+      std::vector<gpu::GpuBvhNode>().swap(c.bvh.nodes);
       c.levels = why.empty() ? "one level"
                              : "one level, " + std::to_string(world.instances.size()) +
                                    " instances flattened (" + why + ")";

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "scene/scene_internal.h"
+#include "util/memory.h"
 
 namespace whitted::scene_detail {
 namespace {
@@ -246,10 +247,11 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       hasNormals = inx >= 0 && iny >= 0 && inz >= 0;
       hasColors = ir >= 0 && ig >= 0 && ib >= 0;
       hasRadius = irad >= 0;
-      points.reserve(e.count);
-      if (hasNormals) mesh.normals.reserve(e.count);
-      if (hasColors) mesh.colors.reserve(e.count);
-      if (hasRadius) radii.reserve(e.count);
+      // Huge pages for the large arrays: their first touches were a third of a 10M-sphere load.
+      reserveHuge(points, e.count);
+      if (hasNormals) reserveHuge(mesh.normals, e.count);
+      if (hasColors) reserveHuge(mesh.colors, e.count);
+      if (hasRadius) reserveHuge(radii, e.count);
       std::vector<double> v(e.props.size());
       // Binary records of fixed size: each property read in place at its offset (a 32 MB
       // point cloud of 2 M vertices loads in 480 ms instead of 800, with readFile in one read).
@@ -354,7 +356,7 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
   } else {
     if (!hasRadius && !(options.plySphereRadius > 0.0f))
       fail("a point cloud (no faces) whose vertices have no radius: give --sphere-radius R");
-    scene.spheres.reserve(points.size());
+    reserveHuge(scene.spheres, points.size());
     for (size_t i = 0; i < points.size(); ++i) {
       Sphere s;
       s.center = placer.place(points[i]);

@@ -226,11 +226,13 @@ void validateOrThrow(const Scene& s) {
   }
   for (size_t i = 0; i < s.spheres.size(); ++i) {
     const Sphere& sp = s.spheres[i];
-    std::string what = "sphere " + std::to_string(i);
-    if (!isFinite(sp.center)) fail(what + ": non-finite centre");
-    if (!inRange(sp.center) || !(sp.radius <= kMaxCoordinate)) fail(what + ": beyond 1e30 from the origin");
-    if (!std::isfinite(sp.radius) || sp.radius <= 0.0f) fail(what + ": radius must be > 0");
-    if (sp.material >= s.materials.size()) fail(what + ": material index out of range");
+    // The message is made only for a sphere that fails (validation runs over every one of
+    // millions; "sphere i" built each time was a tenth of a 10M-sphere load).
+    auto what = [i] { return "sphere " + std::to_string(i); };
+    if (!isFinite(sp.center)) fail(what() + ": non-finite centre");
+    if (!inRange(sp.center) || !(sp.radius <= kMaxCoordinate)) fail(what() + ": beyond 1e30 from the origin");
+    if (!std::isfinite(sp.radius) || sp.radius <= 0.0f) fail(what() + ": radius must be > 0");
+    if (sp.material >= s.materials.size()) fail(what() + ": material index out of range");
   }
   for (size_t i = 0; i < s.lights.size(); ++i) {
     const Light& l = s.lights[i];

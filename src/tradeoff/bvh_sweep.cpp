@@ -80,7 +80,7 @@ int bvhSweep(vk::Context& ctx, const TradeoffOptions& opt, const RenderSettings&
               t->gpuMin,
               t->gpuMax,
               st.sahCost,
-              static_cast<uint32_t>((*l)->compiled.bvh.nodes.size()),
+              st.nodeCount,
               st.depth,
               t->last.rays.total(),
               0.0};

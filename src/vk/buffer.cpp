@@ -1,5 +1,7 @@
 #include "vk/buffer.h"
 
+#include "util/memory.h"
+
 #include <algorithm>
 
 #include "util/fault.h"
@@ -133,6 +135,9 @@ void computeBarrier(VkCommandBuffer cmd) {
 void uploadBytes(Context& ctx, Buffer& dst, const void* data, size_t bytes, VkDeviceSize offset) {
   if (bytes == 0) return;
   if (dst.mapped) {
+    // A large array's first touch of fresh memory: huge pages where the driver's memory takes
+    // them (lavapipe's does: a 10M-sphere scene's 865 MB uploaded in 1.8 s with 4 KiB pages).
+    adviseHugePages(static_cast<char*>(dst.mapped) + offset, bytes);
     std::memcpy(static_cast<char*>(dst.mapped) + offset, data, bytes);
     return;
   }
