@@ -4,7 +4,8 @@
 # uploaded and rendered at 640x480 through one fixed camera, one process per run. Prints one
 # table row per file: load time and rate, BVH build, upload, the frame's GPU time, and the
 # process's peak resident memory (/usr/bin/time: lavapipe's device memory is host memory, so
-# it is counted too) in total and per sphere. The load average is printed before each run.
+# it is counted too) in total and per sphere. The load average is taken before each run. Where
+# both files of a count were rendered, their depth images are compared pixel by pixel.
 #
 # usage: tools/bench_spheres.sh [BUILD_DIR] [DIR] [N ...]   (default N: 1e5 1e6 1e7)
 #   BUILD_THREADS=K passes --bvh-threads K (default: one per core); FORMATS="ply nff" (default
@@ -33,7 +34,7 @@ for n in "${counts[@]}"; do
     fi
     load=$(cut -d' ' -f1 /proc/loadavg)
     out=$(/usr/bin/time -f 'peak_kb %M' "$build/whitted" render "$file" --width 640 --height 480 \
-      "${camera[@]}" "${threads[@]}" --stats --no-progress -o "$dir/cloud_${n}_$f.png" 2>&1) || {
+      "${camera[@]}" "${threads[@]}" --stats --no-progress -o "$dir/cloud_${n}_$f.png" --depth "$dir/cloud_${n}_$f.pfm" 2>&1) || {
       printf '| %s | %s | failed: %s |\n' "$n" "$f" "$(echo "$out" | grep -v '^peak_kb' | tail -1)"
       continue
     }
@@ -49,4 +50,20 @@ print("| %d | %s | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %s |" % (
     stats["upload_ms"], stats["render_ms"], peak / 1e6, peak / n, load))
 EOF
   done
+  if [ -s "$dir/cloud_${n}_ply.pfm" ] && [ -s "$dir/cloud_${n}_nff.pfm" ]; then
+    python3 - "$dir/cloud_${n}_ply.pfm" "$dir/cloud_${n}_nff.pfm" "$n" <<'PY'
+import struct, sys
+def pfm(path):
+    with open(path, "rb") as f:
+        kind = f.readline().strip()
+        w, h = map(int, f.readline().split())
+        scale = float(f.readline())
+        data = f.read()
+    n = w * h * (3 if kind == b"PF" else 1)
+    return struct.unpack(("<" if scale < 0 else ">") + "%df" % n, data[: 4 * n])
+a, b = pfm(sys.argv[1]), pfm(sys.argv[2])
+same = sum(1 for x, y in zip(a, b) if x == y)
+print("%s spheres: PLY and NFF depth equal on %d of %d pixels" % (sys.argv[3], same, len(a)))
+PY
+  fi
 done

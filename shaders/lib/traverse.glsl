@@ -174,12 +174,7 @@ void orderPair(inout float ti, inout float tj, inout uint ci, inout uint cj) {
 }
 
 const uint kNoNode = 0xffffffffu;
-
-// The primitive range [first, first + count) of a leaf child reference (GpuWideNode).
-uvec2 leafSpan(uint child) {
-  uint first = child & kWideFirstMask;
-  return uvec2(first, first + ((child >> kWideCountShift) & kWideCountMask) + 1u);
-}
+const uint kNoLeaf = 0xffffffffu;  // the leaf slot is empty (primitives are below 2^31)
 
 // The traversal stack, one for every query of the invocation (queries do not nest): one
 // array that the kernel's entry zero-fills once, where a local array per inlined call site was
@@ -193,10 +188,11 @@ uint gBvhStack[kBvhStackSize + 9u];
 
 // Visits interior node `index`: the children the ray enters (boxes enlarged by the soft
 // shadow's pad; within [tMin, tBest]), nearest first. The nearest takes the slot of its kind
-// (an interior child -> `node`, which the caller has emptied to kNoNode; a leaf -> [cur, end),
-// empty when a node is visited), the others are pushed, nearer above farther.
+// (an interior child or an instance -> `node`, which the caller has emptied to kNoNode; a leaf
+// -> `cur`, its first primitive, empty when a node is visited), the others are pushed, nearer
+// above farther.
 void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, float tMin, float tMax, float tBest,
-               inout uint node, inout uint cur, inout uint end, inout uint sp) {
+               inout uint node, inout uint cur, inout uint sp) {
   GpuWideNode n = loadNode(nodes, index);
   vec4 pad = soft ? penumbraPad4(ray, n, rL, tMax) : vec4(0.0);
   vec4 tn = intersectBoxes4(ray, n, pad, tMin, tBest);
@@ -216,13 +212,8 @@ void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, f
   // child (the misses sort last). A visit starts with sp + 3 <= kBvhStackSize (the bound above),
   // so the stores stay inside the stack.
   if (t0 < kMissed()) {
-    if ((c0 & kWideLeaf) != 0u) {
-      uvec2 span = leafSpan(c0);
-      cur = span.x;
-      end = span.y;
-    } else {
-      node = c0;
-    }
+    if ((c0 & kWideLeaf) != 0u) cur = c0 & kWideFirstMask;
+    else node = c0;
   }
   gBvhStack[sp] = c3;
   sp += t3 < kMissed() ? 1u : 0u;
@@ -259,20 +250,23 @@ void acceptHit(uint i, float t, vec2 uv, inout float tBest, inout HitInfo hit, i
 }
 
 // Tests primitive i (leaf order) for the query `mode`. Closest: tBest shrinks to a nearer hit
-// in (tMin, tBest), recorded in `hit`. Shadow: s falls by the primitive's occlusion. Returns
-// true when a shadow query is decided (s = 0: an opaque occluder).
+// in (tMin, tBest), recorded in `hit`. Shadow: s falls by the primitive's occlusion. `last`:
+// whether i ends its leaf (kPrimFlagLast). Returns true when a shadow query is decided (s = 0:
+// an opaque occluder).
 // Ties: a closest hit at exactly tBest replaces the one found when its primitive comes first in
 // leaf order, so the closest hit is the least (t, primitive) whatever order the traversal
 // visits the primitives in (a ray through an edge shared by two triangles hits both at one t).
 bool testPrim(PrimBuffer prims, RayInfo ray, uint i, uint mode, float rL, float tMin, float tMax,
-              inout float tBest, inout float s, inout HitInfo hit, inout bool found, inout AlphaCandidate ask) {
+              inout float tBest, inout float s, inout HitInfo hit, inout bool found, inout AlphaCandidate ask,
+              out bool last) {
   bool shadow = mode != kTraceClosest;
   bool soft = mode == kTraceShadowSoft;
   // The open interval (tMin, tLimit) holds tBest itself once a hit is found (the next float up).
   uint bits = floatBitsToUint(tBest);
   float tLimit = !shadow && found ? uintBitsToFloat(tBest > 0.0 ? bits + 1u : (tBest < 0.0 ? bits - 1u : 1u)) : tBest;
   GpuPrim p = loadPrim(prims, i);
-  bool sphere = (kFeatures & kFeatureSpheres) != 0u && (p.kindMaterial >> 24) == kPrimSphere;
+  last = (p.kindMaterial & kPrimFlagLast) != 0u;
+  bool sphere = (kFeatures & kFeatureSpheres) != 0u && ((p.kindMaterial >> 24) & kPrimKindMask) == kPrimSphere;
   if (sphere) {
     if (soft) {
       s = min(s, sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
@@ -338,18 +332,17 @@ bool resolveCandidate(PrimBuffer prims, bool shadow, inout AlphaCandidate ask, i
 }
 #endif
 
-// Takes the top of the stack into the empty slot it fits (interior -> node, leaf -> [cur, end)).
-// Entries at or below `stackFloor` stay: in a two-level tree the instance's kInstanceExit lies
-// at stackFloor - 1, and leaving the instance pops it (traverseBvh); a one-level tree's floor is 0.
-void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp, uint stackFloor) {
-  bool leafFree = cur >= end;
+// Takes the top of the stack into the empty slot it fits (interior or instance -> node, leaf ->
+// cur). Entries at or below `stackFloor` stay: in a two-level tree the instance's kInstanceExit
+// lies at stackFloor - 1, and leaving the instance pops it (traverseBvh); a one-level tree's
+// floor is 0.
+void refillSlot(inout uint node, inout uint cur, inout uint sp, uint stackFloor) {
+  bool leafFree = cur == kNoLeaf;
   uint e = gBvhStack[max(sp, 1u) - 1u];  // loaded whatever the branch decides: measured faster
   if ((node == kNoNode || leafFree) && sp > stackFloor) {
     bool leaf = (e & kWideLeaf) != 0u;
     if (leaf && leafFree) {
-      uvec2 span = leafSpan(e);
-      cur = span.x;
-      end = span.y;
+      cur = e & kWideFirstMask;
       sp -= 1u;
     } else if (!leaf && node == kNoNode) {
       node = e;
@@ -358,13 +351,13 @@ void refillSlot(inout uint node, inout uint cur, inout uint end, inout uint sp, 
   }
 }
 
-// An instance's leaf in the leaf slot [cur, end) becomes the instance to enter: `enter` set,
-// `record` its record, the slot emptied. Selects, no branch (see traverseBvh).
-void takeInstance(inout bool enter, inout uint record, inout uint cur, uint end) {
-  bool instance = end - cur == kInstanceLeafCount;
+// An instance in the node slot becomes the instance to enter: `enter` set, `record` its
+// record, the slot emptied. Selects, no branch (see traverseBvh).
+void takeInstance(inout bool enter, inout uint record, inout uint node) {
+  bool instance = (node & (kWideLeaf | kWideInstance)) == kWideInstance;
   enter = enter || instance;
-  record = instance ? cur : record;
-  cur = instance ? end : cur;
+  record = instance ? node & kWideNodeMask : record;
+  node = instance ? kNoNode : node;
 }
 
 // Enters the instance whose record is node `record` (a top-level leaf): the slots (a top-level
@@ -372,16 +365,15 @@ void takeInstance(inout bool enter, inout uint record, inout uint cur, uint end)
 // instance's tree, and `ray` the world ray (kept at kWorldSave) in the instance's space with a
 // unit direction (gInstanceScale its length there: distances along it are the world's times
 // that).
-void enterInstance(NodeBuffer nodes, uint record, inout RayInfo ray, inout uint node, inout uint cur, inout uint end,
-                   inout uint sp) {
+void enterInstance(NodeBuffer nodes, uint record, inout RayInfo ray, inout uint node, inout uint cur, inout uint sp) {
   vec3 origin = uintBitsToFloat(uvec3(gBvhStack[kWorldSave], gBvhStack[kWorldSave + 1u], gBvhStack[kWorldSave + 2u]));
   vec3 dir = uintBitsToFloat(uvec3(gBvhStack[kWorldSave + 3u], gBvhStack[kWorldSave + 4u], gBvhStack[kWorldSave + 5u]));
   GpuInstance r = loadInstance(nodes, record);
   gBvhStack[sp] = node;
   sp += node != kNoNode ? 1u : 0u;
-  gBvhStack[sp] = kWideLeaf | ((end - cur - 1u) << kWideCountShift) | cur;  // what remains of the leaf slot
-  sp += cur < end ? 1u : 0u;
-  cur = end;
+  gBvhStack[sp] = kWideLeaf | cur;  // what remains of the leaf slot
+  sp += cur != kNoLeaf ? 1u : 0u;
+  cur = kNoLeaf;
   gBvhStack[sp] = kInstanceExit;
   sp += 1u;
   node = r.info.x;
@@ -411,9 +403,9 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   bool found = false;
   uint sp = 0u;
   // Two slots: the interior node to visit next (kNoNode: none) and the leaf being tested, one
-  // primitive per iteration ([cur, end)).
+  // primitive per iteration (cur, up to the one flagged kPrimFlagLast; kNoLeaf: none).
   uint node = 0u;
-  uint cur = 0u, end = 0u;
+  uint cur = kNoLeaf;
   // The step loop, and every iteration does at most one node visit and one primitive test: a
   // driver that runs both sides of a branch (lavapipe) pays for both in every iteration
   // whatever the lanes need, where loops over the leaves inside the node loop would cost their
@@ -432,7 +424,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   ask.prim = 0u;
   ask.t = 0.0;
   ask.uv = vec2(0.0);
-  // Two-level trees (kInstances): a top-level leaf of kInstanceLeafCount is an instance (the
+  // Two-level trees (kInstances): a top-level child kWideInstance | record is an instance (the
   // world's own geometry is an ordinary subtree of the top level: no move, no round). Entering
   // an instance (enterInstance) and leaving it (both slots empty, kInstanceExit on top) are done
   // outside the step loop, as the alpha candidates are: a lane that must enter or leave ends
@@ -451,21 +443,22 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   do {
     if (more && !enter) do {
       steps += 1u;
-      if (node != kNoNode && cur >= end) {
+      if (node != kNoNode && cur == kNoLeaf) {
         uint visit = node;
         node = kNoNode;
-        visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, end, sp);
+        visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, sp);
       }
-      // An instance's leaf does not stay in the leaf slot: it is the instance to enter. (Selects,
-      // not a branch around the test below: that branch cost a fifth of a still scene's time.)
-      if (kInstances) takeInstance(enter, record, cur, end);
-      if (cur < end) {
-        if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask)) return 0.0;
-        cur += 1u;
+      // An instance does not stay in the node slot: it is the instance to enter. (Selects, not
+      // a branch around the test below: that branch cost a fifth of a still scene's time.)
+      if (kInstances) takeInstance(enter, record, node);
+      if (cur != kNoLeaf) {
+        bool last;
+        if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask, last)) return 0.0;
+        cur = last ? kNoLeaf : cur + 1u;
       }
-      refillSlot(node, cur, end, sp, stackFloor);
-      if (kInstances && !enter) takeInstance(enter, record, cur, end);  // (else it waits: pushed back)
-      more = node != kNoNode || cur < end || enter;
+      refillSlot(node, cur, sp, stackFloor);
+      if (kInstances && !enter) takeInstance(enter, record, node);  // (else it waits: pushed back)
+      more = node != kNoNode || cur != kNoLeaf || enter;
     } while (more && !ask.pending && !enter);
 #ifdef WHITTED_TRAVERSE_FILTER
     if ((kFeatures & kFeatureAlpha) != 0u && ask.pending) {
@@ -484,7 +477,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
       gBvhStack[kWorldSave + 6u] = floatBitsToUint(tMin);
       gBvhStack[kWorldSave + 7u] = floatBitsToUint(tMax);
       gBvhStack[kWorldSave + 8u] = floatBitsToUint(rL);
-      enterInstance(nodes, record, ray, node, cur, end, sp);
+      enterInstance(nodes, record, ray, node, cur, sp);
       float k = gInstanceScale;
       tMin *= k;
       tMax *= k;
@@ -496,7 +489,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
     }
     // Inside an instance the slots run empty with kInstanceExit on top (refillSlot leaves it):
     // the instance is done.
-    if (kInstances && inside && node == kNoNode && cur >= end && sp == stackFloor) {
+    if (kInstances && inside && node == kNoNode && cur == kNoLeaf && sp == stackFloor) {
       steps += 1u;
       sp -= 1u;
       inside = false;
@@ -510,10 +503,10 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
       gInstanceScale = 1.0;
       gInstanceInvScale = 1.0;
       stackFloor = 0u;
-      refillSlot(node, cur, end, sp, stackFloor);
-      more = node != kNoNode || cur < end;
+      refillSlot(node, cur, sp, stackFloor);
+      more = node != kNoNode || cur != kNoLeaf;
       if (!more) break;
-      takeInstance(enter, record, cur, end);  // the next instance, straight from the stack
+      takeInstance(enter, record, node);  // the next instance, straight from the stack
     }
   } while (more);
   return shadow ? s : (found ? 1.0 : 0.0);

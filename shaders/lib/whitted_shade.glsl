@@ -124,7 +124,7 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
   s.uvDensity = vec2(-20.0);
   vec3 ng;
   vec3 ns;
-  if (hasFeature(kFeatureSpheres) && (!hasFeature(kFeatureTriangles) || (p.kindMaterial >> 24) == kPrimSphere)) {
+  if (hasFeature(kFeatureSpheres) && (!hasFeature(kFeatureTriangles) || ((p.kindMaterial >> 24) & kPrimKindMask) == kPrimSphere)) {
     s.position = sphereHitPoint(o, d, hit.t, p.p0, p.p1.x);
     ng = (s.position - p.p0) / p.p1.x;
     ns = ng;

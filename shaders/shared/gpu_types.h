@@ -80,15 +80,17 @@ GPU_CONST uint kBvhStackSize = 72;
 GPU_CONST uint kMaxRayDepth = 16;
 GPU_CONST uint kMaxMedia = 4;
 
-// ---- Primitive kinds (GpuPrim::kindMaterial >> 24) and material classes.
+// ---- Primitive kinds ((GpuPrim::kindMaterial >> 24) & kPrimKindMask) and material classes.
 GPU_CONST uint kPrimTriangle = 0u;
 GPU_CONST uint kPrimSphere = 1u;
-// Triangle flags in the kind byte (kindMaterial >> 24 is then neither kind: a test for
-// kPrimSphere still reads a triangle). Single-sided: not seen from behind (glTF doubleSided
-// false); the back is the side cross(p1 - p0, p2 - p0) points away from. Alpha: the traversal
-// asks the material's alpha at the hit (glTF MASK and BLEND, lib/whitted_shade.glsl).
+GPU_CONST uint kPrimKindMask = 3u;
+// Flags above the kind. Single-sided (triangles): not seen from behind (glTF doubleSided
+// false); the back is the side cross(p1 - p0, p2 - p0) points away from. Alpha (triangles):
+// the traversal asks the material's alpha at the hit (glTF MASK and BLEND,
+// lib/whitted_shade.glsl). Last (any kind): the last primitive of its BVH leaf (GpuWideNode).
 GPU_CONST uint kPrimFlagSingleSided = 1u << 26;
 GPU_CONST uint kPrimFlagAlpha = 1u << 27;
+GPU_CONST uint kPrimFlagLast = 1u << 28;
 GPU_CONST uint kMaterialDiffuse = 0u;
 GPU_CONST uint kMaterialMetal = 1u;
 GPU_CONST uint kMaterialDielectric = 2u;
@@ -154,14 +156,17 @@ struct GpuBvhNode {
 
 // The node the device traverses: four children, 112 bytes (7 texels), boxes stored by plane
 // (component k of each vector belongs to child k) so that one node's four slab tests are
-// vector operations. child[k]: an interior child's node index (bit 31 clear), or a leaf
-// kWideLeaf | (count - 1) << kWideCountShift | first over primitives [first, first + count)
-// of the leaf-ordered array. An unused child is a one-primitive leaf at 0 with an inverted box
-// (lo > hi), which no ray enters. Node 0 is the root; nodes are numbered depth-first.
+// vector operations. child[k]: an interior child's node index (bits 31 and 30 clear), a leaf
+// kWideLeaf | first over the primitives of the leaf-ordered array from `first` to the first one
+// flagged kPrimFlagLast, or (two-level trees) an instance kWideInstance | the node index of its
+// record. The leaf's count is its primitives' business, so that a leaf addresses 2^31 of them
+// (the count in the child word left 25 bits for the first, 33,554,432 primitives). An unused
+// child is a leaf at 0 with an inverted box (lo > hi), which no ray enters. Node 0 is the root;
+// nodes are numbered depth-first.
 GPU_CONST uint kWideLeaf = 0x80000000u;
-GPU_CONST uint kWideCountShift = 25u;             // counts 1 .. 64 (the largest --bvh-leaf)
-GPU_CONST uint kWideCountMask = 63u;              // of (count - 1), after the shift
-GPU_CONST uint kWideFirstMask = (1u << 25) - 1u;  // primitives below 2^25 (33,554,432)
+GPU_CONST uint kWideFirstMask = 0x7fffffffu;  // primitives below 2^31 (2,147,483,648)
+GPU_CONST uint kWideInstance = 0x40000000u;
+GPU_CONST uint kWideNodeMask = 0x3fffffffu;  // nodes (and records) below 2^30
 struct GpuWideNode {
   vec4 loX;
   vec4 loY;
@@ -175,18 +180,16 @@ struct GpuWideNode {
 // ---- Two-level trees (kFeatureInstances): the node array holds the top level first (node 0
 // its root), then one GpuInstance record per instance, then the bottom-level tree of every
 // instanced mesh and the world's own geometry's (spheres, meshes not instanced), each
-// relocated to its place in the arrays (node indices, leaf primitive ranges). A leaf child of
-// a top-level node with the count kInstanceLeafCount is the one instance whose record is node
-// `first`; the traversal enters it by moving the ray into the instance's space and pushing
-// kInstanceExit, on the same stack. The world's tree needs no move: its root is an interior
-// child of the top level, and the ray goes down into it as into any node. Leaves of primitives
-// therefore hold at most kInstanceLeafCount - 1 of them in a two-level tree. The top level's
-// leaves are at depth <= kTopMaxDepth and a bottom level's at <= kBottomMaxDepth (binary levels),
-// so that the stack holds 3 (kTopMaxDepth + kBottomMaxDepth) / 2 + 3 <= kBvhStackSize entries (the
-// three an instance's entry pushes: a node, a leaf's remainder, kInstanceExit).
+// relocated to its place in the arrays (node indices, leaf primitive ranges). A child
+// kWideInstance | r of a top-level node is the one instance whose record is node r; the
+// traversal enters it by moving the ray into the instance's space and pushing kInstanceExit,
+// on the same stack. The world's tree needs no move: its root is an interior child of the top
+// level, and the ray goes down into it as into any node. The top level's leaves are at depth
+// <= kTopMaxDepth and a bottom level's at <= kBottomMaxDepth (binary levels), so that the
+// stack holds 3 (kTopMaxDepth + kBottomMaxDepth) / 2 + 3 <= kBvhStackSize entries (the three
+// an instance's entry pushes: a node, a leaf's remainder, kInstanceExit).
 GPU_CONST uint kTopMaxDepth = 22u;
 GPU_CONST uint kBottomMaxDepth = 24u;
-GPU_CONST uint kInstanceLeafCount = 64u;
 GPU_CONST uint kInstanceExit = 0xfffffffeu;  // stack entry: back to the top level
 GPU_CONST uint kNoInstance = 0xffffffffu;    // a hit outside every instance (world space)
 // A media entry (RayTask::media) is a primitive of the world tree, or kMediaInstance | the

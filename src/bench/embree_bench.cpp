@@ -9,6 +9,8 @@
 #include <limits>
 #include <thread>
 
+#include "bvh/bvh.h"
+
 namespace whitted::bench {
 
 namespace {
@@ -34,7 +36,7 @@ class EmbreeTracerImpl final : public EmbreeTracer {
     scene_ = rtcNewScene(device_);
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
     size_t triangles = 0, spheres = 0;
-    for (const gpu::GpuPrim& p : prims) ((p.kindMaterial >> 24) == gpu::kPrimSphere ? spheres : triangles)++;
+    for (const gpu::GpuPrim& p : prims) (bvh::isSpherePrim(p) ? spheres : triangles)++;
     if (triangles) {
       RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
@@ -43,7 +45,7 @@ class EmbreeTracerImpl final : public EmbreeTracer {
           g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), triangles));
       size_t k = 0;
       for (const gpu::GpuPrim& p : prims) {
-        if ((p.kindMaterial >> 24) == gpu::kPrimSphere) continue;
+        if (bvh::isSpherePrim(p)) continue;
         const glm::vec3 corners[3] = {p.p0, p.p1, p.p2};
         for (int c = 0; c < 3; ++c) {
           v[(k * 3 + c) * 3 + 0] = corners[c].x;
@@ -63,7 +65,7 @@ class EmbreeTracerImpl final : public EmbreeTracer {
                                                             4 * sizeof(float), spheres));
       size_t k = 0;
       for (const gpu::GpuPrim& p : prims) {
-        if ((p.kindMaterial >> 24) != gpu::kPrimSphere) continue;
+        if (!bvh::isSpherePrim(p)) continue;
         v[k * 4 + 0] = p.p0.x;
         v[k * 4 + 1] = p.p0.y;
         v[k * 4 + 2] = p.p0.z;

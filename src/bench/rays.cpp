@@ -96,7 +96,7 @@ RaySets makeRays(const CompiledScene& compiled, const gpu::GpuFrame& frame, int 
     const BenchRay& pr = sets.primary[i];
     const gpu::GpuPrim& p = tree.prims[hits[i].prim];
     glm::vec3 pos, ng;
-    if ((p.kindMaterial >> 24) == gpu::kPrimSphere) {
+    if (bvh::isSpherePrim(p)) {
       pos = ref::sphereHitPoint(pr.origin, pr.dir, hits[i].t, p.p0, p.p1.x);
       ng = (pos - p.p0) / p.p1.x;
     } else {

@@ -470,7 +470,7 @@ class Builder {
   // are (a blended triangle's transmittance is multiplied into a shadow ray once per test).
   bool splittable(const Ref& r) const {
     const gpu::GpuPrim& p = prims_[r.prim];
-    return (p.kindMaterial >> 24) != gpu::kPrimSphere && (p.kindMaterial & gpu::kPrimFlagAlpha) == 0u;
+    return !isSpherePrim(p) && (p.kindMaterial & gpu::kPrimFlagAlpha) == 0u;
   }
 
   // The best spatial split of refs_[begin, end) over the node box nb: its SAH cost (area times
@@ -716,7 +716,7 @@ class Builder {
 }  // namespace
 
 void primBounds(const gpu::GpuPrim& p, glm::vec3& lo, glm::vec3& hi) {
-  if ((p.kindMaterial >> 24) == gpu::kPrimSphere) {
+  if (isSpherePrim(p)) {
     glm::vec3 r(std::fabs(p.p1.x));
     lo = p.p0 - r;
     hi = p.p0 + r;
@@ -745,8 +745,9 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
         refs[i].prim = static_cast<uint32_t>(i);
         refs[i].pad = 0.0f;
         chunkBoxes[c].grow(refs[i].lo, refs[i].hi);
-        const uint32_t kind = prims[i].kindMaterial;
-        if ((kind >> 24) != gpu::kPrimSphere && (kind & gpu::kPrimFlagAlpha) == 0u) chunkSplittable[c] = 1;
+        prims[i].kindMaterial &= ~gpu::kPrimFlagLast;  // set below, where the leaves end
+        if (!isSpherePrim(prims[i]) && (prims[i].kindMaterial & gpu::kPrimFlagAlpha) == 0u)
+          chunkSplittable[c] = 1;
       }
   });
   Box root;
@@ -806,6 +807,13 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
     std::vector<gpu::GpuPrim>().swap(prims);
   }
   std::vector<uint32_t>().swap(order);
+  // Each leaf's last primitive says so (gpu_types.h: the four-wide nodes hold no counts).
+  for (const gpu::GpuBvhNode& nd : bvh.nodes) {
+    if (nd.aCount > 0 && nd.aMin.x <= nd.aMax.x)
+      bvh.prims[nd.aIndex + nd.aCount - 1].kindMaterial |= gpu::kPrimFlagLast;
+    if (nd.bCount > 0 && nd.bMin.x <= nd.bMax.x)
+      bvh.prims[nd.bIndex + nd.bCount - 1].kindMaterial |= gpu::kPrimFlagLast;
+  }
   bvh.stats.references = static_cast<uint32_t>(bvh.prims.size());
   bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
   bvh.wide = collapseWide(bvh.nodes, &bvh.stats.wideDepth);
@@ -833,7 +841,10 @@ std::vector<uint32_t> firstReferences(const Bvh& bvh) {
 
 std::vector<gpu::GpuPrim> uniquePrimitives(const Bvh& bvh) {
   std::vector<gpu::GpuPrim> out;
-  for (uint32_t i : firstReferences(bvh)) out.push_back(bvh.prims[i]);
+  for (uint32_t i : firstReferences(bvh)) {
+    out.push_back(bvh.prims[i]);
+    out.back().kindMaterial &= ~gpu::kPrimFlagLast;  // the scene's primitive, not the leaf's end
+  }
   std::sort(out.begin(), out.end(),
             [](const gpu::GpuPrim& a, const gpu::GpuPrim& b) { return a.original < b.original; });
   return out;

@@ -147,16 +147,21 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
 Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomLevelCache* cache);
 
 // The four-wide tree of a flattened binary tree (src/bvh/wide.cpp); *depth (optional) gets
-// its deepest leaf. Throws std::length_error for a leaf beyond the node's encoding (more than
-// 64 primitives, or primitives at 2^25 and above: buildBvh's callers refuse such scenes first).
+// its deepest leaf. Throws std::length_error for a leaf beyond the node's encoding (primitives
+// at 2^31 and above, nodes at 2^30: buildBvh's callers refuse such scenes first).
 std::vector<gpu::GpuWideNode> collapseWide(const std::vector<gpu::GpuBvhNode>& binary,
                                            uint32_t* depth = nullptr);
 
-// The primitive range [first, end) of a leaf child reference of a GpuWideNode (leafSpan of
-// traverse.glsl).
-inline glm::uvec2 wideLeafSpan(uint32_t child) {
-  uint32_t first = child & gpu::kWideFirstMask;
-  return glm::uvec2(first, first + ((child >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1u);
+// The primitive range [first, end) of a leaf child reference of a GpuWideNode: from its first
+// to the one flagged kPrimFlagLast (gpu_types.h). An unused child's (an inverted box) is never
+// entered; its range is what the primitive at 0 begins.
+inline glm::uvec2 wideLeafSpan(uint32_t child, const std::vector<gpu::GpuPrim>& prims) {
+  uint32_t first = child & gpu::kWideFirstMask, end = first;
+  while (end < prims.size() && (prims[end].kindMaterial & gpu::kPrimFlagLast) == 0u) ++end;
+  return glm::uvec2(first, std::min<size_t>(end + 1, prims.size()));
+}
+inline bool isSpherePrim(const gpu::GpuPrim& p) {
+  return ((p.kindMaterial >> 24) & gpu::kPrimKindMask) == gpu::kPrimSphere;
 }
 
 // The leaf-order index (into Bvh::prims) of every primitive's first reference, ascending: each

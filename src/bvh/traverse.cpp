@@ -16,8 +16,6 @@ namespace {
 
 enum class Mode { Closest, ShadowHard, ShadowSoft };
 
-bool isSphere(const gpu::GpuPrim& p) { return (p.kindMaterial >> 24) == gpu::kPrimSphere; }
-
 glm::vec3 mapPoint(const gpu::GpuInstance& r, glm::vec3 p) {
   return {glm::dot(glm::vec3(r.toObject0), p) + r.toObject0.w,
           glm::dot(glm::vec3(r.toObject1), p) + r.toObject1.w,
@@ -58,17 +56,17 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
   uint32_t stack[gpu::kBvhStackSize];
   uint32_t sp = 0;
   uint32_t node = 0;
-  uint32_t cur = 0, end = 0;  // the leaf being tested, one primitive per iteration
+  // The leaf being tested, one primitive per iteration up to the one flagged kPrimFlagLast.
+  constexpr uint32_t kNoLeaf = 0xffffffffu;
+  uint32_t cur = kNoLeaf;
   // Refill an empty slot from the top of the stack when the top fits it (never the marker).
   auto refill = [&] {
-    bool leafFree = cur >= end;
+    bool leafFree = cur == kNoLeaf;
     if ((node == kNoNode || leafFree) && sp > 0 && !(twoLevel && stack[sp - 1] == gpu::kInstanceExit)) {
       uint32_t e = stack[sp - 1];
       bool leaf = (e & gpu::kWideLeaf) != 0;
       if (leaf && leafFree) {
-        glm::uvec2 span = wideLeafSpan(e);
-        cur = span.x;
-        end = span.y;
+        cur = e & gpu::kWideFirstMask;
         --sp;
       } else if (!leaf && node == kNoNode) {
         node = e;
@@ -78,16 +76,17 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
   };
   bool enter = false;
   uint32_t record = 0;
-  // An instance's leaf does not stay in the leaf slot: it is the instance to enter.
+  // An instance does not stay in the node slot: it is the instance to enter.
   auto takeInstance = [&] {
-    if (!twoLevel || end - cur != gpu::kInstanceLeafCount) return;
+    if (!twoLevel || node == kNoNode || (node & (gpu::kWideLeaf | gpu::kWideInstance)) != gpu::kWideInstance)
+      return;
     enter = true;
-    record = cur;
-    cur = end;
+    record = node & gpu::kWideNodeMask;
+    node = kNoNode;
   };
   for (;;) {
     if (!enter) {  // one step (its closing brace is the refill's)
-      if (node != kNoNode && cur >= end) {
+      if (node != kNoNode && cur == kNoLeaf) {
         const gpu::GpuWideNode& n = nodes[node];
         float tn[4];
         uint32_t child[4];
@@ -116,13 +115,8 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
         // nearer above farther, and the refill below takes the top if it fits the other slot.
         node = kNoNode;
         if (tn[0] < kMissed) {
-          if (child[0] & gpu::kWideLeaf) {
-            glm::uvec2 span = wideLeafSpan(child[0]);
-            cur = span.x;
-            end = span.y;
-          } else {
-            node = child[0];
-          }
+          if (child[0] & gpu::kWideLeaf) cur = child[0] & gpu::kWideFirstMask;
+          else node = child[0];
         }
         // (The device has no such check: gpu_types.h's depth bound makes it unnecessary, and
         // this one makes the tests of deep trees prove it.)
@@ -131,14 +125,15 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
           if (tn[k] < kMissed) stack[sp++] = child[k];
       }
       takeInstance();
-      if (cur < end) {
-        uint32_t i = cur++;
-        const gpu::GpuPrim& p = prims[i];
+      if (cur != kNoLeaf) {
+        uint32_t i = cur;
+        const gpu::GpuPrim& p = prims.at(i);
+        cur = (p.kindMaterial & gpu::kPrimFlagLast) != 0 ? kNoLeaf : cur + 1;
         // Ties: a hit at exactly tBest wins when its primitive comes first in leaf order (the
         // least (t, primitive), whatever the visiting order), as in lib/traverse.glsl.
         float tLimit =
             !shadow && found ? std::nextafter(tBest, std::numeric_limits<float>::infinity()) : tBest;
-        if (isSphere(p)) {
+        if (isSpherePrim(p)) {
           if (soft) {
             s = std::min(s, ref::sphereShadowTerm(ray.origin, ray.dir, tMax, rL, p.p0, p.p1.x));
           } else {
@@ -187,10 +182,10 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
       std::memcpy(&r, &nodes.at(record), sizeof r);
       if (sp + 3 > gpu::kBvhStackSize) throw std::logic_error("BVH traversal stack overflow");
       if (node != kNoNode) stack[sp++] = node;
-      if (cur < end) stack[sp++] = gpu::kWideLeaf | ((end - cur - 1) << gpu::kWideCountShift) | cur;
+      if (cur != kNoLeaf) stack[sp++] = gpu::kWideLeaf | cur;
       stack[sp++] = gpu::kInstanceExit;
       node = r.info.x;
-      cur = end;
+      cur = kNoLeaf;
       inside = true;
       enter = false;
       glm::vec3 d = mapVector(r, worldRay.dir);
@@ -204,7 +199,7 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
       rL = rLW * scale;
     }
     // Leave the instance whose tree is done: back to the world ray and the world's units.
-    if (inside && node == kNoNode && cur >= end && sp > 0 && stack[sp - 1] == gpu::kInstanceExit) {
+    if (inside && node == kNoNode && cur == kNoLeaf && sp > 0 && stack[sp - 1] == gpu::kInstanceExit) {
       --sp;
       inside = false;
       ray = worldRay;
@@ -218,7 +213,7 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
       refill();
       takeInstance();
     }
-    if (node == kNoNode && cur >= end && !inside && !enter) break;
+    if (node == kNoNode && cur == kNoLeaf && !inside && !enter) break;
   }
   return shadow ? s : (found ? 1.0f : 0.0f);
 }
@@ -257,8 +252,8 @@ Hit closestHitBruteForce(const std::vector<gpu::GpuPrim>& prims, const Ray& ray,
     const gpu::GpuPrim& p = prims[i];
     float t;
     glm::vec2 uv(0.0f);
-    bool h = isSphere(p) ? ref::intersectSphere(r.origin, r.dir, p.p0, p.p1.x, tMin, hit.t, t)
-                         : ref::intersectTriangle(r, p.p0, p.p1, p.p2, tMin, hit.t, t, uv);
+    bool h = isSpherePrim(p) ? ref::intersectSphere(r.origin, r.dir, p.p0, p.p1.x, tMin, hit.t, t)
+                             : ref::intersectTriangle(r, p.p0, p.p1, p.p2, tMin, hit.t, t, uv);
     if (r.valid && h) {
       hit.t = t;
       hit.prim = i;
@@ -280,10 +275,10 @@ float shadowQueryBruteForce(const std::vector<gpu::GpuPrim>& prims, glm::vec3 or
     float t;
     glm::vec2 uv;
     if (soft) {
-      s = std::min(s, isSphere(p) ? ref::sphereShadowTerm(r.origin, r.dir, dist, rL, p.p0, p.p1.x)
-                                  : ref::triangleShadowTerm(r, dist, rL, p.p0, p.p1, p.p2));
-    } else if (isSphere(p) ? ref::intersectSphere(r.origin, r.dir, p.p0, p.p1.x, 0.0f, dist, t)
-                           : ref::intersectTriangle(r, p.p0, p.p1, p.p2, 0.0f, dist, t, uv)) {
+      s = std::min(s, isSpherePrim(p) ? ref::sphereShadowTerm(r.origin, r.dir, dist, rL, p.p0, p.p1.x)
+                                      : ref::triangleShadowTerm(r, dist, rL, p.p0, p.p1, p.p2));
+    } else if (isSpherePrim(p) ? ref::intersectSphere(r.origin, r.dir, p.p0, p.p1.x, 0.0f, dist, t)
+                               : ref::intersectTriangle(r, p.p0, p.p1, p.p2, 0.0f, dist, t, uv)) {
       s = 0.0f;
     }
   }

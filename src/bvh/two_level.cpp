@@ -58,14 +58,15 @@ void appendTree(const Bvh& t, Bvh& out, uint32_t uniqueBase) {
   for (gpu::GpuWideNode n : t.wide) {
     for (int k = 0; k < 4; ++k) {
       uint32_t c = n.child[k];
-      if (c & gpu::kWideLeaf) c = (c & ~gpu::kWideFirstMask) | ((c & gpu::kWideFirstMask) + primBase);
-      else c += nodeBase;
+      if (c & gpu::kWideLeaf) c = gpu::kWideLeaf | ((c & gpu::kWideFirstMask) + primBase);
+      else c += nodeBase;  // (bottom trees hold no instances)
       n.child[k] = c;
     }
     out.wide.push_back(n);
   }
   for (gpu::GpuPrim p : t.prims) {
-    if ((p.kindMaterial >> 24) != gpu::kPrimSphere && p.id != 0xffffffffu) p.id += shadingBase;
+    if (((p.kindMaterial >> 24) & gpu::kPrimKindMask) != gpu::kPrimSphere && p.id != 0xffffffffu)
+      p.id += shadingBase;
     p.original += uniqueBase;
     out.prims.push_back(p);
   }
@@ -138,10 +139,9 @@ gpu::GpuInstance recordOf(const Scene& scene, uint32_t item) {
   return r;
 }
 
-// A top-level leaf child: the one instance whose record is node `record`.
-uint32_t instanceLeaf(uint32_t record) {
-  return gpu::kWideLeaf | ((gpu::kInstanceLeafCount - 1u) << gpu::kWideCountShift) | record;
-}
+// A top-level child: the one instance whose record is node `record`.
+uint32_t instanceChild(uint32_t record) { return gpu::kWideInstance | record; }
+bool isInstanceChild(uint32_t c) { return (c & (gpu::kWideLeaf | gpu::kWideInstance)) == gpu::kWideInstance; }
 
 // Sets the boxes of the top level's nodes [0, topNodes) from the records' items, children
 // before parents (a child's index is above its parent's: depth-first numbering), and returns
@@ -163,10 +163,10 @@ double refitTop(const Scene& scene, const BottomLevelCache& cache, Bvh& tree) {
       if (!(node.loX[k] <= node.hiX[k])) continue;  // empty: stays so
       uint32_t c = node.child[k];
       glm::vec3 a, b;
-      // An instance's leaf, the world's tree (an interior child past the top level), or a node.
-      bool leaf = (c & gpu::kWideLeaf) != 0 || c >= topNodes;
-      if (c & gpu::kWideLeaf)
-        itemBox(scene, cache, cache.itemOfRecord[(c & gpu::kWideFirstMask) - topNodes], a, b);
+      // An instance, the world's tree (an interior child past the top level), or a node.
+      bool leaf = isInstanceChild(c) || c >= topNodes;
+      if (isInstanceChild(c))
+        itemBox(scene, cache, cache.itemOfRecord[(c & gpu::kWideNodeMask) - topNodes], a, b);
       else if (c >= topNodes) itemBox(scene, cache, kWorld, a, b);
       else a = lo[c], b = hi[c];
       node.loX[k] = a.x, node.loY[k] = a.y, node.loZ[k] = a.z;
@@ -238,8 +238,6 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   auto t0 = std::chrono::steady_clock::now();
   BvhBuildOptions bottom = options;
   bottom.maxDepth = std::min<uint32_t>(options.maxDepth, gpu::kBottomMaxDepth);
-  // A leaf of kInstanceLeafCount is an instance's.
-  bottom.maxLeafSize = std::min<int>(options.maxLeafSize, int(gpu::kInstanceLeafCount) - 1);
   // One tree per instanced mesh, built once (kept in the cache where the meshes are the same).
   if (!cache.valid || cache.meshes.size() != scene.instanceMeshes.size()) {
     cache = BottomLevelCache();
@@ -344,7 +342,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   uint32_t topNodes = static_cast<uint32_t>(top.wide.size());
   // One record per instance, in the top level's leaf order; the world's item has none.
   uint32_t records = static_cast<uint32_t>(top.prims.size()) - (hasWorld ? 1u : 0u);
-  if (size_t(topNodes) + records > size_t(gpu::kWideFirstMask))
+  if (size_t(topNodes) + records > size_t(gpu::kWideNodeMask))
     throw std::length_error(std::to_string(records) + " instances, more than the node array addresses");
   out.stats = BvhStats();
   out.stats.nodeCount = static_cast<uint32_t>(top.nodes.size());
@@ -363,7 +361,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
     for (int k = 0; k < 4; ++k)
       if ((n.child[k] & gpu::kWideLeaf) && n.loX[k] <= n.hiX[k]) {
         uint32_t record = recordOfLeaf[n.child[k] & gpu::kWideFirstMask];
-        n.child[k] = record == kWorld ? kWorld : instanceLeaf(record);
+        n.child[k] = record == kWorld ? kWorld : instanceChild(record);
       }
     out.wide.push_back(n);
   }
@@ -401,7 +399,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
     r.info.x = rootOfMesh[scene.instances[cache.itemOfRecord[j]].mesh];
     std::memcpy(&out.wide[topNodes + j], &r, sizeof r);
   }
-  if (out.prims.size() > size_t(gpu::kWideFirstMask) + 1 || out.wide.size() > size_t(gpu::kWideLeaf))
+  if (out.prims.size() > size_t(gpu::kWideFirstMask) + 1 || out.wide.size() > size_t(gpu::kWideNodeMask) + 1)
     throw std::length_error(std::to_string(out.prims.size()) + " primitives, more than the BVH addresses (" +
                             std::to_string(gpu::kWideFirstMask + 1) + ")");
   out.instances = records;

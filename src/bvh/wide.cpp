@@ -78,12 +78,11 @@ class Collapser {
         if (kids[k].interior()) {
           child = emit(kids[k].index, level + 1);
         } else {
-          if (kids[k].count - 1 > gpu::kWideCountMask ||
-              kids[k].index + kids[k].count - 1 > gpu::kWideFirstMask)
+          if (uint64_t(kids[k].index) + kids[k].count - 1 > gpu::kWideFirstMask)
             throw std::length_error("BVH leaf beyond the wide node's range (" +
                                     std::to_string(kids[k].count) + " primitives at " +
                                     std::to_string(kids[k].index) + ")");
-          child = gpu::kWideLeaf | ((kids[k].count - 1) << gpu::kWideCountShift) | kids[k].index;
+          child = gpu::kWideLeaf | kids[k].index;
           depth = std::max(depth, level);
         }
       }
@@ -106,6 +105,9 @@ std::vector<gpu::GpuWideNode> collapseWide(const std::vector<gpu::GpuBvhNode>& b
   if (!binary.empty()) {
     reserveHuge(c.wide, binary.size() / 2 + 1);
     c.emit(0, 1);
+    if (c.wide.size() > size_t(gpu::kWideNodeMask) + 1)
+      throw std::length_error(std::to_string(c.wide.size()) +
+                              " BVH nodes, more than the wide node addresses");
   }
   if (depth) *depth = c.depth;
   return std::move(c.wide);

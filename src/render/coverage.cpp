@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "bvh/bvh.h"
+
 namespace whitted {
 
 namespace {
@@ -17,7 +19,7 @@ Box childBox(const gpu::GpuWideNode& n, int k) {
 }
 
 Box primBox(const gpu::GpuPrim& p) {
-  if ((p.kindMaterial >> 24) == gpu::kPrimSphere) return {p.p0 - glm::vec3(p.p1.x), p.p0 + glm::vec3(p.p1.x)};
+  if (bvh::isSpherePrim(p)) return {p.p0 - glm::vec3(p.p1.x), p.p0 + glm::vec3(p.p1.x)};
   return {glm::min(p.p0, glm::min(p.p1, p.p2)), glm::max(p.p0, glm::max(p.p1, p.p2))};
 }
 
@@ -43,10 +45,8 @@ std::vector<Box> upperBoxes(const std::vector<gpu::GpuWideNode>& nodes,
       if (it.child == kNone) {
         next.push_back(it);
       } else if ((it.child & gpu::kWideLeaf) != 0u) {
-        uint32_t first = it.child & gpu::kWideFirstMask;
-        uint32_t count = ((it.child >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1u;
-        for (uint32_t i = first; i < first + count && i < prims.size(); ++i)
-          next.push_back({primBox(prims[i]), kNone});
+        glm::uvec2 span = bvh::wideLeafSpan(it.child, prims);
+        for (uint32_t i = span.x; i < span.y; ++i) next.push_back({primBox(prims[i]), kNone});
         if (prims.empty()) next.push_back({it.box, kNone});  // leaves stay boxes
         opened = true;
       } else if (it.child < nodes.size()) {

@@ -189,7 +189,9 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
   uint32_t f = 0;
   std::vector<bool> used(scene.materials.size(), false);
   for (const gpu::GpuPrim& p : prims) {
-    uint32_t kind = p.kindMaterial >> 24, mat = p.kindMaterial & 0xffffffu;
+    // (The kind byte with a triangle's flags is neither kind: flagged triangles are not asked
+    // about their normals here.)
+    uint32_t kind = (p.kindMaterial & ~gpu::kPrimFlagLast) >> 24, mat = p.kindMaterial & 0xffffffu;
     f |= kind == gpu::kPrimSphere ? gpu::kFeatureSpheres : gpu::kFeatureTriangles;
     if (kind == gpu::kPrimTriangle && p.id < shading.size() && !(f & gpu::kFeatureSmoothNormals) &&
         bendsNormals(p, shading[p.id]))
@@ -474,7 +476,7 @@ std::vector<uint32_t> treePrims(const bvh::Bvh& b, uint32_t root) {
         stack.push_back(ch);
         continue;
       }
-      glm::uvec2 span = bvh::wideLeafSpan(ch);
+      glm::uvec2 span = bvh::wideLeafSpan(ch, b.prims);
       for (uint32_t i = span.x; i < span.y; ++i) out.push_back(i);
     }
   }
@@ -534,7 +536,7 @@ void compileLightsAndMedia(CompiledScene& c, const Scene& scene) {
     auto it = std::find_if(c.media.begin(), c.media.end(),
                            [&](const CompiledScene::Medium& m) { return m.object == object; });
     if (it == c.media.end()) {
-      c.media.push_back({object, (p.kindMaterial >> 24) == gpu::kPrimSphere, p.p0, p.p1.x, {}});
+      c.media.push_back({object, bvh::isSpherePrim(p), p.p0, p.p1.x, {}});
       it = c.media.end() - 1;
     }
     it->prims.push_back(static_cast<uint32_t>(i));

@@ -116,15 +116,18 @@ void checkWideTree(const bvh::Bvh& b, uint32_t binaryDepth, uint32_t binaryLeave
       uint32_t child = n.child[c];
       if (!(lo.x <= hi.x)) {
         EXPECT_TRUE(lo.x > hi.x && lo.y > hi.y && lo.z > hi.z);
-        EXPECT_EQ(child, gpu::kWideLeaf) << "an empty child is a one-primitive leaf at 0";
+        EXPECT_EQ(child, gpu::kWideLeaf) << "an empty child is a leaf at 0";
         continue;
       }
       uint32_t depth = it.depth + 1;
       if (child & gpu::kWideLeaf) {
         ++leaves;
         maxDepth = std::max(maxDepth, depth);
-        glm::uvec2 span = bvh::wideLeafSpan(child);
+        glm::uvec2 span = bvh::wideLeafSpan(child, b.prims);
         ASSERT_LE(size_t(span.y), b.prims.size());
+        ASSERT_LT(span.x, span.y);
+        EXPECT_NE(b.prims[span.y - 1].kindMaterial & gpu::kPrimFlagLast, 0u)
+            << "a leaf ends at a flagged primitive";
         for (uint32_t k = span.x; k < span.y; ++k) {
           ++seenPrim[k];
           vec3 l, h;
@@ -335,12 +338,13 @@ TEST(Bvh, SpatialSplitsKeepEveryHitAndReferenceTheWholeTriangle) {
   for (const gpu::GpuPrim& p : b.prims) {
     ASSERT_LT(p.original, input.size());
     ++refs[p.original];
-    EXPECT_EQ(std::memcmp(&p, &input[p.original], sizeof p), 0) << "a reference is the whole primitive";
+    gpu::GpuPrim q = p;
+    q.kindMaterial &= ~gpu::kPrimFlagLast;  // where its leaf ends
+    EXPECT_EQ(std::memcmp(&q, &input[p.original], sizeof q), 0) << "a reference is the whole primitive";
   }
   for (size_t i = 0; i < input.size(); ++i) {
     EXPECT_GE(refs[i], 1) << "primitive " << i << " lost";
-    bool single =
-        (input[i].kindMaterial >> 24) == gpu::kPrimSphere || (input[i].kindMaterial & gpu::kPrimFlagAlpha);
+    bool single = bvh::isSpherePrim(input[i]) || (input[i].kindMaterial & gpu::kPrimFlagAlpha);
     if (single) {
       EXPECT_EQ(refs[i], 1) << "primitive " << i << " must not be split";
     }
@@ -368,17 +372,19 @@ TEST(Bvh, OptionsAreHonoured) {
     bvh::Bvh b = bvh::buildBvh(prims, opt);
     checkTree(b, opt, prims.size());
   }
-  // A depth bound that forces leaves above maxLeafSize (but within the 64 a wide node's leaf
-  // holds): still every primitive once.
+  // A depth bound that forces leaves above maxLeafSize: still every primitive once.
   bvh::BvhBuildOptions tight;
   tight.maxDepth = 8;
   bvh::Bvh b = bvh::buildBvh(prims, tight);
   checkTree(b, tight, prims.size(), true);
   compareWithBruteForce(b, prims, 10.0f, 300, 7);
-  // Tighter still, leaves beyond 64 primitives: the collapse refuses them (compileScene refuses
-  // every scene that could need them first).
+  // Tighter still, leaves beyond 64 primitives (a leaf's length is its primitives' business,
+  // kPrimFlagLast, not the wide node's): the same hits.
   tight.maxDepth = 5;
-  EXPECT_THROW(bvh::buildBvh(prims, tight), std::length_error);
+  bvh::Bvh deep = bvh::buildBvh(prims, tight);
+  EXPECT_GT(deep.stats.leafSizes.size(), 65u);
+  checkTree(deep, tight, prims.size(), true);
+  compareWithBruteForce(deep, prims, 10.0f, 300, 8);
 }
 
 // A distribution on which greedy SAH peels off one primitive per level (sizes growing

@@ -169,11 +169,10 @@ TEST(TwoLevel, ArraysFollowTheLayout) {
     for (int k = 0; k < 4; ++k) {
       uint32_t c = tree.wide[n].child[k];
       if (!(tree.wide[n].loX[k] <= tree.wide[n].hiX[k])) continue;
-      if (c & gpu::kWideLeaf) {
-        EXPECT_EQ(((c >> gpu::kWideCountShift) & gpu::kWideCountMask) + 1, gpu::kInstanceLeafCount)
-            << "an instance's leaf";
-        EXPECT_GE(c & gpu::kWideFirstMask, tree.instanceBase);
-        EXPECT_LT(c & gpu::kWideFirstMask, tree.instanceBase + tree.instances);
+      EXPECT_EQ(c & gpu::kWideLeaf, 0u) << "the top level's children are nodes and instances";
+      if (c & gpu::kWideInstance) {
+        EXPECT_GE(c & gpu::kWideNodeMask, tree.instanceBase);
+        EXPECT_LT(c & gpu::kWideNodeMask, tree.instanceBase + tree.instances);
       } else if (c >= tree.instanceBase) {
         ++worldRoots;  // the world's tree, grafted
         EXPECT_GE(c, tree.instanceBase + tree.instances);
