@@ -174,7 +174,9 @@ void orderPair(inout float ti, inout float tj, inout uint ci, inout uint cj) {
 }
 
 const uint kNoNode = 0xffffffffu;
-const uint kNoLeaf = 0xffffffffu;  // the leaf slot is empty (primitives are below 2^31)
+// The leaf slot: a leaf child without kWideLeaf, the primitive being tested (or, in a two-level
+// tree, kWideInstance | the record of an instance to enter), or kNoLeaf, empty.
+const uint kNoLeaf = 0xffffffffu;
 
 // The traversal stack, one for every query of the invocation (queries do not nest): one
 // array that the kernel's entry zero-fills once, where a local array per inlined call site was
@@ -188,9 +190,9 @@ uint gBvhStack[kBvhStackSize + 9u];
 
 // Visits interior node `index`: the children the ray enters (boxes enlarged by the soft
 // shadow's pad; within [tMin, tBest]), nearest first. The nearest takes the slot of its kind
-// (an interior child or an instance -> `node`, which the caller has emptied to kNoNode; a leaf
-// -> `cur`, its first primitive, empty when a node is visited), the others are pushed, nearer
-// above farther.
+// (an interior child -> `node`, which the caller has emptied to kNoNode; a leaf or an instance
+// -> the leaf slot `cur`, empty when a node is visited), the others are pushed, nearer above
+// farther.
 void visitNode(NodeBuffer nodes, RayInfo ray, uint index, bool soft, float rL, float tMin, float tMax, float tBest,
                inout uint node, inout uint cur, inout uint sp) {
   GpuWideNode n = loadNode(nodes, index);
@@ -332,7 +334,7 @@ bool resolveCandidate(PrimBuffer prims, bool shadow, inout AlphaCandidate ask, i
 }
 #endif
 
-// Takes the top of the stack into the empty slot it fits (interior or instance -> node, leaf ->
+// Takes the top of the stack into the empty slot it fits (interior -> node, leaf or instance ->
 // cur). Entries at or below `stackFloor` stay: in a two-level tree the instance's kInstanceExit
 // lies at stackFloor - 1, and leaving the instance pops it (traverseBvh); a one-level tree's
 // floor is 0.
@@ -351,13 +353,13 @@ void refillSlot(inout uint node, inout uint cur, inout uint sp, uint stackFloor)
   }
 }
 
-// An instance in the node slot becomes the instance to enter: `enter` set, `record` its
+// An instance in the leaf slot becomes the instance to enter: `enter` set, `record` its
 // record, the slot emptied. Selects, no branch (see traverseBvh).
-void takeInstance(inout bool enter, inout uint record, inout uint node) {
-  bool instance = (node & (kWideLeaf | kWideInstance)) == kWideInstance;
+void takeInstance(inout bool enter, inout uint record, inout uint cur) {
+  bool instance = (cur & (kWideLeaf | kWideInstance)) == kWideInstance;
   enter = enter || instance;
-  record = instance ? node & kWideNodeMask : record;
-  node = instance ? kNoNode : node;
+  record = instance ? cur & kWideNodeMask : record;
+  cur = instance ? kNoLeaf : cur;
 }
 
 // Enters the instance whose record is node `record` (a top-level leaf): the slots (a top-level
@@ -448,16 +450,16 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
         node = kNoNode;
         visitNode(nodes, ray, visit, soft, rL, tMin, tMax, tBest, node, cur, sp);
       }
-      // An instance does not stay in the node slot: it is the instance to enter. (Selects, not
+      // An instance does not stay in the leaf slot: it is the instance to enter. (Selects, not
       // a branch around the test below: that branch cost a fifth of a still scene's time.)
-      if (kInstances) takeInstance(enter, record, node);
+      if (kInstances) takeInstance(enter, record, cur);
       if (cur != kNoLeaf) {
         bool last;
         if (testPrim(prims, ray, cur, mode, rL, tMin, tMax, tBest, s, hit, found, ask, last)) return 0.0;
         cur = last ? kNoLeaf : cur + 1u;
       }
       refillSlot(node, cur, sp, stackFloor);
-      if (kInstances && !enter) takeInstance(enter, record, node);  // (else it waits: pushed back)
+      if (kInstances && !enter) takeInstance(enter, record, cur);  // (else it waits: pushed back)
       more = node != kNoNode || cur != kNoLeaf || enter;
     } while (more && !ask.pending && !enter);
 #ifdef WHITTED_TRAVERSE_FILTER
@@ -506,7 +508,7 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
       refillSlot(node, cur, sp, stackFloor);
       more = node != kNoNode || cur != kNoLeaf;
       if (!more) break;
-      takeInstance(enter, record, node);  // the next instance, straight from the stack
+      takeInstance(enter, record, cur);  // the next instance, straight from the stack
     }
   } while (more);
   return shadow ? s : (found ? 1.0 : 0.0);

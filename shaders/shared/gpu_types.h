@@ -156,17 +156,18 @@ struct GpuBvhNode {
 
 // The node the device traverses: four children, 112 bytes (7 texels), boxes stored by plane
 // (component k of each vector belongs to child k) so that one node's four slab tests are
-// vector operations. child[k]: an interior child's node index (bits 31 and 30 clear), a leaf
+// vector operations. child[k]: an interior child's node index (bit 31 clear), or a leaf
 // kWideLeaf | first over the primitives of the leaf-ordered array from `first` to the first one
-// flagged kPrimFlagLast, or (two-level trees) an instance kWideInstance | the node index of its
-// record. The leaf's count is its primitives' business, so that a leaf addresses 2^31 of them
-// (the count in the child word left 25 bits for the first, 33,554,432 primitives). An unused
-// child is a leaf at 0 with an inverted box (lo > hi), which no ray enters. Node 0 is the root;
-// nodes are numbered depth-first.
+// flagged kPrimFlagLast. The leaf's count is its primitives' business, so that a tree
+// addresses 2^31 primitives (the count in the child word left 25 bits for the first:
+// 33,554,432). A two-level tree (kFeatureInstances) takes bit 30 of a leaf for its instances,
+// kWideLeaf | kWideInstance | record, and so addresses 2^30 primitives. An unused child is a
+// leaf at 0 with an inverted box (lo > hi), which no ray enters. Node 0 is the root; nodes
+// are numbered depth-first, below 2^30.
 GPU_CONST uint kWideLeaf = 0x80000000u;
 GPU_CONST uint kWideFirstMask = 0x7fffffffu;  // primitives below 2^31 (2,147,483,648)
 GPU_CONST uint kWideInstance = 0x40000000u;
-GPU_CONST uint kWideNodeMask = 0x3fffffffu;  // nodes (and records) below 2^30
+GPU_CONST uint kWideNodeMask = 0x3fffffffu;  // nodes, two-level primitives and records below 2^30
 struct GpuWideNode {
   vec4 loX;
   vec4 loY;
@@ -180,9 +181,9 @@ struct GpuWideNode {
 // ---- Two-level trees (kFeatureInstances): the node array holds the top level first (node 0
 // its root), then one GpuInstance record per instance, then the bottom-level tree of every
 // instanced mesh and the world's own geometry's (spheres, meshes not instanced), each
-// relocated to its place in the arrays (node indices, leaf primitive ranges). A child
-// kWideInstance | r of a top-level node is the one instance whose record is node r; the
-// traversal enters it by moving the ray into the instance's space and pushing kInstanceExit,
+// relocated to its place in the arrays (node indices, leaf primitive ranges). A leaf
+// kWideLeaf | kWideInstance | r of a top-level node is the one instance whose record is node r
+// (in the leaf slot as kWideInstance | r); the traversal enters it by moving the ray into the instance's space and pushing kInstanceExit,
 // on the same stack. The world's tree needs no move: its root is an interior child of the top
 // level, and the ray goes down into it as into any node. The top level's leaves are at depth
 // <= kTopMaxDepth and a bottom level's at <= kBottomMaxDepth (binary levels), so that the

@@ -56,7 +56,8 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
   uint32_t stack[gpu::kBvhStackSize];
   uint32_t sp = 0;
   uint32_t node = 0;
-  // The leaf being tested, one primitive per iteration up to the one flagged kPrimFlagLast.
+  // The leaf slot (leafSlotOf of traverse.glsl): the primitive being tested, one per iteration
+  // up to the one flagged kPrimFlagLast, an instance to enter, or kNoLeaf.
   constexpr uint32_t kNoLeaf = 0xffffffffu;
   uint32_t cur = kNoLeaf;
   // Refill an empty slot from the top of the stack when the top fits it (never the marker).
@@ -76,13 +77,12 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
   };
   bool enter = false;
   uint32_t record = 0;
-  // An instance does not stay in the node slot: it is the instance to enter.
+  // An instance does not stay in the leaf slot: it is the instance to enter.
   auto takeInstance = [&] {
-    if (!twoLevel || node == kNoNode || (node & (gpu::kWideLeaf | gpu::kWideInstance)) != gpu::kWideInstance)
-      return;
+    if (!twoLevel || (cur & (gpu::kWideLeaf | gpu::kWideInstance)) != gpu::kWideInstance) return;
     enter = true;
-    record = node & gpu::kWideNodeMask;
-    node = kNoNode;
+    record = cur & gpu::kWideNodeMask;
+    cur = kNoLeaf;
   };
   for (;;) {
     if (!enter) {  // one step (its closing brace is the refill's)

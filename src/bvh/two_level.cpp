@@ -59,7 +59,7 @@ void appendTree(const Bvh& t, Bvh& out, uint32_t uniqueBase) {
     for (int k = 0; k < 4; ++k) {
       uint32_t c = n.child[k];
       if (c & gpu::kWideLeaf) c = gpu::kWideLeaf | ((c & gpu::kWideFirstMask) + primBase);
-      else c += nodeBase;  // (bottom trees hold no instances)
+      else c += nodeBase;  // (bottom trees hold no instances; their primitives stay below 2^30)
       n.child[k] = c;
     }
     out.wide.push_back(n);
@@ -140,8 +140,10 @@ gpu::GpuInstance recordOf(const Scene& scene, uint32_t item) {
 }
 
 // A top-level child: the one instance whose record is node `record`.
-uint32_t instanceChild(uint32_t record) { return gpu::kWideInstance | record; }
-bool isInstanceChild(uint32_t c) { return (c & (gpu::kWideLeaf | gpu::kWideInstance)) == gpu::kWideInstance; }
+uint32_t instanceChild(uint32_t record) { return gpu::kWideLeaf | gpu::kWideInstance | record; }
+bool isInstanceChild(uint32_t c) {
+  return (c & (gpu::kWideLeaf | gpu::kWideInstance)) == (gpu::kWideLeaf | gpu::kWideInstance);
+}
 
 // Sets the boxes of the top level's nodes [0, topNodes) from the records' items, children
 // before parents (a child's index is above its parent's: depth-first numbering), and returns
@@ -399,9 +401,10 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
     r.info.x = rootOfMesh[scene.instances[cache.itemOfRecord[j]].mesh];
     std::memcpy(&out.wide[topNodes + j], &r, sizeof r);
   }
-  if (out.prims.size() > size_t(gpu::kWideFirstMask) + 1 || out.wide.size() > size_t(gpu::kWideNodeMask) + 1)
-    throw std::length_error(std::to_string(out.prims.size()) + " primitives, more than the BVH addresses (" +
-                            std::to_string(gpu::kWideFirstMask + 1) + ")");
+  if (out.prims.size() > size_t(gpu::kWideNodeMask) + 1 || out.wide.size() > size_t(gpu::kWideNodeMask) + 1)
+    throw std::length_error(std::to_string(out.prims.size()) +
+                            " primitives, more than a two-level BVH addresses (" +
+                            std::to_string(gpu::kWideNodeMask + 1) + ")");
   out.instances = records;
   out.instanceBase = topNodes;
   out.twoLevel = true;

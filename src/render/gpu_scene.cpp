@@ -2,6 +2,8 @@
 
 #include "ref/geometry.h"
 #include "scene/animation.h"
+#include "util/fault.h"
+#include "util/memory.h"
 
 #include <algorithm>
 #include <array>
@@ -367,10 +369,29 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
                    " primitives, more than the BVH addresses (" + std::to_string(gpu::kWideFirstMask + 1) +
                    ")"};
     bvh::BvhBuildOptions o;
+    o.spatialSplitBudget = settings.bvhSplits >= 0.0f ? settings.bvhSplits : scene.animator ? 0.0f : 1.0f;
+    // What the build and the upload will hold at their peak, at least: per primitive its
+    // GpuPrim, the builder's refs and leaf order (each reference once more for spatial splits),
+    // the binary and four-wide nodes, and the device's copy (lavapipe's is host memory too);
+    // about 250 B a sphere, as measured (tools/bench_spheres.sh: 288 B at 20 M, the loader's
+    // arrays included). A scene past the memory the system has is refused here, before the
+    // build runs into the kernel's out-of-memory killer rather than std::bad_alloc.
+    uint64_t faked = 0;
+    bool fakedMemory = fault::hostMemoryAvailable(faked);
+    size_t avail = fakedMemory ? static_cast<size_t>(faked) : availableHostBytes();
+    if (avail > 0 || fakedMemory) {
+      double refs = 1.0 + (twoLevel ? 0.0 : o.spatialSplitBudget);
+      double perPrimitive = 48.0 + refs * (32.0 + 4.0 + 32.0) + 40.0 + 92.0;
+      double need = perPrimitive * static_cast<double>(primitives);
+      if (need > static_cast<double>(avail))
+        return Error{world.source + ": " + std::to_string(primitives) + " primitives need about " +
+                     std::to_string(static_cast<long long>(std::ceil(need / double(1 << 20)))) +
+                     " MiB of host memory to build and upload, and " + std::to_string(avail >> 20) +
+                     " MiB are available"};
+    }
     o.bins = settings.bvhBins;
     o.threads = settings.bvhThreads;
     o.maxLeafSize = settings.bvhLeafSize;
-    o.spatialSplitBudget = settings.bvhSplits >= 0.0f ? settings.bvhSplits : scene.animator ? 0.0f : 1.0f;
     if (twoLevel) {
       try {
         bvh::updateTwoLevelBvh(scene, o, c.bottom, c.bvh);

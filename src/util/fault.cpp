@@ -15,6 +15,8 @@ struct Faults {
   bool deviceOom = false;
   uint64_t deviceOomBytes = 0;  // smallest allocation that fails
   bool writeEnospc = false;
+  bool hostMemory = false;
+  uint64_t hostMemoryBytes = 0;
 };
 
 // Parses "NAME" or "NAME:NUMBER"; returns false (and leaves `number`) for a malformed number.
@@ -50,6 +52,11 @@ Faults parse(const char* env) {
       uint64_t mib = 0;
       ok = parseNumber(arg, mib);
       f.deviceOomBytes = mib << 20;
+    } else if (name == "host-memory" && !arg.empty()) {
+      f.hostMemory = true;
+      uint64_t mib = 0;
+      ok = parseNumber(arg, mib);
+      f.hostMemoryBytes = mib << 20;
     } else if (name == "write-enospc" && arg.empty()) {
       f.writeEnospc = true;
     } else {
@@ -73,6 +80,12 @@ bool deviceLostOnSubmit() {
   const Faults& f = faults();
   if (!f.deviceLost) return false;
   return gSubmissions.fetch_add(1) >= f.deviceLostAfter;
+}
+
+bool hostMemoryAvailable(uint64_t& bytes) {
+  const Faults& f = faults();
+  if (f.hostMemory) bytes = f.hostMemoryBytes;
+  return f.hostMemory;
 }
 
 bool deviceOutOfMemory(uint64_t bytes) {

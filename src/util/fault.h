@@ -7,6 +7,8 @@
 //                       device but reports VK_ERROR_DEVICE_LOST (vk::submitCommandBuffer)
 //     device-oom[:MIB]  every device memory allocation of at least MIB MiB (default 0: all)
 //                       fails with VK_ERROR_OUT_OF_DEVICE_MEMORY (vk::createBuffer)
+//     host-memory:MIB   the host memory available reads as MIB MiB (compileGeometry's check
+//                       before a BVH build)
 //     write-enospc      writing an output file fails with ENOSPC after half of its bytes
 //                       (writeFileAtomic), leaving a partial temporary file to clean up
 //
@@ -22,6 +24,8 @@ namespace whitted::fault {
 bool deviceLostOnSubmit();
 // True when a device memory allocation of `bytes` must fail as out of device memory.
 bool deviceOutOfMemory(uint64_t bytes);
+// True when the host memory available must read as `bytes` (which it then sets).
+bool hostMemoryAvailable(uint64_t& bytes);
 // True when writes of output files must fail with ENOSPC.
 bool writeNoSpace();
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <system_error>
 #include <thread>
@@ -49,6 +50,22 @@ void reserveHuge(std::vector<T>& v, size_t n) {
 // makes them. threads <= 0: one per core.
 template <class Fn>
 void parallelChunks(size_t n, int threads, size_t grain, Fn fn);
+
+// The host memory the kernel says a new allocation can have without swapping (Linux
+// MemAvailable), 0 where unknown.
+inline size_t availableHostBytes() {
+#if defined(__linux__)
+  if (FILE* f = std::fopen("/proc/meminfo", "r")) {
+    char line[256];
+    unsigned long long kb = 0;
+    while (std::fgets(line, sizeof line, f))
+      if (std::sscanf(line, "MemAvailable: %llu kB", &kb) == 1) break;
+    std::fclose(f);
+    return static_cast<size_t>(kb) * 1024;
+  }
+#endif
+  return 0;
+}
 
 inline int hardwareThreads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 

@@ -169,8 +169,8 @@ TEST(TwoLevel, ArraysFollowTheLayout) {
     for (int k = 0; k < 4; ++k) {
       uint32_t c = tree.wide[n].child[k];
       if (!(tree.wide[n].loX[k] <= tree.wide[n].hiX[k])) continue;
-      EXPECT_EQ(c & gpu::kWideLeaf, 0u) << "the top level's children are nodes and instances";
-      if (c & gpu::kWideInstance) {
+      if (c & gpu::kWideLeaf) {
+        EXPECT_NE(c & gpu::kWideInstance, 0u) << "the top level's leaves are instances";
         EXPECT_GE(c & gpu::kWideNodeMask, tree.instanceBase);
         EXPECT_LT(c & gpu::kWideNodeMask, tree.instanceBase + tree.instances);
       } else if (c >= tree.instanceBase) {
