@@ -19,6 +19,7 @@
 #include "render/sequence.h"
 #include "util/cancel.h"
 #include "util/parse.h"
+#include "util/progress.h"
 #include "vk/buffer.h"
 #include "vk/pipeline.h"
 
@@ -176,14 +177,31 @@ int render(const RenderArgs& args) {
 
   RenderSettings s = o.settings;
   s.scene.time = times->front();
+  // A long load, build or upload shows its progress (from a quarter of a second on).
+  auto showStep = [progress](const std::string& text) {
+    if (progress) std::fprintf(stderr, "\rwhitted: %-32s", text.c_str());
+    if (progress && text.empty()) std::fprintf(stderr, "\r");
+  };
   auto tLoad = std::chrono::steady_clock::now();
-  auto scene = loadSceneFor(o.scene, s);
+  auto scene = progress::whileShowing(
+      [&] {
+        auto loaded = loadSceneFor(o.scene, s);
+        progress::end();
+        return loaded;
+      },
+      showStep);
   if (!scene) {
     std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str());
     return 1;
   }
   double loadMs = msSince(tLoad);
-  auto compiled = compileScene(*scene, s);
+  auto compiled = progress::whileShowing(
+      [&] {
+        auto built = compileScene(*scene, s);
+        progress::end();
+        return built;
+      },
+      showStep);
   if (!compiled) {
     std::fprintf(stderr, "whitted: %s\n", compiled.error().message.c_str());
     return 1;
@@ -203,7 +221,7 @@ int render(const RenderArgs& args) {
     std::fprintf(stderr, "whitted: %s\n", ctx.error().message.c_str());
     return 1;
   }
-  auto gpuScene = uploadScene(**ctx, *compiled);
+  auto gpuScene = progress::whileShowing([&] { return uploadScene(**ctx, *compiled); }, showStep);
   if (!gpuScene) {
     std::fprintf(stderr, "whitted: %s: %s\n", o.scene.c_str(), gpuScene.error().message.c_str());
     return validationVerdict(**ctx, 1);

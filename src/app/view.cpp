@@ -4,15 +4,21 @@
 #include <strings.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
+#include <cstdlib>
+#include <exception>
 #include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 
 #include "app/cli.h"
 #include "app/commands.h"
 #include "budget/pilot.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
+#include "util/progress.h"
 #include "viewer/study.h"
 #include "viewer/viewer.h"
 #include "viewer/window.h"
@@ -61,6 +67,41 @@ Status predictRungs(vk::Context& c, Renderer& renderer, const Camera& camera, co
   return okStatus();
 }
 
+// Runs work() on a worker thread while the window, open already, stays responsive: its events
+// are handled, its title shows the step and its progress (util/progress.h), and a scripted run
+// (--frames) names each step on stderr. Closing the window (or Esc) meanwhile quits at once:
+// nothing has been written yet. Without a window, work() runs here.
+template <class Work>
+auto whileLoading(viewer::Display* display, const std::string& name, bool scripted, Work work) {
+  if (!display) return work();
+  std::optional<decltype(work())> result;
+  std::exception_ptr failed;
+  std::atomic<bool> done{false};
+  std::thread worker([&] {
+    try {
+      result.emplace(work());
+    } catch (...) {
+      failed = std::current_exception();
+    }
+    done = true;
+  });
+  std::string shown;
+  progress::Step named = progress::Step::None;
+  while (!done) {
+    if (display->waitEvents(0.1)) std::_Exit(0);
+    progress::Snapshot now = progress::snapshot();
+    std::string title = "whitted - " + name;
+    if (now.step != progress::Step::None) title += " - " + progress::describe(now);
+    if (title != shown) display->setTitle(title), shown = title;
+    if (scripted && now.step != named && now.step != progress::Step::None)
+      std::fprintf(stderr, "whitted: view: %s\n", progress::stepName(now.step));
+    named = now.step;
+  }
+  worker.join();
+  if (failed) std::rethrow_exception(failed);
+  return std::move(*result);
+}
+
 int view(ViewArgs& args) {
   const CommonOptions& common = args.common;
   viewer::ViewOptions& o = args.o;
@@ -79,9 +120,28 @@ int view(ViewArgs& args) {
     if (!st) return fail(st.error().message);
   }
 
-  auto scene = loadSceneFor(common.scene, common.settings);
+  // The window opens before the scene loads (at the size the command line asks for, or the
+  // default), and stays responsive while a large scene loads, builds and uploads.
+  std::string sceneName = common.scene.substr(common.scene.find_last_of('/') + 1);
+  viewer::Display* loadingWindow = nullptr;
+  if (!study) {
+    glm::ivec2 first = resolveSize(Scene{}, common.settings);
+    Status st = display.openWindow(first.x, first.y, "whitted - " + sceneName);
+    if (!st) return fail(st.error().message);
+    loadingWindow = &display;
+  }
+  const bool scripted = o.frames > 0;
+  auto scene = whileLoading(loadingWindow, sceneName, scripted, [&] {
+    auto loaded = loadSceneFor(common.scene, common.settings);
+    progress::end();
+    return loaded;
+  });
   if (!scene) return fail(scene.error().message);
-  auto compiled = compileScene(*scene, common.settings);
+  auto compiled = whileLoading(loadingWindow, sceneName, scripted, [&] {
+    auto built = compileScene(*scene, common.settings);
+    progress::end();
+    return built;
+  });
   if (!compiled) return fail(compiled.error().message);
   auto camera = resolveCamera(*scene, *compiled, common.settings);
   if (!camera) return fail(common.scene + ": " + camera.error().message);
@@ -89,7 +149,6 @@ int view(ViewArgs& args) {
   RenderSettings s = common.settings;
   s.width = size.x;
   s.height = size.y;
-  std::string sceneName = common.scene.substr(common.scene.find_last_of('/') + 1);
 
   vk::ContextOptions co = common.context;
   if (!study) {
@@ -101,7 +160,11 @@ int view(ViewArgs& args) {
   auto ctx = vk::createContext(co);
   if (!ctx) return fail(ctx.error().message);
   vk::Context& c = **ctx;
-  auto gpuScene = uploadScene(c, *compiled);
+  auto gpuScene = whileLoading(loadingWindow, sceneName, scripted, [&] {
+    auto uploaded = uploadScene(c, *compiled);
+    progress::end();
+    return uploaded;
+  });
   if (!gpuScene) return validationVerdict(c, fail(common.scene + ": " + gpuScene.error().message));
   Renderer renderer(c, *compiled, *gpuScene);
 

@@ -17,6 +17,7 @@
 #include "bvh/bvh.h"
 #include "ref/geometry.h"
 #include "util/memory.h"
+#include "util/progress.h"
 
 namespace whitted::bvh {
 
@@ -299,6 +300,7 @@ class Builder {
     }
     Split s = findSplit(0, n, 1);
     setChildren(0, s, 1);
+    reportPlaced();
   }
 
   // A task's subtree: refs_[0, n) under `box` at `depth`, made slot 0 of a placeholder node 0
@@ -308,6 +310,7 @@ class Builder {
     reserveHuge(order, n);
     nodes.emplace_back();
     setChild(0, 0, 0, n, box, depth);
+    reportPlaced();
   }
 
  private:
@@ -353,6 +356,8 @@ class Builder {
     uint32_t count = static_cast<uint32_t>(end - begin);
     setSlot(node, which, b.lo, b.hi, static_cast<uint32_t>(outputOrder()), count);
     for (size_t i = begin; i < end; ++i) order.push_back(refs_[i].prim);
+    placed_ += count;
+    if (placed_ >= kProgressRefs) progress::advance(placed_), placed_ = 0;
     ++stats.leafCount;
     stats.depth = std::max(stats.depth, depth);
     if (stats.leafSizes.size() <= count) stats.leafSizes.resize(count + 1, 0);
@@ -711,6 +716,14 @@ class Builder {
   size_t spare_;
   float rootArea_;
   size_t nodeShift_ = 0, orderShift_ = 0;  // the tasks' nodes and leaf entries in the output
+  // References placed in leaves since the last report (util/progress.h), reported per
+  // kProgressRefs and when the builder's tree is done.
+  static constexpr uint64_t kProgressRefs = 65536;
+  uint64_t placed_ = 0;
+  void reportPlaced() {
+    if (placed_) progress::advance(placed_);
+    placed_ = 0;
+  }
 };
 
 }  // namespace
@@ -730,6 +743,9 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   auto start = std::chrono::steady_clock::now();
   Bvh bvh;
   size_t n = prims.size();
+  // Progress: the leaves' references, then the leaf order and the four-wide nodes (half as much
+  // each: they take about a third of a large build).
+  progress::begin(progress::Step::Build, 2 * uint64_t(n));
   int threads = options.threads > 0 ? options.threads : hardwareThreads();
   std::vector<Ref> refs;
   reserveHuge(refs, n);
@@ -807,6 +823,7 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
     std::vector<gpu::GpuPrim>().swap(prims);
   }
   std::vector<uint32_t>().swap(order);
+  progress::advance(n / 2);
   // Each leaf's last primitive says so (gpu_types.h: the four-wide nodes hold no counts).
   for (const gpu::GpuBvhNode& nd : bvh.nodes) {
     if (nd.aCount > 0 && nd.aMin.x <= nd.aMax.x)
@@ -818,6 +835,7 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
   bvh.wide = collapseWide(bvh.nodes, &bvh.stats.wideDepth);
   bvh.stats.wideNodeCount = static_cast<uint32_t>(bvh.wide.size());
+  progress::advance(n - n / 2);
   bvh.stats.nodeBytes = bvh.wide.size() * sizeof(gpu::GpuWideNode);
   bvh.stats.primBytes = bvh.prims.size() * sizeof(gpu::GpuPrim);
   bvh.stats.sahCost = sahCost(bvh, options);

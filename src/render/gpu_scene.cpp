@@ -4,6 +4,7 @@
 #include "scene/animation.h"
 #include "util/fault.h"
 #include "util/memory.h"
+#include "util/progress.h"
 
 #include <algorithm>
 #include <array>
@@ -338,6 +339,7 @@ Result<CompiledScene> compileScene(const Scene& world, const RenderSettings& set
 
 Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSettings& settings) {
   auto t0 = std::chrono::steady_clock::now();
+  progress::begin(progress::Step::Build, 0);  // (its size once the primitives are made)
   c.origin = glm::dvec3(0.0);
   sceneBounds(world, c.boundsMin, c.boundsMax);
   // A scene far from the origin for its size is rebased on its bounds centre, so that the
@@ -638,6 +640,7 @@ Status uploadArrays(vk::Context& ctx, GpuScene& g, const SceneArray (&items)[N])
                               vk::MemoryKind::DeviceLocal);
     if (!b) return b.error();
     vk::uploadBytes(ctx, *b, it.data, it.bytes);
+    progress::advance(it.bytes);
     bool whole = vk::createTexelView(ctx, *b, it.format, it.format == kRecord ? 16 : 4);
     g.texelAccess = g.texelAccess && whole;
     *it.dst = std::move(b.value());
@@ -659,6 +662,7 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
     return Error{"the scene needs " + std::to_string(need >> 20) + " MiB of device memory, " +
                  ctx.deviceName() + " has " + std::to_string(heap >> 20) + " MiB"};
   GpuScene g;
+  progress::begin(progress::Step::Upload, need);
   // WHITTED_SCENE_ACCESS=address forces the address path (for measurements and its tests).
   const char* access = std::getenv("WHITTED_SCENE_ACCESS");
   g.texelAccess = vk::supportsSceneTexelFormat(ctx, kRecord) && vk::supportsSceneTexelFormat(ctx, kWord) &&

@@ -39,6 +39,7 @@
 #include <string_view>
 
 #include "scene/scene_internal.h"
+#include "util/progress.h"
 
 namespace whitted::scene_detail {
 namespace {
@@ -308,7 +309,10 @@ struct NffParser {
   static std::vector<glm::uvec3> triangulatePolygon(const std::vector<glm::vec3>& p);
 
   void run() {
-    for (;;) {
+    const char* start = tok.p;
+    progress::begin(progress::Step::Load, static_cast<uint64_t>(tok.end - tok.p));
+    for (uint32_t entities = 0;; ++entities) {
+      if ((entities & 4095u) == 0) progress::set(static_cast<uint64_t>(tok.p - start));
       std::string_view t = tok.next();
       if (t.empty()) break;
       keyword = std::string(t.substr(0, 40));

@@ -26,6 +26,7 @@
 
 #include "scene/scene_internal.h"
 #include "util/memory.h"
+#include "util/progress.h"
 
 namespace whitted::scene_detail {
 namespace {
@@ -227,6 +228,9 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
   std::vector<double> radii;
   std::vector<glm::dvec3> points;
   bool hasNormals = false, hasColors = false, hasRadius = false, hasFaces = false;
+  uint64_t records = 0;
+  for (const Element& e : elements) records += e.count;
+  progress::begin(progress::Step::Load, records);
   for (const Element& e : elements) {
     const std::string what = "element '" + e.name + "'";
     // A binary element of fixed-size properties must fit in what is left of the file.
@@ -260,6 +264,7 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       for (size_t k = 0; k < e.props.size(); ++k) offset[k] = rec, rec += sizeOf(e.props[k].type);
       const bool inPlace = format != Format::Ascii && fixed;
       for (size_t i = 0; i < e.count; ++i) {
+        if ((i & 65535u) == 65535u) progress::advance(65536);
         if (inPlace) {
           for (size_t k = 0; k < e.props.size(); ++k) v[k] = r.at(e.props[k].type, offset[k]);
           r.skip(rec);
@@ -295,6 +300,7 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       hasFaces = e.count > 0;
       std::vector<uint32_t> poly;
       for (size_t i = 0; i < e.count; ++i) {
+        if ((i & 65535u) == 65535u) progress::advance(65536);
         for (size_t k = 0; k < e.props.size(); ++k) {
           const Property& p = e.props[k];
           const std::string fw = what + " " + std::to_string(i);

@@ -57,11 +57,40 @@ Result<std::vector<const char*>> Display::instanceExtensions() const {
   return std::vector<const char*>(names, names + n);
 }
 
-Result<VkSurfaceKHR> Display::createWindow(VkInstance instance, int width, int height,
-                                           const std::string& title) {
+Status Display::openWindow(int width, int height, const std::string& title) {
   glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
   window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
   if (!window_) return Error{"view cannot create a window: " + gGlfwError};
+  return okStatus();
+}
+
+void Display::setTitle(const std::string& title) {
+  if (window_) glfwSetWindowTitle(window_, title.c_str());
+}
+
+bool Display::waitEvents(double seconds) {
+  glfwWaitEventsTimeout(seconds);
+  return window_ && (glfwWindowShouldClose(window_) || glfwGetKey(window_, GLFW_KEY_ESCAPE) == GLFW_PRESS);
+}
+
+Result<VkSurfaceKHR> Display::createWindow(VkInstance instance, int width, int height,
+                                           const std::string& title) {
+  if (!window_) {
+    Status st = openWindow(width, height, title);
+    if (!st) return st.error();
+  } else {
+    int w = 0, h = 0;
+    glfwGetWindowSize(window_, &w, &h);
+    if (w != width || h != height) {
+      // (The window system resizes when it gets to it: wait for it, briefly.)
+      glfwSetWindowSize(window_, width, height);
+      for (int k = 0; k < 50 && (w != width || h != height); ++k) {
+        glfwWaitEventsTimeout(0.01);
+        glfwGetWindowSize(window_, &w, &h);
+      }
+    }
+    glfwSetWindowTitle(window_, title.c_str());
+  }
   VkSurfaceKHR surface = VK_NULL_HANDLE;
   VkResult r = glfwCreateWindowSurface(instance, window_, nullptr, &surface);
   if (r != VK_SUCCESS)

@@ -35,8 +35,16 @@ class Display {
   Status open();
   // The instance extensions a window surface needs.
   Result<std::vector<const char*>> instanceExtensions() const;
-  // Creates the window (no client API; its callbacks queue into events()) and its surface.
+  // Opens the window (no client API; its callbacks queue into events()) before there is
+  // anything to show in it: the viewer's window is up while the scene loads.
+  Status openWindow(int width, int height, const std::string& title);
+  // The window's surface: the window opened now, or the one openWindow opened, set to this
+  // size and title.
   Result<VkSurfaceKHR> createWindow(VkInstance instance, int width, int height, const std::string& title);
+  void setTitle(const std::string& title);
+  // Handles the window's events for at most `seconds`; true when its closing was asked for
+  // (the close button or Esc) while it waited.
+  bool waitEvents(double seconds);
 
   GLFWwindow* window() const { return window_; }
   InputEvents& events() { return events_; }
