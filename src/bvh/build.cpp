@@ -799,28 +799,18 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
     bvh.stats.medianSplits = b.stats.medianSplits;
     bvh.stats.spatialSplits = b.stats.spatialSplits;
   }
-  if (order.size() == n) {
-    // Each primitive once: put them in leaf order in place (one array of them, not two).
-    std::vector<bool> done(n, false);
-    for (size_t i = 0; i < n; ++i) {
-      if (done[i]) continue;
-      gpu::GpuPrim first = prims[i];
-      for (size_t j = i;;) {
-        done[j] = true;
-        size_t k = order[j];
-        if (k == i) {
-          prims[j] = first;
-          break;
-        }
-        prims[j] = prims[k];
-        j = k;
-      }
-    }
-    bvh.prims = std::move(prims);
-  } else {
-    bvh.prims.resize(order.size());
-    for (size_t i = 0; i < order.size(); ++i) bvh.prims[i] = prims[order[i]];
+  // The primitives in leaf order, gathered into a new array on every core (sequential writes;
+  // permuting them in place, one cycle after another, took 1.5 s of a 10M-sphere build). The
+  // refs are freed by now: the new array adds less than they took.
+  {
+    std::vector<gpu::GpuPrim> leafOrder;
+    reserveHuge(leafOrder, order.size());
+    leafOrder.resize(order.size());
+    parallelChunks(order.size(), threads, size_t(1) << 16, [&](size_t b0, size_t b1) {
+      for (size_t i = b0; i < b1; ++i) leafOrder[i] = prims[order[i]];
+    });
     std::vector<gpu::GpuPrim>().swap(prims);
+    bvh.prims = std::move(leafOrder);
   }
   std::vector<uint32_t>().swap(order);
   progress::advance(n / 2);

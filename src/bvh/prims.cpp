@@ -122,18 +122,23 @@ std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::Gp
   for (size_t mi = 0; mi < scene.meshes.size(); ++mi)
     droppedCount +=
         appendMeshPrims(scene, scene.meshes[mi], static_cast<uint32_t>(mi), prims, shading, objects);
-  for (size_t i = 0; i < scene.spheres.size(); ++i) {
-    const Sphere& s = scene.spheres[i];
-    gpu::GpuPrim p{};
-    p.p0 = s.center;
-    p.p1 = glm::vec3(s.radius, 0.0f, 0.0f);
-    p.p2 = glm::vec3(0.0f);
-    p.kindMaterial = kindMaterial(gpu::kPrimSphere, s.material);
-    p.id = static_cast<uint32_t>(i);
-    p.original = static_cast<uint32_t>(prims.size());
-    if (objects) objects->push_back(static_cast<uint32_t>(scene.meshes.size() + i));
-    prims.push_back(p);
-  }
+  // The spheres, on every core (each record its own: the same array for any number of threads).
+  const size_t base = prims.size(), objectBase = objects ? objects->size() : 0, count = scene.spheres.size();
+  prims.resize(base + count);
+  if (objects) objects->resize(objectBase + count);
+  parallelChunks(count, 0, size_t(1) << 16, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) {
+      const Sphere& s = scene.spheres[i];
+      gpu::GpuPrim& p = prims[base + i];
+      p = gpu::GpuPrim{};
+      p.p0 = s.center;
+      p.p1 = glm::vec3(s.radius, 0.0f, 0.0f);
+      p.kindMaterial = kindMaterial(gpu::kPrimSphere, s.material);
+      p.id = static_cast<uint32_t>(i);
+      p.original = static_cast<uint32_t>(base + i);
+      if (objects) (*objects)[objectBase + i] = static_cast<uint32_t>(scene.meshes.size() + i);
+    }
+  });
   if (dropped) *dropped = droppedCount;
   return prims;
 }
