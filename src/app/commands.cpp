@@ -183,25 +183,13 @@ int render(const RenderArgs& args) {
     if (progress && text.empty()) std::fprintf(stderr, "\r");
   };
   auto tLoad = std::chrono::steady_clock::now();
-  auto scene = progress::whileShowing(
-      [&] {
-        auto loaded = loadSceneFor(o.scene, s);
-        progress::end();
-        return loaded;
-      },
-      showStep);
+  auto scene = progress::whileShowing([&] { return loadSceneFor(o.scene, s); }, showStep);
   if (!scene) {
     std::fprintf(stderr, "whitted: %s\n", scene.error().message.c_str());
     return 1;
   }
   double loadMs = msSince(tLoad);
-  auto compiled = progress::whileShowing(
-      [&] {
-        auto built = compileScene(*scene, s);
-        progress::end();
-        return built;
-      },
-      showStep);
+  auto compiled = progress::whileShowing([&] { return compileScene(*scene, s); }, showStep);
   if (!compiled) {
     std::fprintf(stderr, "whitted: %s\n", compiled.error().message.c_str());
     return 1;

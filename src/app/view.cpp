@@ -70,16 +70,22 @@ Status predictRungs(vk::Context& c, Renderer& renderer, const Camera& camera, co
 // Runs work() on a worker thread while the window, open already, stays responsive: its events
 // are handled, its title shows the step and its progress (util/progress.h), and a scripted run
 // (--frames) names each step on stderr. Closing the window (or Esc) meanwhile quits at once:
-// nothing has been written yet. Without a window, work() runs here.
+// nothing has been written yet. Without a window, work() runs here. Either way the step work()
+// began is ended with it.
 template <class Work>
 auto whileLoading(viewer::Display* display, const std::string& name, bool scripted, Work work) {
-  if (!display) return work();
+  if (!display) {
+    auto result = work();
+    progress::end();
+    return result;
+  }
   std::optional<decltype(work())> result;
   std::exception_ptr failed;
   std::atomic<bool> done{false};
   std::thread worker([&] {
     try {
       result.emplace(work());
+      progress::end();
     } catch (...) {
       failed = std::current_exception();
     }
@@ -131,17 +137,11 @@ int view(ViewArgs& args) {
     loadingWindow = &display;
   }
   const bool scripted = o.frames > 0;
-  auto scene = whileLoading(loadingWindow, sceneName, scripted, [&] {
-    auto loaded = loadSceneFor(common.scene, common.settings);
-    progress::end();
-    return loaded;
-  });
+  auto scene = whileLoading(loadingWindow, sceneName, scripted,
+                            [&] { return loadSceneFor(common.scene, common.settings); });
   if (!scene) return fail(scene.error().message);
-  auto compiled = whileLoading(loadingWindow, sceneName, scripted, [&] {
-    auto built = compileScene(*scene, common.settings);
-    progress::end();
-    return built;
-  });
+  auto compiled =
+      whileLoading(loadingWindow, sceneName, scripted, [&] { return compileScene(*scene, common.settings); });
   if (!compiled) return fail(compiled.error().message);
   auto camera = resolveCamera(*scene, *compiled, common.settings);
   if (!camera) return fail(common.scene + ": " + camera.error().message);
@@ -160,11 +160,7 @@ int view(ViewArgs& args) {
   auto ctx = vk::createContext(co);
   if (!ctx) return fail(ctx.error().message);
   vk::Context& c = **ctx;
-  auto gpuScene = whileLoading(loadingWindow, sceneName, scripted, [&] {
-    auto uploaded = uploadScene(c, *compiled);
-    progress::end();
-    return uploaded;
-  });
+  auto gpuScene = whileLoading(loadingWindow, sceneName, scripted, [&] { return uploadScene(c, *compiled); });
   if (!gpuScene) return validationVerdict(c, fail(common.scene + ": " + gpuScene.error().message));
   Renderer renderer(c, *compiled, *gpuScene);
 

@@ -89,6 +89,12 @@ struct BuildContext {
 constexpr size_t kTaskRefs = size_t(1) << 14;
 
 constexpr int kMaxBins = 64;
+
+// Whether spatial splits may cut a primitive: spheres and alpha-tested or blended triangles
+// stay whole.
+bool splittablePrim(const gpu::GpuPrim& p) {
+  return !isSpherePrim(p) && (p.kindMaterial & gpu::kPrimFlagAlpha) == 0u;
+}
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 // Four float lanes (GCC and Clang vector extensions: SSE on x86, NEON on Arm). A Ref's lo or hi
@@ -473,10 +479,7 @@ class Builder {
 
   // A triangle's reference may be split: spheres and alpha-tested or blended triangles never
   // are (a blended triangle's transmittance is multiplied into a shadow ray once per test).
-  bool splittable(const Ref& r) const {
-    const gpu::GpuPrim& p = prims_[r.prim];
-    return !isSpherePrim(p) && (p.kindMaterial & gpu::kPrimFlagAlpha) == 0u;
-  }
+  bool splittable(const Ref& r) const { return splittablePrim(prims_[r.prim]); }
 
   // The best spatial split of refs_[begin, end) over the node box nb: its SAH cost (area times
   // count, as the object split's) and plane; +inf when none.
@@ -762,8 +765,7 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
         refs[i].pad = 0.0f;
         chunkBoxes[c].grow(refs[i].lo, refs[i].hi);
         prims[i].kindMaterial &= ~gpu::kPrimFlagLast;  // set below, where the leaves end
-        if (!isSpherePrim(prims[i]) && (prims[i].kindMaterial & gpu::kPrimFlagAlpha) == 0u)
-          chunkSplittable[c] = 1;
+        if (splittablePrim(prims[i])) chunkSplittable[c] = 1;
       }
   });
   Box root;
@@ -793,11 +795,7 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
     reserveHuge(bvh.nodes, b.outputNodes());
     reserveHuge(order, b.outputOrder());
     b.emit(bvh.nodes, order, false);
-    bvh.stats.leafCount = b.stats.leafCount;
-    bvh.stats.depth = b.stats.depth;
-    bvh.stats.leafSizes = std::move(b.stats.leafSizes);
-    bvh.stats.medianSplits = b.stats.medianSplits;
-    bvh.stats.spatialSplits = b.stats.spatialSplits;
+    bvh.stats = std::move(b.stats);  // the tree's statistics, its tasks' added in
   }
   // The primitives in leaf order, gathered into a new array on every core (sequential writes;
   // permuting them in place, one cycle after another, took 1.5 s of a 10M-sphere build). The

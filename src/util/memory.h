@@ -44,13 +44,6 @@ void reserveHuge(std::vector<T>& v, size_t n) {
   adviseHugePages(v.data(), v.capacity() * sizeof(T));
 }
 
-// Runs fn(begin, end) over [0, n) cut into at most `threads` contiguous chunks of at least
-// `grain` elements, on that many threads (the caller's among them); each chunk is whole, so
-// results written per element or per chunk do not depend on the number of threads unless fn
-// makes them. threads <= 0: one per core.
-template <class Fn>
-void parallelChunks(size_t n, int threads, size_t grain, Fn fn);
-
 // The host memory the kernel says a new allocation can have without swapping (Linux
 // MemAvailable), 0 where unknown.
 inline size_t availableHostBytes() {
@@ -69,6 +62,10 @@ inline size_t availableHostBytes() {
 
 inline int hardwareThreads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
+// Runs fn(begin, end) over [0, n) cut into at most `threads` contiguous chunks of at least
+// `grain` elements, on that many threads (the caller's among them); each chunk is whole, so
+// results written per element or per chunk do not depend on the number of threads unless fn
+// makes them. threads <= 0: one per core.
 template <class Fn>
 void parallelChunks(size_t n, int threads, size_t grain, Fn fn) {
   size_t t = static_cast<size_t>(threads > 0 ? threads : hardwareThreads());

@@ -73,7 +73,7 @@ inline std::string describe(const Snapshot& s) {
 
 // Runs work() on this thread while another one calls show(text) every `period` with the
 // progress, from the first period on (quick work shows nothing); show("") once at the end when
-// anything was shown.
+// anything was shown. The step work() began is ended with it.
 template <class Work>
 auto whileShowing(Work work, const std::function<void(const std::string&)>& show,
                   std::chrono::milliseconds period = std::chrono::milliseconds(250)) {
@@ -100,7 +100,9 @@ auto whileShowing(Work work, const std::function<void(const std::string&)>& show
       t.join();
     }
   } join{finished, shower};
-  return work();
+  auto result = work();
+  end();
+  return result;
 }
 
 }  // namespace whitted::progress
