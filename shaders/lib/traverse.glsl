@@ -19,7 +19,11 @@
 #include "shared/gpu_types.h"
 #include "lib/intersect.glsl"
 
-layout(constant_id = 0) const uint kFeatures = kFeatureAll;
+// (A shader unit test may compile other defaults: WHITTED_DEFAULT_FEATURES.)
+#ifndef WHITTED_DEFAULT_FEATURES
+#define WHITTED_DEFAULT_FEATURES kFeatureAll
+#endif
+layout(constant_id = 0) const uint kFeatures = WHITTED_DEFAULT_FEATURES;
 
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer NodeBuffer {
   GpuWideNode nodes[];
@@ -27,6 +31,26 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer No
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer PrimBuffer {
   GpuPrim prims[];
 };
+// The same array of a kFeatureCompactSpheres scene: one GpuSphere per primitive.
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer SphereBuffer {
+  vec4 spheres[];
+};
+
+// Whether the primitives are GpuSphere texels (gpu_types.h, kFeatureCompactSpheres).
+const bool kCompactSpheres = (kFeatures & kFeatureCompactSpheres) != 0u;
+
+// The GpuPrim a compact sphere stands for: kind sphere, kPrimFlagLast from the radius's sign,
+// the material left 0 (primMaterial reads it from the runs: the traversal never needs it).
+GpuPrim compactSphere(vec4 s) {
+  GpuPrim p;
+  p.p0 = s.xyz;
+  p.kindMaterial = (kPrimSphere << 24) | (s.w < 0.0 ? kPrimFlagLast : 0u);
+  p.p1 = vec3(abs(s.w), 0.0, 0.0);
+  p.id = 0u;
+  p.p2 = vec3(0.0);
+  p.original = 0u;
+  return p;
+}
 
 // Where the traversal reads nodes and primitives. By default through the buffer references
 // (any size). A kernel that defines WHITTED_SCENE_TEXEL_BINDING N before including this file
@@ -55,6 +79,10 @@ GpuWideNode loadNode(NodeBuffer nodes, uint i) {
   return nodes.nodes[i];
 }
 GpuPrim loadPrim(PrimBuffer prims, uint i) {
+  if (kCompactSpheres) {
+    if (kSceneTexel) return compactSphere(uintBitsToFloat(sceneFetch(texScenePrims, int(i))));
+    return compactSphere(SphereBuffer(uvec2(prims)).spheres[i]);
+  }
   if (kSceneTexel) {
     int b = int(i) * 3;
     uvec4 t0 = sceneFetch(texScenePrims, b), t1 = sceneFetch(texScenePrims, b + 1);
@@ -72,7 +100,10 @@ GpuPrim loadPrim(PrimBuffer prims, uint i) {
 }
 #else
 GpuWideNode loadNode(NodeBuffer nodes, uint i) { return nodes.nodes[i]; }
-GpuPrim loadPrim(PrimBuffer prims, uint i) { return prims.prims[i]; }
+GpuPrim loadPrim(PrimBuffer prims, uint i) {
+  if (kCompactSpheres) return compactSphere(SphereBuffer(uvec2(prims)).spheres[i]);
+  return prims.prims[i];
+}
 #endif
 
 // Whether the tree has two levels (gpu_types.h, kFeatureInstances).

@@ -99,6 +99,20 @@ float uvDensity(vec2 a, vec2 b, vec2 c, float worldArea2) {
   return uvArea2 > 0.0 && worldArea2 > 0.0 ? 0.5 * log2(uvArea2 / worldArea2) : -20.0;
 }
 
+// The material of primitive i, loaded as p: its kindMaterial's, or a compact sphere's from
+// its run (gpu_types.h, GpuMaterialRun), the last run starting at or before i, found by
+// bisection (at most 32 steps; none for a scene of one material).
+uint primMaterial(uint i, GpuPrim p) {
+  if (!kCompactSpheres) return p.kindMaterial & 0xffffffu;
+  uint lo = 1u, hi = loadShadingWord(gShading, 0u).x;
+  while (lo < hi) {
+    uint mid = (lo + hi + 1u) >> 1;
+    if (loadShadingWord(gShading, mid).x <= i) lo = mid;
+    else hi = mid - 1u;
+  }
+  return loadShadingWord(gShading, lo).y;
+}
+
 SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
   SurfaceHit s;
   s.prim = hit.prim;
@@ -116,7 +130,7 @@ SurfaceHit surfaceAt(vec3 o, vec3 d, HitInfo hit) {
     p.p1 = mapPoint(inst.toWorld0, inst.toWorld1, inst.toWorld2, p.p1);
     p.p2 = mapPoint(inst.toWorld0, inst.toWorld1, inst.toWorld2, p.p2);
   }
-  s.material = p.kindMaterial & 0xffffffu;
+  s.material = primMaterial(hit.prim, p);
   s.uv = vec2(0.0);
   s.tangent = vec4(0.0);
   s.uv1 = vec2(0.0);
@@ -540,11 +554,12 @@ bool instanceEntry(uint e) { return kInstances && (e & kMediaInstance) != 0u; }
 // The material of the medium a media entry stands for.
 uint mediumMaterial(uint e) {
   if (instanceEntry(e)) return loadInstance(gNodes, e & ~kMediaInstance).info.z;
-  return loadPrim(gPrims, e).kindMaterial & 0xffffffu;
+  return primMaterial(e, loadPrim(gPrims, e));
 }
 // The object of a media entry.
 uint entryObject(uint e) {
   if (instanceEntry(e)) return loadInstance(gNodes, e & ~kMediaInstance).info.y;
+  if (kCompactSpheres) return e;  // each sphere its own object (gpu_types.h)
   return loadObject(gObjects, e);
 }
 

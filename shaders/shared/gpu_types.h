@@ -137,6 +137,14 @@ GPU_CONST uint kFeatureAll = 0x7fffffu;
 // compiled without it reads a one-level tree; the host sets it from the tree it uploads, with
 // --specialize or without (kernelFeatures, render/gpu_scene.h).
 GPU_CONST uint kFeatureInstances = 1u << 23;
+// Not a feature either but the layout of the primitive array: a scene of spheres alone (no
+// triangle anywhere) stores each as one GpuSphere texel, 16 bytes where a GpuPrim takes 48, and
+// its materials by runs (GpuMaterialRun in the shading array, which such a scene does not
+// otherwise use). A sphere is never split, so its leaf-order index is also its object
+// (docs/MODEL.md, "Media") and the object array is left empty. Set by the host with
+// --specialize or without, like kFeatureInstances; 35 M spheres then fit a 2 GiB device heap
+// (docs/scaling.md).
+GPU_CONST uint kFeatureCompactSpheres = 1u << 24;
 
 // The binary builder's flattened node (src/bvh: the tree the SAH is measured on, collapsed
 // into GpuWideNode for the device), 64 bytes, two child boxes per node. Contract:
@@ -223,6 +231,24 @@ struct GpuPrim {
   uint id;
   vec3 p2;
   uint original;
+};
+
+// A sphere of a kFeatureCompactSpheres scene, one texel in leaf order: the centre, and the
+// radius with its sign bit set on the last sphere of a leaf (kPrimFlagLast's place; a radius
+// is positive).
+struct GpuSphere {
+  vec3 center;
+  float radius;
+};
+// The materials of a kFeatureCompactSpheres scene by runs of consecutive spheres (leaf order):
+// texel 0 of the shading array holds the number of runs in x, then texel 1 + r holds run r,
+// ascending in `first`: spheres first .. (the next run's first - 1) have material `material`.
+// One run when every sphere shares a material, as a point cloud's do.
+struct GpuMaterialRun {
+  uint first;
+  uint material;
+  uint unused0;
+  uint unused1;
 };
 
 // Per-vertex shading attributes of a triangle: normals n0..n2 and texture coordinates.

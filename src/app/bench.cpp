@@ -239,7 +239,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
 
   const bvh::BvhStats& st = compiled->bvh.stats;
   size_t nodeBytes = st.nodeBytes;
-  size_t primBytes = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
+  size_t primBytes = compiled->primitiveBytes();
   std::string name =
       path.substr(path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/') + 1);
 

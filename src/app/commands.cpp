@@ -101,7 +101,7 @@ int info(const InfoArgs& a) {
   j["wide_depth"] = st.wideDepth;
   j["sah_cost"] = st.sahCost;
   j["node_bytes"] = st.nodeBytes;
-  j["prim_bytes"] = compiled->bvh.prims.size() * sizeof(gpu::GpuPrim);
+  j["prim_bytes"] = compiled->primitiveBytes();
   j["device_bytes"] = compiled->deviceBytes();
   j["features"] = compiled->features;
   // World coordinates of the geometry's bounds (as --from and --at take them).

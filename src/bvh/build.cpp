@@ -59,6 +59,10 @@ struct Split {
   Ref* base = nullptr;
   std::vector<Ref> storage;
   Box left, right;
+  // The children's centroid bounds, where the split found them on the way (an object split's
+  // partition): a child then skips the pass over its refs that would find them again.
+  Box leftCentroids, rightCentroids;
+  bool centroids = false;
   bool median = false;
   bool spatial = false;
   size_t leftCount() const { return le - lb; }
@@ -293,7 +297,7 @@ class Builder {
   }
 
   // The whole tree over refs_[0, n).
-  void build(size_t n) {
+  void build(size_t n, const Box& box, const Box& centroids) {
     reserveHuge(nodes, n / std::max<uint32_t>(1, leaf_ / 2) + 2);
     reserveHuge(order, n);
     nodes.emplace_back();
@@ -304,18 +308,18 @@ class Builder {
       setEmpty(0, 1);
       return;
     }
-    Split s = findSplit(0, n, 1);
+    Split s = findSplit(0, n, 1, box, &centroids);
     setChildren(0, s, 1);
     reportPlaced();
   }
 
   // A task's subtree: refs_[0, n) under `box` at `depth`, made slot 0 of a placeholder node 0
   // (append() moves it into the parent's arrays).
-  void buildSubtree(size_t n, const Box& box, uint32_t depth) {
+  void buildSubtree(size_t n, const Box& box, const Box* centroids, uint32_t depth) {
     reserveHuge(nodes, n / std::max<uint32_t>(1, leaf_ / 2) + 2);
     reserveHuge(order, n);
     nodes.emplace_back();
-    setChild(0, 0, 0, n, box, depth);
+    setChild(0, 0, 0, n, box, centroids, depth);
     reportPlaced();
   }
 
@@ -329,6 +333,16 @@ class Builder {
       ++levels;
     }
     return levels;
+  }
+
+  Box centroidBounds(size_t begin, size_t end) const {
+    F4 lo = splat(kInf), hi = splat(-kInf);
+    for (size_t i = begin; i < end; ++i) {
+      F4 c = (refLanes(&refs_[i], 0) + refLanes(&refs_[i], 1)) * 0.5f;
+      lo = lanesMin(lo, c);
+      hi = lanesMax(hi, c);
+    }
+    return {vec3Of(lo), vec3Of(hi)};
   }
 
   Box bounds(size_t begin, size_t end) const {
@@ -379,8 +393,8 @@ class Builder {
     refs_ = s.base;
     size_t total = s.leftCount() + s.rightCount();
     if (total < kTaskRefs) {
-      setChild(node, 0, s.lb, s.le, s.left, depth);
-      setChild(node, 1, s.rb, s.re, s.right, depth);
+      setChild(node, 0, s.lb, s.le, s.left, s.centroids ? &s.leftCentroids : nullptr, depth);
+      setChild(node, 1, s.rb, s.re, s.right, s.centroids ? &s.rightCentroids : nullptr, depth);
       refs_ = saved;
       return;
     }
@@ -390,7 +404,7 @@ class Builder {
     std::exception_ptr failed;
     auto work = [&] {
       try {
-        right->buildSubtree(s.rightCount(), s.right, depth);
+        right->buildSubtree(s.rightCount(), s.right, s.centroids ? &s.rightCentroids : nullptr, depth);
       } catch (...) {
         failed = std::current_exception();
       }
@@ -409,7 +423,7 @@ class Builder {
       ++ctx_.freeThreads;
     };
     try {
-      setChild(node, 0, s.lb, s.le, s.left, depth);
+      setChild(node, 0, s.lb, s.le, s.left, s.centroids ? &s.leftCentroids : nullptr, depth);
     } catch (...) {
       join();
       throw;
@@ -442,13 +456,16 @@ class Builder {
     splices.push_back({nodes.size(), order.size(), std::move(task)});
   }
 
-  void setChild(uint32_t node, int which, size_t begin, size_t end, const Box& box, uint32_t depth) {
+  // Child `which` of `node`: refs_[begin, end) under `box`, their centroids under *centroids
+  // where known (else findSplit finds them).
+  void setChild(uint32_t node, int which, size_t begin, size_t end, const Box& box, const Box* centroids,
+                uint32_t depth) {
     uint32_t n = static_cast<uint32_t>(end - begin);
     if (n <= 1 || depth >= maxDepth_) {
       setLeaf(node, which, begin, end, box, depth);
       return;
     }
-    Split s = findSplit(begin, end, depth + 1);
+    Split s = findSplit(begin, end, depth + 1, box, centroids);
     bool leaf = false;
     if (n <= leaf_ && !s.median) {
       float area = box.area();
@@ -573,7 +590,9 @@ class Builder {
   }
 
   // The best split of refs_[begin, end) whose parts become children at depth childDepth.
-  Split findSplit(size_t begin, size_t end, uint32_t childDepth) {
+  // The split of refs_[begin, end), whose boxes' union is `box`, and whose centroids' bounds are
+  // *centroids where known (nullptr: a pass over the refs finds them).
+  Split findSplit(size_t begin, size_t end, uint32_t childDepth, const Box& box, const Box* centroids) {
     uint32_t n = static_cast<uint32_t>(end - begin);
     if (n == 2 && leaf_ == 1) {
       // Two references and leaves of one: the split is theirs, in order (half of the nodes of
@@ -587,16 +606,9 @@ class Builder {
       s.right.grow(refs_[begin + 1].lo, refs_[begin + 1].hi);
       return s;
     }
-    // The centroids' and the refs' bounds, four lanes at a time (the fourth is padding).
-    F4 clo = splat(kInf), chi = splat(-kInf), nlo = clo, nhi = chi;
-    for (size_t i = begin; i < end; ++i) {
-      F4 lo = refLanes(&refs_[i], 0), hi = refLanes(&refs_[i], 1), c = (lo + hi) * 0.5f;
-      clo = lanesMin(clo, c);
-      chi = lanesMax(chi, c);
-      nlo = lanesMin(nlo, lo);
-      nhi = lanesMax(nhi, hi);
-    }
-    Box cb{vec3Of(clo), vec3Of(chi)}, nb{vec3Of(nlo), vec3Of(nhi)};
+    // The centroids' bounds, four lanes at a time (the fourth is padding), unless known.
+    Box cb = centroids ? *centroids : centroidBounds(begin, end);
+    const Box& nb = box;
     glm::vec3 ext = cb.hi - cb.lo;
     // Fewer bins for a small node: its fixed cost (the bins' set-up and sweeps) is most of a
     // large tree's build, and a node of n refs has at most n - 1 distinct splits.
@@ -675,10 +687,19 @@ class Builder {
         }
       }
       // The same bins as above, computed the same way: each ref goes to the side whose box
-      // was grown by it.
+      // was grown by it. The sides' centroid bounds are grown on the way (std::partition
+      // applies the predicate once to each ref).
+      F4 cl[2] = {splat(kInf), splat(kInf)}, ch[2] = {splat(-kInf), splat(-kInf)};
       Ref* mid = std::partition(refs_ + begin, refs_ + end, [&](const Ref& r) {
-        return binning.of(refLanes(&r, 0), refLanes(&r, 1))[bestAxis] <= bestBin;
+        F4 lo = refLanes(&r, 0), hi = refLanes(&r, 1), c = (lo + hi) * 0.5f;
+        bool left = binning.of(lo, hi)[bestAxis] <= bestBin;
+        cl[left] = lanesMin(cl[left], c);
+        ch[left] = lanesMax(ch[left], c);
+        return left;
       });
+      s.leftCentroids = {vec3Of(cl[1]), vec3Of(ch[1])};
+      s.rightCentroids = {vec3Of(cl[0]), vec3Of(ch[0])};
+      s.centroids = true;
       s.base = refs_;
       s.lb = begin;
       s.le = s.rb = static_cast<size_t>(mid - refs_);
@@ -753,9 +774,10 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   std::vector<Ref> refs;
   reserveHuge(refs, n);
   refs.resize(n);
-  // The refs and the root's box, chunk by chunk (the boxes' union is exact in any order).
+  // The refs, the root's box and its centroids' bounds, chunk by chunk (unions are exact in any
+  // order).
   constexpr size_t kChunk = size_t(1) << 16;
-  std::vector<Box> chunkBoxes((n + kChunk - 1) / kChunk);
+  std::vector<Box> chunkBoxes((n + kChunk - 1) / kChunk), chunkCentroids(chunkBoxes.size());
   std::vector<uint8_t> chunkSplittable(chunkBoxes.size(), 0);
   parallelChunks(chunkBoxes.size(), threads, 4, [&](size_t c0, size_t c1) {
     for (size_t c = c0; c < c1; ++c)
@@ -764,14 +786,16 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
         refs[i].prim = static_cast<uint32_t>(i);
         refs[i].pad = 0.0f;
         chunkBoxes[c].grow(refs[i].lo, refs[i].hi);
+        glm::vec3 centroid = (refs[i].lo + refs[i].hi) * 0.5f;
+        chunkCentroids[c].grow(centroid, centroid);
         prims[i].kindMaterial &= ~gpu::kPrimFlagLast;  // set below, where the leaves end
         if (splittablePrim(prims[i])) chunkSplittable[c] = 1;
       }
   });
-  Box root;
+  Box root, rootCentroids;
   bool splittable = false;
   for (size_t c = 0; c < chunkBoxes.size(); ++c)
-    root.grow(chunkBoxes[c]), splittable |= chunkSplittable[c] != 0;
+    root.grow(chunkBoxes[c]), rootCentroids.grow(chunkCentroids[c]), splittable |= chunkSplittable[c] != 0;
   BuildContext ctx{options, prims};
   ctx.bins = std::clamp(options.bins, 2, kMaxBins);
   ctx.leaf = static_cast<uint32_t>(std::max(1, options.maxLeafSize));
@@ -790,7 +814,7 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   std::vector<uint32_t> order;
   {
     Builder b(ctx, refs.data(), spare);
-    b.build(n);
+    b.build(n, root, rootCentroids);
     std::vector<Ref>().swap(refs);
     reserveHuge(bvh.nodes, b.outputNodes());
     reserveHuge(order, b.outputOrder());

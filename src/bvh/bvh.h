@@ -152,6 +152,12 @@ Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomL
 std::vector<gpu::GpuWideNode> collapseWide(const std::vector<gpu::GpuBvhNode>& binary,
                                            uint32_t* depth = nullptr);
 
+// A sphere's GpuSphere texel for a kFeatureCompactSpheres scene (gpu_types.h): its centre, and
+// its radius negated where it ends a leaf.
+inline gpu::GpuSphere compactSphere(const gpu::GpuPrim& p) {
+  return {p.p0, (p.kindMaterial & gpu::kPrimFlagLast) != 0u ? -p.p1.x : p.p1.x};
+}
+
 // The primitive range [first, end) of a leaf child reference of a GpuWideNode: from its first
 // to the one flagged kPrimFlagLast (gpu_types.h). An unused child's (an inverted box) is never
 // entered; its range is what the primitive at 0 begins.

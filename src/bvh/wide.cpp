@@ -37,36 +37,20 @@ class Collapser {
   std::vector<gpu::GpuWideNode> wide;
   uint32_t depth = 0;
 
+  // The wide nodes emit(b) makes: its own and its interior children's.
+  size_t count(uint32_t b) const {
+    Slot kids[4];
+    int m = children(b, kids);
+    size_t total = 1;
+    for (int k = 0; k < m; ++k)
+      if (kids[k].interior()) total += count(kids[k].index);
+    return total;
+  }
+
   // Emits the wide node that stands for binary node `b` (its children at wide depth `level`).
   uint32_t emit(uint32_t b, uint32_t level) {
     Slot kids[4];
-    int m = 0;
-    for (int side = 0; side < 2; ++side) {
-      Slot c = childOf(binary_[b], side);
-      if (c.empty()) continue;
-      if (!c.interior()) {
-        kids[m++] = c;
-        continue;
-      }
-      for (int g = 0; g < 2; ++g) {
-        Slot gc = childOf(binary_[c.index], g);
-        if (!gc.empty()) kids[m++] = gc;
-      }
-    }
-    // Open the largest interior child while there is room (in place, so the order of the
-    // subtrees stays depth-first). Only the root has empty binary children.
-    while (m < 4) {
-      int best = -1;
-      for (int k = 0; k < m; ++k)
-        if (kids[k].interior() && (best < 0 || kids[k].area() > kids[best].area())) best = k;
-      if (best < 0) break;
-      Slot open = kids[best];
-      Slot first = childOf(binary_[open.index], 0), second = childOf(binary_[open.index], 1);
-      for (int k = m; k > best + 1; --k) kids[k] = kids[k - 1];
-      kids[best] = first;
-      kids[best + 1] = second;
-      ++m;
-    }
+    int m = children(b, kids);
     uint32_t w = static_cast<uint32_t>(wide.size());
     wide.emplace_back();
     for (int k = 0; k < 4; ++k) {
@@ -95,6 +79,39 @@ class Collapser {
   }
 
  private:
+  // The children of the wide node of binary node `b`, in depth-first order: its grandchildren,
+  // then its largest interior child opened while there is room. Returns how many (at most 4).
+  int children(uint32_t b, Slot (&kids)[4]) const {
+    int m = 0;
+    for (int side = 0; side < 2; ++side) {
+      Slot c = childOf(binary_[b], side);
+      if (c.empty()) continue;
+      if (!c.interior()) {
+        kids[m++] = c;
+        continue;
+      }
+      for (int g = 0; g < 2; ++g) {
+        Slot gc = childOf(binary_[c.index], g);
+        if (!gc.empty()) kids[m++] = gc;
+      }
+    }
+    // Open the largest interior child while there is room (in place, so the order of the
+    // subtrees stays depth-first). Only the root has empty binary children.
+    while (m < 4) {
+      int best = -1;
+      for (int k = 0; k < m; ++k)
+        if (kids[k].interior() && (best < 0 || kids[k].area() > kids[best].area())) best = k;
+      if (best < 0) break;
+      Slot open = kids[best];
+      Slot first = childOf(binary_[open.index], 0), second = childOf(binary_[open.index], 1);
+      for (int k = m; k > best + 1; --k) kids[k] = kids[k - 1];
+      kids[best] = first;
+      kids[best + 1] = second;
+      ++m;
+    }
+    return m;
+  }
+
   const std::vector<gpu::GpuBvhNode>& binary_;
 };
 
@@ -103,7 +120,9 @@ class Collapser {
 std::vector<gpu::GpuWideNode> collapseWide(const std::vector<gpu::GpuBvhNode>& binary, uint32_t* depth) {
   Collapser c(binary);
   if (!binary.empty()) {
-    reserveHuge(c.wide, binary.size() / 2 + 1);
+    // Exactly the nodes it will hold: a guess short of them grew the array by copying it
+    // (a 10M-sphere tree's 350 MB of nodes had reached 957 MB while it moved).
+    reserveHuge(c.wide, c.count(0));
     c.emit(0, 1);
     if (c.wide.size() > size_t(gpu::kWideNodeMask) + 1)
       throw std::length_error(std::to_string(c.wide.size()) +

@@ -10,6 +10,7 @@ static_assert(offsetof(GpuBvhNode, aIndex) == 12 && offsetof(GpuBvhNode, aMax) =
 static_assert(offsetof(GpuBvhNode, bMin) == 32 && offsetof(GpuBvhNode, bCount) == 60);
 static_assert(sizeof(GpuWideNode) == 112 && offsetof(GpuWideNode, child) == 96);
 static_assert(sizeof(GpuPrim) == 48);
+static_assert(sizeof(GpuSphere) == 16 && sizeof(GpuMaterialRun) == 16);
 static_assert(offsetof(GpuPrim, p1) == 16 && offsetof(GpuPrim, p2) == 32);
 static_assert(offsetof(GpuPrim, original) == 44);
 static_assert(sizeof(GpuTriShading) == 64);

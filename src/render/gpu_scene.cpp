@@ -243,11 +243,29 @@ uint32_t sceneFeatures(const Scene& scene, const std::vector<gpu::GpuPrim>& prim
 }
 
 uint32_t kernelFeatures(const CompiledScene& c, bool specialize) {
-  return (specialize ? c.features : gpu::kFeatureAll) | (c.features & gpu::kFeatureInstances);
+  return (specialize ? c.features : gpu::kFeatureAll) |
+         (c.features & (gpu::kFeatureInstances | gpu::kFeatureCompactSpheres));
+}
+
+std::vector<gpu::GpuMaterialRun> materialRuns(const std::vector<gpu::GpuPrim>& prims) {
+  std::vector<gpu::GpuMaterialRun> runs(1);
+  for (size_t i = 0; i < prims.size(); ++i) {
+    uint32_t material = prims[i].kindMaterial & 0xffffffu;
+    if (runs.size() == 1 || runs.back().material != material)
+      runs.push_back({static_cast<uint32_t>(i), material, 0u, 0u});
+  }
+  runs[0].first = static_cast<uint32_t>(runs.size() - 1);
+  return runs;
+}
+
+size_t CompiledScene::primitiveBytes() const {
+  if (features & gpu::kFeatureCompactSpheres)
+    return bvh.prims.size() * sizeof(gpu::GpuSphere) + runs.size() * sizeof(gpu::GpuMaterialRun);
+  return bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4);
 }
 
 size_t CompiledScene::deviceBytes() const {
-  return bvh.wide.size() * sizeof(gpu::GpuWideNode) + bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4) +
+  return bvh.wide.size() * sizeof(gpu::GpuWideNode) + primitiveBytes() +
          bvh.shading.size() * sizeof(gpu::GpuTriShading) + materials.size() * sizeof(gpu::GpuMaterial) +
          pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial) + lights.size() * sizeof(gpu::GpuLight) +
          textures.size() * sizeof(gpu::GpuTexture) + texels.size() * 4;
@@ -414,7 +432,19 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
                                    " instances flattened (" + why + ")";
     }
     c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading) | (twoLevel ? gpu::kFeatureInstances : 0u);
+    // Spheres alone go to the device as GpuSphere texels with their materials by runs
+    // (kFeatureCompactSpheres): 16 bytes a sphere where a GpuPrim and its object take 52.
+    // WHITTED_SPHERE_LAYOUT=full keeps the GpuPrim records (for comparisons and their tests).
+    const char* layout = std::getenv("WHITTED_SPHERE_LAYOUT");
+    c.runs.clear();
+    if ((c.features & (gpu::kFeatureSpheres | gpu::kFeatureTriangles)) == gpu::kFeatureSpheres &&
+        !(layout && std::string(layout) == "full")) {
+      c.features |= gpu::kFeatureCompactSpheres;
+      c.runs = materialRuns(c.bvh.prims);
+    }
     compileLightsAndMedia(c, scene);
+    // A compact scene's objects are its spheres' leaf-order indices (gpu_types.h).
+    if (c.features & gpu::kFeatureCompactSpheres) std::vector<uint32_t>().swap(c.bvh.objects);
   } catch (const std::bad_alloc&) {
     return Error{world.source + ": out of memory while building the BVH"};
   }
@@ -550,7 +580,9 @@ void compileLightsAndMedia(CompiledScene& c, const Scene& scene) {
   }
   // Dielectric objects and their primitives, each once: a triangle that spatial splits
   // reference from several leaves must be counted once by mediaAt's crossing parity.
-  for (uint32_t i : bvh::firstReferences(c.bvh)) {
+  // (Only where some material makes one: the pass holds two words a primitive.)
+  const bool anyMedium = std::any_of(scene.materials.begin(), scene.materials.end(), makesMedium);
+  for (uint32_t i : anyMedium ? bvh::firstReferences(c.bvh) : std::vector<uint32_t>{}) {
     const gpu::GpuPrim& p = c.bvh.prims[i];
     uint32_t mat = p.kindMaterial & 0xffffffu;
     if (mat >= scene.materials.size() || !makesMedium(scene.materials[mat])) continue;
@@ -622,6 +654,7 @@ struct SceneArray {
   const void* data;
   size_t bytes;
   VkFormat format;
+  vk::FillBytes fill = {};  // makes the bytes instead of `data` (vk::uploadFilled)
 };
 constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_UINT;
 
@@ -632,14 +665,18 @@ Status uploadArrays(vk::Context& ctx, GpuScene& g, const SceneArray (&items)[N])
   for (const SceneArray& it : items) {
     // A pose's arrays (uploadGeometry) go into the buffer they replace when it is mapped and
     // large enough: its view and address stay valid, and kernels read only within the counts.
+    auto upload = [&](vk::Buffer& b) {
+      if (it.fill) vk::uploadFilled(ctx, b, it.bytes, it.fill);
+      else vk::uploadBytes(ctx, b, it.data, it.bytes);
+    };
     if (*it.dst && it.dst->mapped && it.dst->size >= it.bytes) {
-      vk::uploadBytes(ctx, *it.dst, it.data, it.bytes);
+      upload(*it.dst);
       continue;
     }
     auto b = vk::createBuffer(ctx, it.bytes, VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT,
                               vk::MemoryKind::DeviceLocal);
     if (!b) return b.error();
-    vk::uploadBytes(ctx, *b, it.data, it.bytes);
+    upload(*b);
     progress::advance(it.bytes);
     bool whole = vk::createTexelView(ctx, *b, it.format, it.format == kRecord ? 16 : 4);
     g.texelAccess = g.texelAccess && whole;
@@ -689,6 +726,27 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
 
 Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {
   auto t0 = std::chrono::steady_clock::now();
+  if (c.features & gpu::kFeatureCompactSpheres) {
+    // The spheres packed as they are written, on every core (no host copy of the packed array).
+    const std::vector<gpu::GpuPrim>& prims = c.bvh.prims;
+    vk::FillBytes pack = [&prims](void* out, size_t begin, size_t end) {
+      auto* dst = static_cast<gpu::GpuSphere*>(out);
+      const size_t first = begin / sizeof(gpu::GpuSphere);
+      parallelChunks(end / sizeof(gpu::GpuSphere) - first, 0, size_t(1) << 16, [&](size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) dst[i] = bvh::compactSphere(prims[first + i]);
+      });
+    };
+    const SceneArray items[] = {
+        {&g.nodes, c.bvh.wide.data(), c.bvh.wide.size() * sizeof(gpu::GpuWideNode), kRecord},
+        {&g.prims, nullptr, prims.size() * sizeof(gpu::GpuSphere), kRecord, pack},
+        {&g.shading, c.runs.data(), c.runs.size() * sizeof(gpu::GpuMaterialRun), kRecord},
+        {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
+        {&g.objects, nullptr, 0, kWord},
+    };
+    Status st = uploadArrays(ctx, g, items);
+    g.uploadMs = msSince(t0);
+    return st;
+  }
   const SceneArray items[] = {
       {&g.nodes, c.bvh.wide.data(), c.bvh.wide.size() * sizeof(gpu::GpuWideNode), kRecord},
       {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord},

@@ -32,6 +32,9 @@ struct CompiledScene {
   std::vector<gpu::GpuTexture> textures;
   std::vector<uint32_t> texels;
   uint32_t features = 0;
+  // The material runs of a kFeatureCompactSpheres scene (gpu_types.h, GpuMaterialRun: the
+  // count record first), the array the device reads in place of the shading records.
+  std::vector<gpu::GpuMaterialRun> runs;
   Ambient ambient;
   glm::vec3 background{0.0f};
   bool backgroundSky = false;                  // misses see the ambient's gradient (Scene::backgroundSky)
@@ -57,12 +60,18 @@ struct CompiledScene {
   std::string levels = "one level";
   // Bottom-level trees kept across poses of an animated scene with instances.
   bvh::BottomLevelCache bottom;
+  // The device's bytes for the primitives: their records (GpuPrim or GpuSphere) and objects,
+  // or a compact scene's runs; and for the whole scene.
+  size_t primitiveBytes() const;
   size_t deviceBytes() const;
 };
 
 // The kernels' feature mask for a compiled scene: its features, or every optional one
-// (specialize false); kFeatureInstances follows the tree either way.
+// (specialize false); kFeatureInstances and kFeatureCompactSpheres follow the arrays either way.
 uint32_t kernelFeatures(const CompiledScene& compiled, bool specialize);
+// The material runs of primitives in leaf order (gpu_types.h, GpuMaterialRun): the count
+// record, then a run wherever the material changes.
+std::vector<gpu::GpuMaterialRun> materialRuns(const std::vector<gpu::GpuPrim>& prims);
 
 Result<CompiledScene> compileScene(const Scene& scene, const RenderSettings& settings);
 // Compiles again what moves with the scene's pose (scene/animation.h): the bounds and origin,

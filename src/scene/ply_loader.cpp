@@ -17,6 +17,7 @@
 // refused with a one-line error naming the line or the element.
 // ---------------------------------------------------------------------------------------------
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -228,6 +229,25 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
   std::vector<double> radii;
   std::vector<glm::dvec3> points;
   bool hasNormals = false, hasColors = false, hasRadius = false, hasFaces = false;
+  // A point cloud (no faces) becomes spheres; each vertex's sphere, or false for a bad radius.
+  const bool cloud = std::none_of(elements.begin(), elements.end(),
+                                  [](const Element& e) { return e.name == "face" && e.count > 0; });
+  if (cloud &&
+      !std::any_of(elements.begin(), elements.end(),
+                   [](const Element& e) { return e.name == "vertex" && e.find("radius") >= 0; }) &&
+      !(options.plySphereRadius > 0.0f) &&
+      std::any_of(elements.begin(), elements.end(),
+                  [](const Element& e) { return e.name == "vertex" && e.count > 0; }))
+    fail("a point cloud (no faces) whose vertices have no radius: give --sphere-radius R");
+  auto sphereAt = [&](const glm::dvec3& p, double radius, Sphere& out) {
+    out.center = placer.place(p);
+    out.radius = static_cast<float>(radius);
+    out.material = 0;
+    return out.radius > 0.0f && std::isfinite(out.radius);
+  };
+  auto badRadius = [](size_t i, double radius) {
+    fail("vertex " + std::to_string(i) + ": radius " + std::to_string(radius) + " must be > 0");
+  };
   uint64_t records = 0;
   for (const Element& e : elements) records += e.count;
   progress::begin(progress::Step::Load, records);
@@ -251,11 +271,6 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       hasNormals = inx >= 0 && iny >= 0 && inz >= 0;
       hasColors = ir >= 0 && ig >= 0 && ib >= 0;
       hasRadius = irad >= 0;
-      // Huge pages for the large arrays: their first touches were a third of a 10M-sphere load.
-      reserveHuge(points, e.count);
-      if (hasNormals) reserveHuge(mesh.normals, e.count);
-      if (hasColors) reserveHuge(mesh.colors, e.count);
-      if (hasRadius) reserveHuge(radii, e.count);
       std::vector<double> v(e.props.size());
       // Binary records of fixed size: each property read in place at its offset (a 32 MB
       // point cloud of 2 M vertices loads in 480 ms instead of 800, with readFile in one read).
@@ -263,6 +278,38 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       size_t rec = 0;
       for (size_t k = 0; k < e.props.size(); ++k) offset[k] = rec, rec += sizeOf(e.props[k].type);
       const bool inPlace = format != Format::Ascii && fixed;
+      if (inPlace && cloud && e.count > 0) {
+        // A binary point cloud: its spheres decoded in place on every core, straight into the
+        // scene (no array of points between: a 35M-sphere file's load held 32 bytes a sphere
+        // more, and passed over them twice). The origin is placed by the first vertex.
+        auto value = [&](size_t i, int k) {
+          return r.at(e.props[size_t(k)].type, i * rec + offset[size_t(k)]);
+        };
+        auto radiusOf = [&](size_t i) {
+          return irad >= 0 ? value(i, irad) : double(options.plySphereRadius);
+        };
+        placer.place({value(0, ix), value(0, iy), value(0, iz)});
+        reserveHuge(scene.spheres, e.count);
+        scene.spheres.resize(e.count);
+        std::atomic<size_t> bad{e.count};
+        parallelChunks(e.count, 0, size_t(1) << 16, [&](size_t b, size_t stop) {
+          for (size_t i = b; i < stop; ++i)
+            if (!sphereAt({value(i, ix), value(i, iy), value(i, iz)}, radiusOf(i), scene.spheres[i])) {
+              size_t seen = bad.load();
+              while (i < seen && !bad.compare_exchange_weak(seen, i)) {
+              }
+            }
+          progress::advance(stop - b);
+        });
+        if (bad.load() < e.count) badRadius(bad.load(), radiusOf(bad.load()));
+        r.skip(e.count * rec);
+        continue;
+      }
+      // Huge pages for the large arrays: their first touches were a third of a 10M-sphere load.
+      reserveHuge(points, e.count);
+      if (hasNormals) reserveHuge(mesh.normals, e.count);
+      if (hasColors) reserveHuge(mesh.colors, e.count);
+      if (hasRadius) reserveHuge(radii, e.count);
       for (size_t i = 0; i < e.count; ++i) {
         if ((i & 65535u) == 65535u) progress::advance(65536);
         if (inPlace) {
@@ -340,7 +387,7 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
         }
     }
   }
-  if (points.empty()) fail("no vertices");
+  if (points.empty() && scene.spheres.empty()) fail("no vertices");
 
   Material m;
   m.name = "ply";
@@ -360,17 +407,14 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
     fixNormals(mesh, true);
     scene.meshes.push_back(std::move(mesh));
   } else {
-    if (!hasRadius && !(options.plySphereRadius > 0.0f))
-      fail("a point cloud (no faces) whose vertices have no radius: give --sphere-radius R");
-    reserveHuge(scene.spheres, points.size());
-    for (size_t i = 0; i < points.size(); ++i) {
-      Sphere s;
-      s.center = placer.place(points[i]);
-      s.radius = hasRadius ? static_cast<float>(radii[i]) : options.plySphereRadius;
-      if (!(s.radius > 0.0f) || !std::isfinite(s.radius))
-        fail("vertex " + std::to_string(i) + ": radius " + std::to_string(radii.empty() ? 0.0 : radii[i]) +
-             " must be > 0");
-      scene.spheres.push_back(s);
+    // (A binary cloud's spheres are made as it is read, above; an ASCII one's here.)
+    if (scene.spheres.empty()) {
+      reserveHuge(scene.spheres, points.size());
+      for (size_t i = 0; i < points.size(); ++i) {
+        double radius = hasRadius ? radii[i] : double(options.plySphereRadius);
+        scene.spheres.emplace_back();
+        if (!sphereAt(points[i], radius, scene.spheres.back())) badRadius(i, radius);
+      }
     }
   }
   // A light above the bounds, towards +z (the side the renderer's framing looks from).

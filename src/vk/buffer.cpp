@@ -132,24 +132,37 @@ void computeBarrier(VkCommandBuffer cmd) {
   vkCmdPipelineBarrier2(cmd, &di);
 }
 
-void uploadBytes(Context& ctx, Buffer& dst, const void* data, size_t bytes, VkDeviceSize offset) {
+void uploadFilled(Context& ctx, Buffer& dst, size_t bytes, const FillBytes& fill, VkDeviceSize offset) {
   if (bytes == 0) return;
   if (dst.mapped) {
     // A large array's first touch of fresh memory: huge pages where the driver's memory takes
     // them (lavapipe's does: a 10M-sphere scene's 865 MB uploaded in 1.8 s with 4 KiB pages).
-    adviseHugePages(static_cast<char*>(dst.mapped) + offset, bytes);
-    std::memcpy(static_cast<char*>(dst.mapped) + offset, data, bytes);
+    char* out = static_cast<char*>(dst.mapped) + offset;
+    adviseHugePages(out, bytes);
+    fill(out, 0, bytes);
     return;
   }
-  auto staging = createBuffer(ctx, bytes, 0, MemoryKind::HostVisible);
+  auto staging = createBuffer(ctx, std::min(bytes, kStagingChunk), 0, MemoryKind::HostVisible);
   if (!staging)
     throw VulkanError("staging upload: " + staging.error().message, VK_ERROR_OUT_OF_DEVICE_MEMORY);
-  std::memcpy(staging->mapped, data, bytes);
-  submitAndWait(ctx, [&](VkCommandBuffer cmd) {
-    VkBufferCopy c{0, offset, bytes};
-    vkCmdCopyBuffer(cmd, staging->buffer, dst.buffer, 1, &c);
-    computeBarrier(cmd);
-  });
+  for (size_t begin = 0; begin < bytes; begin += kStagingChunk) {
+    size_t end = std::min(bytes, begin + kStagingChunk);
+    fill(staging->mapped, begin, end);
+    submitAndWait(ctx, [&](VkCommandBuffer cmd) {
+      VkBufferCopy c{0, offset + begin, end - begin};
+      vkCmdCopyBuffer(cmd, staging->buffer, dst.buffer, 1, &c);
+      computeBarrier(cmd);
+    });
+  }
+}
+
+void uploadBytes(Context& ctx, Buffer& dst, const void* data, size_t bytes, VkDeviceSize offset) {
+  uploadFilled(
+      ctx, dst, bytes,
+      [data](void* out, size_t begin, size_t end) {
+        std::memcpy(out, static_cast<const char*>(data) + begin, end - begin);
+      },
+      offset);
 }
 
 void readbackBytes(Context& ctx, const Buffer& src, void* data, size_t bytes, VkDeviceSize offset) {

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <vector>
 
 #include "util/result.h"
@@ -48,8 +49,15 @@ inline constexpr VkDescriptorType kSceneArrayDescriptor = VK_DESCRIPTOR_TYPE_STO
 // Whether the device can read `format` through kSceneArrayDescriptor views.
 bool supportsSceneTexelFormat(Context& ctx, VkFormat format);
 
-// Copies bytes into a buffer at an offset: directly when it is mapped, through a staging
-// buffer otherwise.
+// Writes `bytes` bytes into a buffer at an offset, made by fill(out, begin, end), which writes
+// bytes [begin, end) of the array to `out`: straight into the memory when it is mapped, else
+// through a staging buffer of at most kStagingChunk bytes, chunk by chunk. A large array is so
+// never held twice on the host, and may be made as it goes (a packed layout, from the records
+// it packs).
+using FillBytes = std::function<void(void* out, size_t begin, size_t end)>;
+inline constexpr size_t kStagingChunk = size_t(64) << 20;
+void uploadFilled(Context& ctx, Buffer& dst, size_t bytes, const FillBytes& fill, VkDeviceSize offset = 0);
+// Copies bytes into a buffer at an offset (uploadFilled from `data`).
 void uploadBytes(Context& ctx, Buffer& dst, const void* data, size_t bytes, VkDeviceSize offset = 0);
 // Reads bytes back, through a staging buffer when needed.
 void readbackBytes(Context& ctx, const Buffer& src, void* data, size_t bytes, VkDeviceSize offset = 0);

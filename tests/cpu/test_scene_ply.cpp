@@ -116,6 +116,15 @@ TEST(ScenePly, MalformedFilesAreNamedOnOneLine) {
           "0 0 0 -1\n",
       "must be > 0");
   expect(header("ascii", xyz) + "0 0 0\nnan 0 0\n", "test.ply");  // validateScene: non-finite centre
+  // A binary cloud is decoded on every core: the first bad radius is the one named.
+  std::string big = header("binary_little_endian",
+                           "element vertex 200000\nproperty float x\nproperty float y\n"
+                           "property float z\nproperty float radius\n");
+  for (int i = 0; i < 200000; ++i) {
+    for (int k = 0; k < 3; ++k) put<float>(big, float(i % 97) * 0.5f, false);
+    put<float>(big, i == 70001 || i == 150000 ? -1.0f : 0.1f, false);
+  }
+  expect(big, "vertex 70001: radius -1");
 }
 
 }  // namespace

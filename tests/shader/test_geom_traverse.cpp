@@ -89,14 +89,14 @@ std::vector<gpu::GpuPrim> makeScene(Rng& rng) {
   return out;
 }
 
-TEST_F(ShaderTraverse, DeviceTraversalMatchesCpuReference) {
-  Rng rng(31337);
-  bvh::Bvh b = bvh::buildBvh(makeScene(rng), {});
+// Traces random rays (closest hits and hard and soft shadows) through tree `b` with shader
+// `shader` reading the primitive array at `primsAddress`, and checks every answer against the
+// CPU reference traversal over b.prims.
+void expectDeviceMatchesCpu(const bvh::Bvh& b, const char* shader, uint64_t primsAddress, Rng& rng) {
   auto nodes = whitted::test::uploadForTest(b.wide);
-  auto prims = whitted::test::uploadForTest(b.prims);
   whitted::test::HarnessPush push;
   push.extra[0] = nodes.address;
-  push.extra[1] = prims.address;
+  push.extra[1] = primsAddress;
   std::vector<TraverseIn> in;
   for (int i = 0; i < 16000; ++i) {
     vec3 o = rng.inBox(14.0f);
@@ -108,7 +108,7 @@ TEST_F(ShaderTraverse, DeviceTraversalMatchesCpuReference) {
     float tMax = (i % 7 == 0) ? rng.uni(0.0f, 10.0f) : 3e38f;
     in.push_back({vec4(o, tMax), vec4(d, rng.uni(0.5f, 25.0f)), vec4(rng.uni(0.0f, 1.5f), 0, 0, 0)});
   }
-  auto dev = whitted::test::runShader<TraverseIn, TraverseOut>("test_traverse", in, push);
+  auto dev = whitted::test::runShader<TraverseIn, TraverseOut>(shader, in, push);
   size_t mismatch = 0, hits = 0, shadowBad = 0, penumbra = 0;
   for (size_t i = 0; i < in.size(); ++i) {
     bvh::Ray r{vec3(in[i].origin), vec3(in[i].dir)};
@@ -133,6 +133,34 @@ TEST_F(ShaderTraverse, DeviceTraversalMatchesCpuReference) {
   EXPECT_LE(shadowBad, in.size() / 1000);
   EXPECT_GT(hits, in.size() / 3);
   EXPECT_GT(penumbra, in.size() / 50);
+}
+
+TEST_F(ShaderTraverse, DeviceTraversalMatchesCpuReference) {
+  Rng rng(31337);
+  bvh::Bvh b = bvh::buildBvh(makeScene(rng), {});
+  auto prims = whitted::test::uploadForTest(b.prims);
+  expectDeviceMatchesCpu(b, "test_traverse", prims.address, rng);
+}
+
+// Spheres alone as GpuSphere texels (gpu_types.h, kFeatureCompactSpheres): the leaves end where
+// the radius is negative, with leaves of several spheres (--bvh-leaf 8 and dense clusters).
+TEST_F(ShaderTraverse, CompactSpheresMatchCpuReference) {
+  Rng rng(4242);
+  std::vector<gpu::GpuPrim> spheres;
+  for (uint32_t i = 0; i < 4000; ++i) {
+    vec3 c = i < 1000 ? rng.inBox(1.0f) : rng.inBox(10.0f);  // a dense cluster among the rest
+    spheres.push_back(prim(gpu::kPrimSphere, c, vec3(rng.uni(0.05f, 0.8f), 0, 0), vec3(0.0f), i));
+  }
+  bvh::BvhBuildOptions o;
+  o.maxLeafSize = 8;
+  bvh::Bvh b = bvh::buildBvh(spheres, o);
+  std::vector<gpu::GpuSphere> packed;
+  size_t multi = 0;
+  for (const gpu::GpuPrim& p : b.prims) packed.push_back(bvh::compactSphere(p));
+  for (size_t i = 1; i < packed.size(); ++i) multi += packed[i - 1].radius > 0.0f ? 1 : 0;
+  EXPECT_GT(multi, 0u) << "no leaf holds two spheres";
+  auto prims = whitted::test::uploadForTest(packed);
+  expectDeviceMatchesCpu(b, "test_traverse_compact", prims.address, rng);
 }
 
 // An empty tree and a root leaf traverse without reading past the arrays.
