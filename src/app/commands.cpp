@@ -209,7 +209,7 @@ int render(const RenderArgs& args) {
     std::fprintf(stderr, "whitted: %s\n", ctx.error().message.c_str());
     return 1;
   }
-  auto gpuScene = progress::whileShowing([&] { return uploadScene(**ctx, *compiled); }, showStep);
+  auto gpuScene = progress::whileShowing([&] { return uploadSceneReleasing(**ctx, *compiled); }, showStep);
   if (!gpuScene) {
     std::fprintf(stderr, "whitted: %s: %s\n", o.scene.c_str(), gpuScene.error().message.c_str());
     return validationVerdict(**ctx, 1);
@@ -289,8 +289,10 @@ int render(const RenderArgs& args) {
       j["time"] = t;
       j["width"] = s.width;
       j["height"] = s.height;
-      j["primitives"] = bvh::firstReferences(compiled->bvh).size();
-      j["references"] = compiled->bvh.prims.size();
+      // (A released tree's spheres are referenced once each.)
+      j["primitives"] = compiled->hostTreeReleased ? compiled->bvh.stats.references
+                                                   : bvh::firstReferences(compiled->bvh).size();
+      j["references"] = compiled->bvh.stats.references;
       j["levels"] = compiled->levels;
       if (k == 0) j["load_ms"] = loadMs;
       if (k > 0) j["pose_ms"] = player.lastPoseMs();  // pose, BVH build and upload of this frame

@@ -160,7 +160,8 @@ int view(ViewArgs& args) {
   auto ctx = vk::createContext(co);
   if (!ctx) return fail(ctx.error().message);
   vk::Context& c = **ctx;
-  auto gpuScene = whileLoading(loadingWindow, sceneName, scripted, [&] { return uploadScene(c, *compiled); });
+  auto gpuScene =
+      whileLoading(loadingWindow, sceneName, scripted, [&] { return uploadSceneReleasing(c, *compiled); });
   if (!gpuScene) return validationVerdict(c, fail(common.scene + ": " + gpuScene.error().message));
   Renderer renderer(c, *compiled, *gpuScene);
 

@@ -11,6 +11,7 @@
 #include <exception>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 #include <system_error>
 #include <thread>
 
@@ -273,8 +274,10 @@ class Builder {
   size_t outputOrder() const { return order.size() + orderShift_; }
 
   // Writes the output to the ends of `out` and `outOrder`; a task's placeholder node 0 is left
-  // out (its one slot is in the parent).
-  void emit(std::vector<gpu::GpuBvhNode>& out, std::vector<uint32_t>& outOrder, bool task) const {
+  // out (its one slot is in the parent). Each task is freed once written, so that the output
+  // and what is left to write of it hold the tree about once (twice, for a moment, had been
+  // 40 bytes a sphere more at a large cloud's peak).
+  void emit(std::vector<gpu::GpuBvhNode>& out, std::vector<uint32_t>& outOrder, bool task) {
     uint32_t nodeBase = static_cast<uint32_t>(out.size()) - (task ? 1u : 0u);
     uint32_t orderBase = static_cast<uint32_t>(outOrder.size());
     size_t nextNode = task ? 1 : 0, nextOrder = 0;
@@ -289,9 +292,10 @@ class Builder {
                       order.begin() + static_cast<std::ptrdiff_t>(orderEnd));
       nextOrder = orderEnd;
     };
-    for (const Splice& sp : splices) {
+    for (Splice& sp : splices) {
       own(sp.node, sp.order);
       sp.task->emit(out, outOrder, true);
+      sp.task.reset();
     }
     own(nodes.size(), order.size());
   }
@@ -763,10 +767,15 @@ void primBounds(const gpu::GpuPrim& p, glm::vec3& lo, glm::vec3& hi) {
   }
 }
 
-Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
+namespace {
+
+// buildBvh over n primitives, primitive i being primAt(i) (a GpuPrim by value) and `prims` the
+// array they are read from, which the gather frees; or, with `prims` empty, made by primAt
+// where the build needs them (no primitive of the source may then be split).
+template <class PrimAt>
+Bvh buildFrom(size_t n, PrimAt primAt, std::vector<gpu::GpuPrim>& prims, const BvhBuildOptions& options) {
   auto start = std::chrono::steady_clock::now();
   Bvh bvh;
-  size_t n = prims.size();
   // Progress: the leaves' references, then the leaf order and the four-wide nodes (half as much
   // each: they take about a third of a large build).
   progress::begin(progress::Step::Build, 2 * uint64_t(n));
@@ -782,14 +791,14 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   parallelChunks(chunkBoxes.size(), threads, 4, [&](size_t c0, size_t c1) {
     for (size_t c = c0; c < c1; ++c)
       for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
-        primBounds(prims[i], refs[i].lo, refs[i].hi);
+        const gpu::GpuPrim p = primAt(i);
+        primBounds(p, refs[i].lo, refs[i].hi);
         refs[i].prim = static_cast<uint32_t>(i);
         refs[i].pad = 0.0f;
         chunkBoxes[c].grow(refs[i].lo, refs[i].hi);
         glm::vec3 centroid = (refs[i].lo + refs[i].hi) * 0.5f;
         chunkCentroids[c].grow(centroid, centroid);
-        prims[i].kindMaterial &= ~gpu::kPrimFlagLast;  // set below, where the leaves end
-        if (splittablePrim(prims[i])) chunkSplittable[c] = 1;
+        if (splittablePrim(p)) chunkSplittable[c] = 1;
       }
   });
   Box root, rootCentroids;
@@ -805,6 +814,8 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
   // The references spatial splits may add: none where no primitive can be split (spheres,
   // alpha-tested triangles), and none past what the nodes address.
   size_t spare = 0;
+  if (splittable && prims.size() != n)
+    throw std::logic_error("buildBvh: a primitive made on the way may not be split");
   if (splittable) {
     double budget = std::max(0.0, static_cast<double>(options.spatialSplitBudget));
     size_t cap = size_t(gpu::kWideFirstMask) + 1;
@@ -821,6 +832,20 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
     b.emit(bvh.nodes, order, false);
     bvh.stats = std::move(b.stats);  // the tree's statistics, its tasks' added in
   }
+  // The four-wide tree, the SAH cost and where the leaves end come from the binary nodes alone,
+  // before the gather, so that a caller that keeps no binary tree (keepBinaryNodes) has it
+  // freed before the primitives are gathered: 36 bytes a sphere less at a large cloud's peak.
+  bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
+  bvh.wide = collapseWide(bvh.nodes, &bvh.stats.wideDepth);
+  bvh.stats.wideNodeCount = static_cast<uint32_t>(bvh.wide.size());
+  bvh.stats.sahCost = sahCost(bvh, options);
+  std::vector<uint8_t> ends(order.size(), 0);  // each leaf's last primitive says so (gpu_types.h)
+  for (const gpu::GpuBvhNode& nd : bvh.nodes) {
+    if (nd.aCount > 0 && nd.aMin.x <= nd.aMax.x) ends[nd.aIndex + nd.aCount - 1] = 1;
+    if (nd.bCount > 0 && nd.bMin.x <= nd.bMax.x) ends[nd.bIndex + nd.bCount - 1] = 1;
+  }
+  if (!options.keepBinaryNodes) std::vector<gpu::GpuBvhNode>().swap(bvh.nodes);
+  progress::advance(n / 2);
   // The primitives in leaf order, gathered into a new array on every core (sequential writes;
   // permuting them in place, one cycle after another, took 1.5 s of a 10M-sphere build). The
   // refs are freed by now: the new array adds less than they took.
@@ -829,31 +854,37 @@ Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
     reserveHuge(leafOrder, order.size());
     leafOrder.resize(order.size());
     parallelChunks(order.size(), threads, size_t(1) << 16, [&](size_t b0, size_t b1) {
-      for (size_t i = b0; i < b1; ++i) leafOrder[i] = prims[order[i]];
+      for (size_t i = b0; i < b1; ++i) {
+        leafOrder[i] = primAt(order[i]);
+        leafOrder[i].kindMaterial =
+            (leafOrder[i].kindMaterial & ~gpu::kPrimFlagLast) | (ends[i] ? gpu::kPrimFlagLast : 0u);
+      }
     });
     std::vector<gpu::GpuPrim>().swap(prims);
     bvh.prims = std::move(leafOrder);
   }
   std::vector<uint32_t>().swap(order);
-  progress::advance(n / 2);
-  // Each leaf's last primitive says so (gpu_types.h: the four-wide nodes hold no counts).
-  for (const gpu::GpuBvhNode& nd : bvh.nodes) {
-    if (nd.aCount > 0 && nd.aMin.x <= nd.aMax.x)
-      bvh.prims[nd.aIndex + nd.aCount - 1].kindMaterial |= gpu::kPrimFlagLast;
-    if (nd.bCount > 0 && nd.bMin.x <= nd.bMax.x)
-      bvh.prims[nd.bIndex + nd.bCount - 1].kindMaterial |= gpu::kPrimFlagLast;
-  }
   bvh.stats.references = static_cast<uint32_t>(bvh.prims.size());
-  bvh.stats.nodeCount = static_cast<uint32_t>(bvh.nodes.size());
-  bvh.wide = collapseWide(bvh.nodes, &bvh.stats.wideDepth);
-  bvh.stats.wideNodeCount = static_cast<uint32_t>(bvh.wide.size());
   progress::advance(n - n / 2);
   bvh.stats.nodeBytes = bvh.wide.size() * sizeof(gpu::GpuWideNode);
   bvh.stats.primBytes = bvh.prims.size() * sizeof(gpu::GpuPrim);
-  bvh.stats.sahCost = sahCost(bvh, options);
   bvh.stats.buildMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return bvh;
+}
+
+}  // namespace
+
+Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options) {
+  const size_t n = prims.size();
+  return buildFrom(
+      n, [&prims](size_t i) { return prims[i]; }, prims, options);
+}
+
+Bvh buildBvhMaking(size_t n, const std::function<gpu::GpuPrim(size_t)>& primAt,
+                   const BvhBuildOptions& options) {
+  std::vector<gpu::GpuPrim> none;
+  return buildFrom(n, primAt, none, options);
 }
 
 std::vector<uint32_t> firstReferences(const Bvh& bvh) {

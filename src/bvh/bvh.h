@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -41,6 +42,9 @@ struct BvhBuildOptions {
   // Threads the build may use (0: one per core). The tree is the same for any number: which
   // subtrees are built as tasks depends on their size alone (build.cpp, kTaskRefs).
   int threads = 0;
+  // Whether Bvh::nodes keeps the binary tree once the four-wide one is made from it (the
+  // reference traversal and the two-level builder read it; the device does not).
+  bool keepBinaryNodes = true;
 };
 
 struct BvhStats {
@@ -99,6 +103,11 @@ std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::Gp
 // bounds, median split by index when all centroids coincide or no SAH split beats a leaf of an
 // over-full node; leaves hold at most maxLeafSize primitives; depth <= maxDepth.
 Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options = {});
+// buildBvh over n primitives that primAt(i) makes where the build needs them (the leaf order's
+// gather among them), instead of an array held through the build: 48 bytes a sphere less at a
+// large cloud's peak. None may be splittable (splittablePrim): spheres.
+Bvh buildBvhMaking(size_t n, const std::function<gpu::GpuPrim(size_t)>& primAt,
+                   const BvhBuildOptions& options);
 
 // primsFromScene + buildBvh, with shading and droppedTriangles filled in.
 Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options = {});

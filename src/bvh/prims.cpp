@@ -114,6 +114,22 @@ uint32_t appendMeshPrims(const Scene& scene, const Mesh& mesh, uint32_t object,
   return dropped;
 }
 
+namespace {
+
+// Sphere i of the scene as the primitive at `original` (its index among the scene's primitives).
+gpu::GpuPrim spherePrim(const Scene& scene, size_t i, size_t original) {
+  const Sphere& s = scene.spheres[i];
+  gpu::GpuPrim p{};
+  p.p0 = s.center;
+  p.p1 = glm::vec3(s.radius, 0.0f, 0.0f);
+  p.kindMaterial = kindMaterial(gpu::kPrimSphere, s.material);
+  p.id = static_cast<uint32_t>(i);
+  p.original = static_cast<uint32_t>(original);
+  return p;
+}
+
+}  // namespace
+
 std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::GpuTriShading>* shading,
                                          uint32_t* dropped, std::vector<uint32_t>* objects) {
   std::vector<gpu::GpuPrim> prims;
@@ -128,14 +144,7 @@ std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::Gp
   if (objects) objects->resize(objectBase + count);
   parallelChunks(count, 0, size_t(1) << 16, [&](size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) {
-      const Sphere& s = scene.spheres[i];
-      gpu::GpuPrim& p = prims[base + i];
-      p = gpu::GpuPrim{};
-      p.p0 = s.center;
-      p.p1 = glm::vec3(s.radius, 0.0f, 0.0f);
-      p.kindMaterial = kindMaterial(gpu::kPrimSphere, s.material);
-      p.id = static_cast<uint32_t>(i);
-      p.original = static_cast<uint32_t>(base + i);
+      prims[base + i] = spherePrim(scene, i, base + i);
       if (objects) (*objects)[objectBase + i] = static_cast<uint32_t>(scene.meshes.size() + i);
     }
   });
@@ -147,12 +156,24 @@ Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options) {
   auto start = std::chrono::steady_clock::now();
   std::vector<gpu::GpuTriShading> shading;
   uint32_t dropped = 0;
-  std::vector<uint32_t> objectOf;  // by original index
-  auto prims = primsFromScene(scene, &shading, &dropped, &objectOf);
-  Bvh bvh = buildBvh(std::move(prims), options);
-  bvh.shading = std::move(shading);
-  bvh.objects.resize(bvh.prims.size());
-  for (size_t i = 0; i < bvh.prims.size(); ++i) bvh.objects[i] = objectOf[bvh.prims[i].original];
+  Bvh bvh;
+  if (scene.triangleCount() == 0) {
+    // Spheres alone: made from the scene where the build needs them, not held (buildBvhMaking).
+    bvh = buildBvhMaking(
+        scene.spheres.size(), [&scene](size_t i) { return spherePrim(scene, i, i); }, options);
+    const uint32_t meshes = static_cast<uint32_t>(scene.meshes.size());
+    bvh.objects.resize(bvh.prims.size());
+    parallelChunks(bvh.prims.size(), 0, size_t(1) << 16, [&](size_t b, size_t e) {
+      for (size_t i = b; i < e; ++i) bvh.objects[i] = meshes + bvh.prims[i].original;
+    });
+  } else {
+    std::vector<uint32_t> objectOf;  // by original index
+    auto prims = primsFromScene(scene, &shading, &dropped, &objectOf);
+    bvh = buildBvh(std::move(prims), options);
+    bvh.shading = std::move(shading);
+    bvh.objects.resize(bvh.prims.size());
+    for (size_t i = 0; i < bvh.prims.size(); ++i) bvh.objects[i] = objectOf[bvh.prims[i].original];
+  }
   bvh.stats.droppedTriangles = dropped;
   bvh.stats.buildMs =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

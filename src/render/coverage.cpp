@@ -9,9 +9,7 @@ namespace whitted {
 
 namespace {
 
-struct Box {
-  glm::vec3 lo, hi;
-};
+using Box = CoverageBox;
 
 // Child k of a node: its box.
 Box childBox(const gpu::GpuWideNode& n, int k) {
@@ -30,10 +28,10 @@ struct Item {
 };
 constexpr uint32_t kNone = 0xffffffffu;
 
-// The BVH's boxes from the root down, level by level while the next level keeps within
-// maxBoxes: interior nodes open into their children, leaves into their primitives.
-std::vector<Box> upperBoxes(const std::vector<gpu::GpuWideNode>& nodes,
-                            const std::vector<gpu::GpuPrim>& prims, int maxBoxes) {
+}  // namespace
+
+std::vector<CoverageBox> coverageBoxes(const std::vector<gpu::GpuWideNode>& nodes,
+                                       const std::vector<gpu::GpuPrim>& prims, int maxBoxes) {
   std::vector<Item> level;
   if (nodes.empty()) return {};
   level.push_back({{glm::vec3(0.0f), glm::vec3(0.0f)}, 0u});  // the root (its box is never used)
@@ -67,11 +65,13 @@ std::vector<Box> upperBoxes(const std::vector<gpu::GpuWideNode>& nodes,
   return boxes;
 }
 
-}  // namespace
-
 std::vector<float> tileCoverage(const std::vector<gpu::GpuWideNode>& nodes,
                                 const std::vector<gpu::GpuPrim>& prims, const ScreenCamera& cam, int tile,
                                 int maxBoxes) {
+  return tileCoverage(coverageBoxes(nodes, prims, maxBoxes), cam, tile);
+}
+
+std::vector<float> tileCoverage(const std::vector<CoverageBox>& boxes, const ScreenCamera& cam, int tile) {
   const int width = cam.width, height = cam.height;
   const int rx = cam.regionWidth > 0 ? cam.regionX : 0, ry = cam.regionWidth > 0 ? cam.regionY : 0;
   const int rw = cam.regionWidth > 0 ? cam.regionWidth : width,
@@ -82,7 +82,7 @@ std::vector<float> tileCoverage(const std::vector<gpu::GpuWideNode>& nodes,
     float x0, y0, x1, y1;  // pixels, inclusive
   };
   std::vector<Rect> rects;
-  for (const Box& b : upperBoxes(nodes, prims, maxBoxes)) {
+  for (const Box& b : boxes) {
     // The box's corners on the screen; a corner at or behind the camera plane makes the box
     // cover the whole image.
     Rect r{3.0e38f, 3.0e38f, -3.0e38f, -3.0e38f};

@@ -34,4 +34,14 @@ std::vector<float> tileCoverage(const std::vector<gpu::GpuWideNode>& nodes,
                                 const std::vector<gpu::GpuPrim>& prims, const ScreenCamera& camera, int tile,
                                 int maxBoxes = 64);
 
+// The two halves of tileCoverage: the boxes it projects, which depend on the tree alone (a
+// compiled scene keeps them, and needs no tree on the host to plan a frame), and their
+// projection for a camera.
+struct CoverageBox {
+  glm::vec3 lo, hi;
+};
+std::vector<CoverageBox> coverageBoxes(const std::vector<gpu::GpuWideNode>& nodes,
+                                       const std::vector<gpu::GpuPrim>& prims, int maxBoxes = 64);
+std::vector<float> tileCoverage(const std::vector<CoverageBox>& boxes, const ScreenCamera& camera, int tile);
+
 }  // namespace whitted

@@ -258,17 +258,27 @@ std::vector<gpu::GpuMaterialRun> materialRuns(const std::vector<gpu::GpuPrim>& p
   return runs;
 }
 
+void releaseHostTree(CompiledScene& c) {
+  if (!(c.features & gpu::kFeatureCompactSpheres)) return;
+  std::vector<gpu::GpuPrim>().swap(c.bvh.prims);
+  std::vector<gpu::GpuWideNode>().swap(c.bvh.wide);
+  c.hostTreeReleased = true;
+}
+
 size_t CompiledScene::primitiveBytes() const {
+  // (The counts of the arrays, also where releaseHostTree has freed them.)
+  size_t n = std::max<size_t>(bvh.prims.size(), bvh.stats.references);
   if (features & gpu::kFeatureCompactSpheres)
-    return bvh.prims.size() * sizeof(gpu::GpuSphere) + runs.size() * sizeof(gpu::GpuMaterialRun);
-  return bvh.prims.size() * (sizeof(gpu::GpuPrim) + 4);
+    return n * sizeof(gpu::GpuSphere) + runs.size() * sizeof(gpu::GpuMaterialRun);
+  return n * (sizeof(gpu::GpuPrim) + 4);
 }
 
 size_t CompiledScene::deviceBytes() const {
-  return bvh.wide.size() * sizeof(gpu::GpuWideNode) + primitiveBytes() +
-         bvh.shading.size() * sizeof(gpu::GpuTriShading) + materials.size() * sizeof(gpu::GpuMaterial) +
-         pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial) + lights.size() * sizeof(gpu::GpuLight) +
-         textures.size() * sizeof(gpu::GpuTexture) + texels.size() * 4;
+  return std::max<size_t>(bvh.wide.size(), bvh.stats.wideNodeCount) * sizeof(gpu::GpuWideNode) +
+         primitiveBytes() + bvh.shading.size() * sizeof(gpu::GpuTriShading) +
+         materials.size() * sizeof(gpu::GpuMaterial) + pbrMaterials.size() * sizeof(gpu::GpuPbrMaterial) +
+         lights.size() * sizeof(gpu::GpuLight) + textures.size() * sizeof(gpu::GpuTexture) +
+         texels.size() * 4;
 }
 
 namespace {
@@ -422,11 +432,10 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
                  std::to_string(c.bvh.stats.bottomTrees) + " bottom trees (" + why + ")";
     } else {
       c.bottom = {};
+      // The binary tree serves the build alone (the SAH and the four-wide tree are made from
+      // it): a one-level scene keeps only what the device and the coverage plans read.
+      o.keepBinaryNodes = false;
       c.bvh = bvh::buildSceneBvh(scene, o);
-      // The binary tree has served (the SAH and the four-wide tree are made from it); a
-      // one-level scene keeps only what the device and the coverage plans read (26 B a
-      // sphere less at the peak of a large cloud).
-      std::vector<gpu::GpuBvhNode>().swap(c.bvh.nodes);
       c.levels = why.empty() ? "one level"
                              : "one level, " + std::to_string(world.instances.size()) +
                                    " instances flattened (" + why + ")";
@@ -443,6 +452,11 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
       c.runs = materialRuns(c.bvh.prims);
     }
     compileLightsAndMedia(c, scene);
+    // (A two-level tree's leaves stay boxes: no primitives. Not a ?: of two vectors, which
+    // copies the one it picks.)
+    static const std::vector<gpu::GpuPrim> kNoPrims;
+    c.coverage = coverageBoxes(c.bvh.wide, c.bvh.twoLevel ? kNoPrims : c.bvh.prims);
+    c.hostTreeReleased = false;
     // A compact scene's objects are its spheres' leaf-order indices (gpu_types.h).
     if (c.features & gpu::kFeatureCompactSpheres) std::vector<uint32_t>().swap(c.bvh.objects);
   } catch (const std::bad_alloc&) {
@@ -685,9 +699,11 @@ Status uploadArrays(vk::Context& ctx, GpuScene& g, const SceneArray (&items)[N])
   return okStatus();
 }
 
-}  // namespace
+Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene& c, CompiledScene* release);
 
-Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
+// uploadScene, and with `release` (c itself) releaseHostTree's arrays freed as they are
+// uploaded.
+Result<GpuScene> uploadSceneFreeing(vk::Context& ctx, const CompiledScene& c, CompiledScene* release) {
   auto t0 = std::chrono::steady_clock::now();
   // Refuse up front what cannot fit: the largest device-local heap bounds the scene.
   VkDeviceSize heap = 0;
@@ -718,13 +734,16 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
   };
   Status st = uploadArrays(ctx, g, items);
   if (!st) return st.error();
-  st = uploadGeometry(ctx, g, c);
+  st = uploadGeometryFreeing(ctx, g, c, release);
   if (!st) return st.error();
   g.uploadMs = msSince(t0);
   return g;
 }
 
-Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {
+// uploadGeometry; with `release` (c itself, compact), each of the tree's host arrays freed
+// once its device copy is made, so that the peak holds one of them twice, not both (the
+// nodes' 35 bytes a sphere before the primitives' 16 are made).
+Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene& c, CompiledScene* release) {
   auto t0 = std::chrono::steady_clock::now();
   if (c.features & gpu::kFeatureCompactSpheres) {
     // The spheres packed as they are written, on every core (no host copy of the packed array).
@@ -736,14 +755,19 @@ Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {
         for (size_t i = b; i < e; ++i) dst[i] = bvh::compactSphere(prims[first + i]);
       });
     };
-    const SceneArray items[] = {
+    const SceneArray tree[] = {
         {&g.nodes, c.bvh.wide.data(), c.bvh.wide.size() * sizeof(gpu::GpuWideNode), kRecord},
+    };
+    Status st = uploadArrays(ctx, g, tree);
+    if (st && release) std::vector<gpu::GpuWideNode>().swap(release->bvh.wide);
+    const SceneArray items[] = {
         {&g.prims, nullptr, prims.size() * sizeof(gpu::GpuSphere), kRecord, pack},
         {&g.shading, c.runs.data(), c.runs.size() * sizeof(gpu::GpuMaterialRun), kRecord},
         {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
         {&g.objects, nullptr, 0, kWord},
     };
-    Status st = uploadArrays(ctx, g, items);
+    if (st) st = uploadArrays(ctx, g, items);
+    if (st && release) releaseHostTree(*release);
     g.uploadMs = msSince(t0);
     return st;
   }
@@ -757,6 +781,21 @@ Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {
   Status st = uploadArrays(ctx, g, items);
   g.uploadMs = msSince(t0);
   return st;
+}
+
+}  // namespace
+
+Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
+  return uploadSceneFreeing(ctx, c, nullptr);
+}
+
+Result<GpuScene> uploadSceneReleasing(vk::Context& ctx, CompiledScene& c) {
+  const bool compact = (c.features & gpu::kFeatureCompactSpheres) != 0u;
+  return uploadSceneFreeing(ctx, c, compact ? &c : nullptr);
+}
+
+Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {
+  return uploadGeometryFreeing(ctx, g, c, nullptr);
 }
 
 namespace {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bvh/bvh.h"
+#include "render/coverage.h"
 #include "render/settings.h"
 #include "scene/scene.h"
 #include "shared/gpu_types.h"
@@ -35,6 +36,10 @@ struct CompiledScene {
   // The material runs of a kFeatureCompactSpheres scene (gpu_types.h, GpuMaterialRun: the
   // count record first), the array the device reads in place of the shading records.
   std::vector<gpu::GpuMaterialRun> runs;
+  // The tree's upper boxes, from which the renderer plans each frame's primary pass
+  // (render/coverage.h): kept apart from the tree, which releaseHostTree may free.
+  std::vector<CoverageBox> coverage;
+  bool hostTreeReleased = false;
   Ambient ambient;
   glm::vec3 background{0.0f};
   bool backgroundSky = false;                  // misses see the ambient's gradient (Scene::backgroundSky)
@@ -65,6 +70,13 @@ struct CompiledScene {
   size_t primitiveBytes() const;
   size_t deviceBytes() const;
 };
+
+// Frees the host's copy of the tree and its primitives once they are uploaded, where nothing
+// on the host reads them any more: a kFeatureCompactSpheres scene (its media are spheres, whose
+// centres and radii the media list holds; its frames are planned from `coverage`). 83 bytes a
+// sphere of a large cloud's peak (docs/scaling.md). The counts stay in bvh.stats. Commands that
+// trace rays on the host (bench, the reference tests) keep the tree by not calling it.
+void releaseHostTree(CompiledScene& compiled);
 
 // The kernels' feature mask for a compiled scene: its features, or every optional one
 // (specialize false); kFeatureInstances and kFeatureCompactSpheres follow the arrays either way.
@@ -98,6 +110,9 @@ struct GpuScene {
 
 // Uploads the arrays; a scene larger than the device's memory is an error naming the sizes.
 Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& compiled);
+// uploadScene, then releaseHostTree, each of the tree's host arrays freed as soon as its device
+// copy is made: the render and view commands, which trace no ray on the host.
+Result<GpuScene> uploadSceneReleasing(vk::Context& ctx, CompiledScene& compiled);
 // Uploads again the arrays compileGeometry makes (nodes, primitives, shading, lights, objects)
 // into new buffers, keeping the materials and textures; the device must not be using the old
 // ones. A renderer of this GpuScene makes its descriptor sets anew for each render().

@@ -90,11 +90,7 @@ std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const Re
                    int(frame.regionY),
                    int(frame.regionWidth),
                    int(frame.regionHeight)};
-  // (A two-level tree's coverage is its boxes': no primitives. Not a ?: of the two vectors,
-  // which would copy the primitives every frame.)
-  static const std::vector<gpu::GpuPrim> kNone;
-  const std::vector<gpu::GpuPrim>& prims = compiled_.bvh.twoLevel ? kNone : compiled_.bvh.prims;
-  std::vector<float> covered = tileCoverage(compiled_.bvh.wide, prims, cam, s.tileSize);
+  std::vector<float> covered = tileCoverage(compiled_.coverage, cam, s.tileSize);
   for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
   return plan;
 }
