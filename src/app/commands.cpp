@@ -289,8 +289,7 @@ int render(const RenderArgs& args) {
       j["time"] = t;
       j["width"] = s.width;
       j["height"] = s.height;
-      // (A released tree's spheres are referenced once each.)
-      j["primitives"] = compiled->hostTreeReleased ? compiled->bvh.stats.references
+      j["primitives"] = compiled->hostTreeReleased ? compiled->releasedPrimitives
                                                    : bvh::firstReferences(compiled->bvh).size();
       j["references"] = compiled->bvh.stats.references;
       j["levels"] = compiled->levels;

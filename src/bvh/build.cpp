@@ -623,12 +623,15 @@ class Builder {
       uint32_t count;
       Box box() const { return count ? Box{vec3Of(lo), vec3Of(hi)} : Box(); }
     };
-    Bin bins[3][kMaxBins];
+    // Two sets of bins, even refs in one and odd in the other, merged after: consecutive refs
+    // of a partitioned range often fall in the same bin, and one set made each update wait for
+    // the store of the one before (the merge is exact, so the tree is the same).
+    Bin bins[3][kMaxBins], odd[3][kMaxBins];
     for (int a = 0; a < 3; ++a)
       for (int k = 0; k < binCount; ++k) {
-        bins[a][k].lo = splat(kInf);
-        bins[a][k].hi = splat(-kInf);
-        bins[a][k].count = 0;
+        bins[a][k].lo = odd[a][k].lo = splat(kInf);
+        bins[a][k].hi = odd[a][k].hi = splat(-kInf);
+        bins[a][k].count = odd[a][k].count = 0;
       }
     glm::vec3 scale(0.0f);
     for (int a = 0; a < 3; ++a)
@@ -639,17 +642,29 @@ class Builder {
     const CentroidBins binning{lanes(cb.lo), lanes(scale), splat(static_cast<float>(binCount - 1))};
     if (any) {
       bool use[3] = {scale.x != 0.0f, scale.y != 0.0f, scale.z != 0.0f};
-      for (size_t i = begin; i < end; ++i) {
-        F4 lo = refLanes(&refs_[i], 0), hi = refLanes(&refs_[i], 1);
+      auto add = [&](Bin (&set)[3][kMaxBins], const Ref& r) {
+        F4 lo = refLanes(&r, 0), hi = refLanes(&r, 1);
         I4 k = binning.of(lo, hi);
         for (int a = 0; a < 3; ++a) {
           if (!use[a]) continue;
-          Bin& b = bins[a][k[a]];
+          Bin& b = set[a][k[a]];
           b.lo = lanesMin(b.lo, lo);
           b.hi = lanesMax(b.hi, hi);
           ++b.count;
         }
+      };
+      size_t i = begin;
+      for (; i + 1 < end; i += 2) {
+        add(bins, refs_[i]);
+        add(odd, refs_[i + 1]);
       }
+      if (i < end) add(bins, refs_[i]);
+      for (int a = 0; a < 3; ++a)
+        for (int k = 0; k < binCount; ++k) {
+          bins[a][k].lo = lanesMin(bins[a][k].lo, odd[a][k].lo);
+          bins[a][k].hi = lanesMax(bins[a][k].hi, odd[a][k].hi);
+          bins[a][k].count += odd[a][k].count;
+        }
       for (int a = 0; a < 3; ++a) {
         if (scale[a] == 0.0f) continue;
         auto count = [&](int b) { return bins[a][b].count; };

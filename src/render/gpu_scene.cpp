@@ -258,10 +258,18 @@ std::vector<gpu::GpuMaterialRun> materialRuns(const std::vector<gpu::GpuPrim>& p
   return runs;
 }
 
+bool hostTreeReleasable(const CompiledScene& c) {
+  return !c.bvh.twoLevel &&
+         std::all_of(c.media.begin(), c.media.end(), [](const auto& m) { return m.sphere; });
+}
+
 void releaseHostTree(CompiledScene& c) {
-  if (!(c.features & gpu::kFeatureCompactSpheres)) return;
+  if (!hostTreeReleasable(c)) return;
+  c.releasedPrimitives = c.bvh.prims.empty() ? c.releasedPrimitives : bvh::firstReferences(c.bvh).size();
   std::vector<gpu::GpuPrim>().swap(c.bvh.prims);
   std::vector<gpu::GpuWideNode>().swap(c.bvh.wide);
+  std::vector<gpu::GpuTriShading>().swap(c.bvh.shading);
+  std::vector<uint32_t>().swap(c.bvh.objects);
   c.hostTreeReleased = true;
 }
 
@@ -402,16 +410,18 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
     o.spatialSplitBudget = settings.bvhSplits >= 0.0f ? settings.bvhSplits : scene.animator ? 0.0f : 1.0f;
     // What the build and the upload will hold at their peak, at least: per primitive its
     // GpuPrim, the builder's refs and leaf order (each reference once more for spatial splits),
-    // the binary and four-wide nodes, and the device's copy (lavapipe's is host memory too);
-    // about 250 B a sphere, as measured (tools/bench_spheres.sh: 288 B at 20 M, the loader's
-    // arrays included). A scene past the memory the system has is refused here, before the
-    // build runs into the kernel's out-of-memory killer rather than std::bad_alloc.
+    // the binary and four-wide nodes, and the device's copy (lavapipe's is host memory too). A scene past the
+    // memory the system has is refused here, before the build runs into the kernel's out-of-memory killer
+    // rather than std::bad_alloc.
     uint64_t faked = 0;
     bool fakedMemory = fault::hostMemoryAvailable(faked);
     size_t avail = fakedMemory ? static_cast<size_t>(faked) : availableHostBytes();
     if (avail > 0 || fakedMemory) {
       double refs = 1.0 + (twoLevel ? 0.0 : o.spatialSplitBudget);
       double perPrimitive = 48.0 + refs * (32.0 + 4.0 + 32.0) + 40.0 + 92.0;
+      // Spheres alone are leaner (buildBvhMaking, the compact layout, the tree freed as it is
+      // uploaded): about 120 B a sphere beyond the loaded scene at 10^7 and 3.5x10^7.
+      if (scene.uniqueTriangleCount() == 0 && !twoLevel) perPrimitive = 128.0;
       double need = perPrimitive * static_cast<double>(primitives);
       if (need > static_cast<double>(avail))
         return Error{world.source + ": " + std::to_string(primitives) + " primitives need about " +
@@ -740,11 +750,12 @@ Result<GpuScene> uploadSceneFreeing(vk::Context& ctx, const CompiledScene& c, Co
   return g;
 }
 
-// uploadGeometry; with `release` (c itself, compact), each of the tree's host arrays freed
+// uploadGeometry; with `release` (c itself, hostTreeReleasable), each of the tree's host arrays freed
 // once its device copy is made, so that the peak holds one of them twice, not both (the
 // nodes' 35 bytes a sphere before the primitives' 16 are made).
 Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene& c, CompiledScene* release) {
   auto t0 = std::chrono::steady_clock::now();
+  if (release) release->releasedPrimitives = bvh::firstReferences(c.bvh).size();  // (before they go)
   if (c.features & gpu::kFeatureCompactSpheres) {
     // The spheres packed as they are written, on every core (no host copy of the packed array).
     const std::vector<gpu::GpuPrim>& prims = c.bvh.prims;
@@ -778,7 +789,24 @@ Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene&
       {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
       {&g.objects, c.bvh.objects.data(), c.bvh.objects.size() * 4, kWord},
   };
-  Status st = uploadArrays(ctx, g, items);
+  Status st = okStatus();
+  if (!release) {
+    st = uploadArrays(ctx, g, items);
+  } else {
+    // One array after another, each host copy freed once its device copy is made.
+    auto freeAfter = [&](const SceneArray& it, auto& host) {
+      const SceneArray one[] = {it};
+      if (st) st = uploadArrays(ctx, g, one);
+      if (st) std::decay_t<decltype(host)>().swap(host);
+    };
+    freeAfter(items[0], release->bvh.wide);
+    freeAfter(items[1], release->bvh.prims);
+    freeAfter(items[2], release->bvh.shading);
+    const SceneArray lights[] = {items[3]};
+    if (st) st = uploadArrays(ctx, g, lights);
+    freeAfter(items[4], release->bvh.objects);
+    if (st) releaseHostTree(*release);
+  }
   g.uploadMs = msSince(t0);
   return st;
 }
@@ -790,8 +818,7 @@ Result<GpuScene> uploadScene(vk::Context& ctx, const CompiledScene& c) {
 }
 
 Result<GpuScene> uploadSceneReleasing(vk::Context& ctx, CompiledScene& c) {
-  const bool compact = (c.features & gpu::kFeatureCompactSpheres) != 0u;
-  return uploadSceneFreeing(ctx, c, compact ? &c : nullptr);
+  return uploadSceneFreeing(ctx, c, hostTreeReleasable(c) ? &c : nullptr);
 }
 
 Status uploadGeometry(vk::Context& ctx, GpuScene& g, const CompiledScene& c) {

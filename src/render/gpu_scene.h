@@ -40,6 +40,7 @@ struct CompiledScene {
   // (render/coverage.h): kept apart from the tree, which releaseHostTree may free.
   std::vector<CoverageBox> coverage;
   bool hostTreeReleased = false;
+  size_t releasedPrimitives = 0;  // the tree's primitives, each counted once, once released
   Ambient ambient;
   glm::vec3 background{0.0f};
   bool backgroundSky = false;                  // misses see the ambient's gradient (Scene::backgroundSky)
@@ -72,10 +73,12 @@ struct CompiledScene {
 };
 
 // Frees the host's copy of the tree and its primitives once they are uploaded, where nothing
-// on the host reads them any more: a kFeatureCompactSpheres scene (its media are spheres, whose
-// centres and radii the media list holds; its frames are planned from `coverage`). 83 bytes a
-// sphere of a large cloud's peak (docs/scaling.md). The counts stay in bvh.stats. Commands that
-// trace rays on the host (bench, the reference tests) keep the tree by not calling it.
+// on the host reads them any more: a one-level scene whose media are spheres alone (the media
+// list holds their centres and radii; a mesh's inside is found by crossing its triangles), its
+// frames planned from `coverage`. At a 10^7-sphere cloud's peak, 83 bytes a sphere
+// (docs/scaling.md). The counts stay in bvh.stats. Commands that trace rays on the host (bench,
+// the reference tests) keep the tree by not calling it; a pose compiles it anew.
+bool hostTreeReleasable(const CompiledScene& compiled);
 void releaseHostTree(CompiledScene& compiled);
 
 // The kernels' feature mask for a compiled scene: its features, or every optional one
