@@ -642,7 +642,7 @@ class Builder {
     const CentroidBins binning{lanes(cb.lo), lanes(scale), splat(static_cast<float>(binCount - 1))};
     if (any) {
       bool use[3] = {scale.x != 0.0f, scale.y != 0.0f, scale.z != 0.0f};
-      auto add = [&](Bin (&set)[3][kMaxBins], const Ref& r) {
+      auto add = [&](Bin(&set)[3][kMaxBins], const Ref& r) {
         F4 lo = refLanes(&r, 0), hi = refLanes(&r, 1);
         I4 k = binning.of(lo, hi);
         for (int a = 0; a < 3; ++a) {
