@@ -211,12 +211,12 @@ OptionRef addFile(CLI::App& cmd, const std::string& name, std::string& dst, cons
 }
 
 OptionRef addFlag(CLI::App& cmd, const std::string& name, bool& dst, const std::string& help) {
-  return OptionRef(cmd.add_flag(name, dst, help));
+  return OptionRef(cmd.add_flag(name, dst, wrap(help)));
 }
 
 OptionRef addFlag(CLI::App& cmd, const std::string& name, std::function<void()> set,
                   const std::string& help) {
-  return OptionRef(cmd.add_flag_callback(name, std::move(set), help));
+  return OptionRef(cmd.add_flag_callback(name, std::move(set), wrap(help)));
 }
 
 std::optional<int> parseCommandLine(CLI::App& app, std::vector<std::string> args) {

@@ -15,6 +15,7 @@
 
 #include "app/cli.h"
 #include "app/commands.h"
+#include "budget/ladder.h"
 #include "budget/pilot.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
@@ -112,11 +113,18 @@ int view(ViewArgs& args) {
   const CommonOptions& common = args.common;
   viewer::ViewOptions& o = args.o;
   o.vsync = args.vsync == "on";
-  if (!o.screenshot.empty() && o.frames == 0)
-    return usageError("--screenshot needs --frames N (or press P in the viewer)");
+  if (!o.screenshot.empty() && o.frames == 0 && !o.untilReference)
+    return usageError("--screenshot needs --frames N or --until-reference (or press P in the viewer)");
+  if (o.untilReference && (o.targetFps <= 0.0 || o.frameless || o.orbitDegPerS != 0.0 || o.accumulate))
+    return usageError(
+        "--until-reference needs --target-fps F > 0 and a still camera (no --orbit, --frameless "
+        "or --accumulate)");
   if (!o.screenshot.empty() &&
       (o.screenshot.size() < 4 || strcasecmp(o.screenshot.c_str() + o.screenshot.size() - 4, ".png") != 0))
     return usageError(o.screenshot + ": expected a .png file name");
+
+  // A playing animation is motion: a still camera's climb would never begin.
+  if (o.untilReference) o.paused = true;
 
   // The display first: without one there is nothing to do, whatever the scene.
   bool study = !o.study.empty();
@@ -174,13 +182,17 @@ int view(ViewArgs& args) {
     return validationVerdict(c, 0);
   }
   // (A scripted run without --orbit of a still or paused scene never moves: no rung is needed,
-  // and no pilot is run.)
-  if (o.targetFps > 0.0 && (o.frames == 0 || o.orbitDegPerS != 0.0 || (scene->animator && !o.paused))) {
+  // and no pilot is run. --frames N and --until-reference script it.)
+  const bool interactive = o.frames == 0 && !o.untilReference;
+  if (o.targetFps > 0.0 && (interactive || o.orbitDegPerS != 0.0 || (scene->animator && !o.paused))) {
     Status st = predictRungs(c, renderer, *camera, common.scene, s, o);
     if (!st)
       std::fprintf(stderr, "whitted: %s: --target-fps off: %s\n", common.scene.c_str(),
                    st.error().message.c_str());
   }
+  // The rung a still camera climbs to: the reference of the scene's ladder (the knobs that
+  // change nothing in this scene merged), at the window's size. No pilot: it is not predicted.
+  if (o.targetFps > 0.0) o.reference = budget::sceneLadder(s, renderer.compiled().features).back().s;
   ScenePlayer player(c, *scene, *compiled, *gpuScene, s);
   auto rc = viewer::runWindow(c, display, renderer, &player, rig, s, o, sceneName);
   if (!rc) return validationVerdict(c, fail(rc.error().message));
@@ -210,11 +222,12 @@ void addViewCommand(CLI::App& app, Run& run) {
       .group(group);
   addInt(*cmd, "--frames", o.frames, 1, 1000000000,
          "exit after N frames and print the average frame time; every frame is then a complete render "
-         "of the given settings (as `render` makes it) unless --accumulate",
+         "of the given settings (as `render` makes it) unless --accumulate or --until-reference",
          "until the window closes")
       .group(group);
   addFile(*cmd, "--screenshot", o.screenshot, "FILE.png",
-          "with --frames: save the last presented frame (read back from the swapchain)")
+          "with --frames: save the last presented frame (read back from the swapchain); with "
+          "--until-reference: the reference's image")
       .group(group);
   addFlag(*cmd, "--accumulate", o.accumulate, "with --frames: accumulate jittered samples as interactively")
       .group(group);
@@ -239,8 +252,13 @@ void addViewCommand(CLI::App& app, Run& run) {
       .group(group);
   addNumber(*cmd, "--target-fps", o.targetFps, 0.0, 1000.0,
             "while the camera moves, render the highest rung of the quality ladder that the cost model "
-            "predicts to hold this frame rate (adapted to the measured frame time), and the given knobs, "
-            "accumulating, when it stops; a knob key turns it off; 0: off (docs/quality.md)")
+            "predicts to hold this frame rate (adapted to the measured frame time); when it stops, "
+            "accumulate the reference rung, in frames that hold the rate, up to its samples per pixel; a "
+            "knob key turns it off (the given knobs, accumulating); 0: off (docs/quality.md)")
+      .group(group);
+  addFlag(*cmd, "--until-reference", o.untilReference,
+          "exit once the still camera has reached the reference rung's image, printing the seconds it "
+          "took (an animated scene starts paused); needs --target-fps")
       .group(group);
   addNumber(*cmd, "--orbit", o.orbitDegPerS, -3600.0, 3600.0,
             "a scripted motion: orbit about the camera's target at this many degrees per second (with "

@@ -144,7 +144,7 @@ vk::ComputePipeline* Renderer::pipelineFor(const KernelKey& key) {
   return pipelines_.back().second.get();
 }
 
-bool Renderer::kernelsReady(const RenderSettings& s, bool autoPrimary) {
+bool Renderer::kernelsReady(const RenderSettings& s, bool autoPrimary, bool resumes) {
   // The fresh variant (tiles, or pixel lists whatever the primary pass), the resume variant
   // (recordTile and recordPixelList add resume rounds once a sample suspended, and always after
   // the primary pass), and the primary pass's two variants. With PrimaryPass::Auto, once some
@@ -154,7 +154,7 @@ bool Renderer::kernelsReady(const RenderSettings& s, bool autoPrimary) {
   bool primary = usesPrimaryPass(s);
   bool later = autoPrimary && s.primaryPass == PrimaryPass::Auto && s.tileSize <= kRecordTile;
   const KernelKey keys[4] = {freshKeyFor(s), resumeKeyFor(s), primaryKeyFor(s), primaryResumeKeyFor(s)};
-  int needed = primary ? 4 : (resumeSeen_ ? 2 : 1);
+  int needed = primary ? 4 : (resumeSeen_ || resumes ? 2 : 1);
   for (int i = 0; i < (later ? 4 : needed); ++i) {
     if (cached(keys[i])) continue;
     if (pending_.valid()) {
@@ -392,9 +392,10 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
 }
 
 void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, const RenderSettings& s,
-                               uint32_t offset, uint32_t count, uint32_t sampleBase, float blend) {
+                               uint32_t offset, uint32_t count, uint32_t sampleBase, float blend,
+                               uint32_t resumeRounds) {
   vk::ComputePipeline* p = pipelineFor(freshKeyFor(s));
-  uint32_t rounds = resumeSeen_ ? kResumeRounds : 0;
+  uint32_t rounds = resumeRounds == kAutoResume ? (resumeSeen_ ? kResumeRounds : 0) : resumeRounds;
   recordArgs(cmd, t, 1, 0);
   p->bind(cmd, setFor(t, p, slot));
   // render.comp reads the list in rows of 64 invocations (8 groups of 8 along x).
@@ -411,7 +412,12 @@ void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t sl
   for (uint32_t r = 0; r < rounds; ++r) recordResume(cmd, t, slot, s, r % 2, blend);
 }
 
-RayCounts Renderer::takeRayCounts(RenderTarget& t) const {
+void Renderer::recordResumeRounds(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot,
+                                  const RenderSettings& s, uint32_t rounds, float blend) {
+  for (uint32_t r = 0; r < rounds; ++r) recordResume(cmd, t, slot, s, r % 2, blend);
+}
+
+RayCounts Renderer::takeRayCounts(RenderTarget& t, bool keepSuspended) const {
   auto* counters = static_cast<uint32_t*>(t.stats.mapped);
   RayCounts r;
   r.primary = counters[gpu::kStatPrimary];
@@ -420,9 +426,13 @@ RayCounts Renderer::takeRayCounts(RenderTarget& t) const {
   r.refraction = counters[gpu::kStatRefraction];
   r.other = counters[gpu::kStatOther];
   r.truncated = counters[gpu::kStatTruncated];
-  if (r.truncated > 0) resumeSeen_ = true;
-  std::memset(counters, 0, gpu::kStatCount * 4);
+  if (r.truncated > 0 || (keepSuspended && suspendedSamples(t) > 0)) resumeSeen_ = true;
+  std::memset(counters, 0, (keepSuspended ? gpu::kStatPending : gpu::kStatCount) * 4);
   return r;
+}
+
+uint32_t Renderer::suspendedSamples(const RenderTarget& t) const {
+  return static_cast<const uint32_t*>(t.stats.mapped)[gpu::kStatPending];
 }
 
 Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings& s, bool aov,

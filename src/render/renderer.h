@@ -115,15 +115,27 @@ class Renderer {
                   uint32_t sampleBase, uint32_t sampleCount, uint32_t resumeRounds = kAutoResume,
                   int primary = -1);
   // Records a frameless update: pixels [offset, offset + count) of the target's pixel list
-  // (the frame of `slot` must carry kFrameFlagPixelList), blended with weight `blend`.
+  // (the frame of `slot` must carry kFrameFlagPixelList), blended with weight `blend`, then
+  // resumeRounds resume rounds (kAutoResume as recordTile's).
   void recordPixelList(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s,
-                       uint32_t offset, uint32_t count, uint32_t sampleBase, float blend);
+                       uint32_t offset, uint32_t count, uint32_t sampleBase, float blend,
+                       uint32_t resumeRounds = kAutoResume);
+  // Records `rounds` (even) resume rounds of the samples an earlier submission left suspended
+  // (suspendedSamples), blended with weight `blend`: a caller that cannot wait for the device
+  // between rounds (the viewer's frames) resumes them in its next submission, as render() does.
+  void recordResumeRounds(VkCommandBuffer cmd, RenderTarget& target, uint32_t slot, const RenderSettings& s,
+                          uint32_t rounds, float blend);
   int tileCount(const RenderTarget& target, const RenderSettings& s) const;
   // Frees the target's descriptor sets (before the target is destroyed, when the renderer
   // outlives it).
   void releaseTarget(RenderTarget& target);
-  // Reads the ray counters and zeroes them (after the GPU finished the work counted).
-  RayCounts takeRayCounts(RenderTarget& target) const;
+  // Reads the ray counters and zeroes them (after the GPU finished the work counted), and the
+  // counts of suspended samples with them unless `keepSuspended`: then the next submission
+  // resumes those samples (recordResumeRounds), or counts them as truncated when it begins a
+  // new one (the viewer, whose frames end with samples suspended).
+  RayCounts takeRayCounts(RenderTarget& target, bool keepSuspended = false) const;
+  // Samples left suspended after the last finished submission's even number of resume rounds.
+  uint32_t suspendedSamples(const RenderTarget& target) const;
 
   // The kernel key of the settings (features, shadow and ambient modes), and the megakernel's
   // keys, which add the ray stack's size: its fresh variant (saveState once this renderer has
@@ -150,7 +162,8 @@ class Renderer {
   // false is returned: a viewer then keeps handling its window instead of freezing in
   // pipelineFor for the second or so lavapipe takes to create the megakernel's pipeline.
   // autoPrimary: with PrimaryPass::Auto, the last frame had tiles for the primary pass.
-  bool kernelsReady(const RenderSettings& s, bool autoPrimary = false);
+  // resumes: the frame records resume rounds even before a sample suspended (the viewer's climb).
+  bool kernelsReady(const RenderSettings& s, bool autoPrimary = false, bool resumes = false);
   // Whether the primary pass's variants (and the resume variant it needs) are created: with
   // PrimaryPass::Auto a viewer's tiles take the pass only from then on (kernelsReady creates
   // them in the background once a frame has tiles for it).

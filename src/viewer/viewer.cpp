@@ -70,7 +70,7 @@ class Viewer {
         settings_(settings),
         options_(options),
         sceneName_(std::move(sceneName)) {
-    scripted_ = options.frames > 0 && !options.accumulate;
+    scripted_ = options.frames > 0 && !options.accumulate && !options.untilReference;
     frameless_ = options.frameless;
     scaleIndex_ = 3;
     for (int i = 0; i < 4; ++i)
@@ -80,7 +80,7 @@ class Viewer {
     playing_ = player_ && !options.paused;
     if (player_) time_ = firstTime_ = player_->time();
     userSettings_ = settings_;
-    autoRung_ = options.targetFps > 0.0 && !options.rungs.empty();
+    autoRung_ = options.targetFps > 0.0 && (!options.rungs.empty() || options.reference);
     baseScaleIndex_ = scaleIndex_;
     rungUse_.assign(options.rungs.size(), 0);
     // The first rung for moving frames: the highest predicted to hold the rate, else the cheapest.
@@ -89,7 +89,7 @@ class Viewer {
     rung_ = std::max(rung_, 0);
     // No rung predicted to hold it: the largest resolution scale at which the cheapest is (its
     // time taken as proportional to the pixels), else the smallest.
-    if (autoRung_ && options.rungs[0].predictedMs > 1000.0 / options.targetFps) {
+    if (autoRung_ && !options.rungs.empty() && options.rungs[0].predictedMs > 1000.0 / options.targetFps) {
       const double need = 1000.0 / options.targetFps / options.rungs[0].predictedMs;
       scaleIndex_ = 0;
       for (int i = 0; i < 4; ++i)
@@ -149,6 +149,9 @@ class Viewer {
     lastPoll_ = Clock::now();
     while (!glfwWindowShouldClose(window_) && !cancelRequested()) {
       if (options_.frames > 0 && frame_ >= options_.frames) break;
+      // --until-reference: the frame after the one that completed the reference presented it
+      // (and took the screenshot).
+      if (options_.untilReference && climb_.reached && frame_ > climb_.doneFrame + 1) break;
       pollEvents();
       int fbw = 0, fbh = 0;
       glfwGetFramebufferSize(window_, &fbw, &fbh);
@@ -167,7 +170,7 @@ class Viewer {
         if (!recreate()) break;
       }
 
-      if (!renderer_.kernelsReady(settings_, autoPrimaryTiles_)) {
+      if (!renderer_.kernelsReady(settings_, autoPrimaryTiles_, climbing_)) {
         // A knob change's kernel is being created on a worker thread: the last frame stays on
         // screen and the window's events are handled until it is ready.
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -187,6 +190,9 @@ class Viewer {
       if (options_.frames > 0 && frame_ + 1 == options_.frames && !options_.screenshot.empty() &&
           captureSlot_ < 0)
         capturePath_ = options_.screenshot;
+      if (options_.untilReference && climb_.reached && frame_ == climb_.doneFrame + 1 &&
+          !options_.screenshot.empty() && captureSlot_ < 0)
+        capturePath_ = options_.screenshot;
       bool capture = !capturePath_.empty() && captureSlot_ < 0;
       // The animation moves on by the time since the last frame was recorded.
       if (playing_) advance(playDt_);
@@ -201,6 +207,7 @@ class Viewer {
       waitSlot(f);
       r = swapchain_.present(image);
       if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR || stale) events_.resized = true;
+      if (climb_.inFrame) afterClimbFrame(msBetween(now, Clock::now()));
 
       // Frame time: the interval between frame starts, which with frames in flight is the
       // throughput once the pipeline is full. Frame 0 (kernel compilation) is excluded.
@@ -232,7 +239,11 @@ class Viewer {
         "whitted view: longest wait for a frame %.0f ms, longest time without handling window events %.0f "
         "ms\n",
         waitMs_, stallMs_);
-    if (options_.frames > 0) {
+    if (climbing_ && !climb_.reached && (options_.frames > 0 || options_.untilReference))
+      std::printf("whitted view: still: reference %s after %.1f s (%d frames, %s), not reached\n",
+                  climbProgress().c_str(), msBetween(climb_.start, Clock::now()) * 1e-3, climb_.frames,
+                  climbPace().c_str());
+    if (options_.frames > 0 || options_.untilReference) {
       auto end = Clock::now();
       double total = frame_ > 1 ? msBetween(steadyStart, end) : msBetween(frameStart_, end);
       int counted = std::max(1, frame_ - 1);
@@ -296,7 +307,9 @@ class Viewer {
     if (r == VK_TIMEOUT) throw vk::VulkanError("the device did not finish a frame within 10 s", r);
     VK_CHECK(r);
     f.pending = false;
-    rays_ += renderer_.takeRayCounts(target_);
+    RayCounts counts = renderer_.takeRayCounts(target_, true);  // a climb resumes them next frame
+    rays_ += counts;
+    lastTruncated_ = counts.truncated;
     if (captureSlot_ == static_cast<int>(&f - slots_)) finishCapture();
   }
 
@@ -414,7 +427,7 @@ class Viewer {
     for (int key : keys)
       if (autoRung_ && ((key >= GLFW_KEY_1 && key <= GLFW_KEY_7) || key == GLFW_KEY_LEFT_BRACKET ||
                         key == GLFW_KEY_RIGHT_BRACKET || key == GLFW_KEY_MINUS || key == GLFW_KEY_EQUAL)) {
-        autoRung_ = false;
+        autoRung_ = climbing_ = false;
         settings_ = userSettings_;
         changed = true;
       }
@@ -475,14 +488,162 @@ class Viewer {
     // The camera or the scene's objects (a playing animation) move.
     const bool moving = moved || (player_ && playing_);
     if (autoRung_) {
-      // Moving: the rung that holds the rate (one sample a frame); still again: the settings
-      // given, accumulating from a restart.
-      if (moving) settings_ = options_.rungs[size_t(rung_)].s;
-      else if (moving_) settings_ = userSettings_, changed = true;
+      // Moving: the rung that holds the rate (one sample a frame), at the scale it last held
+      // it at; still: the reference rung, accumulated up to its samples (startClimb), or where
+      // it cannot be (no reference, frameless mode, scripted frames) the settings given,
+      // accumulating from a restart.
+      if (moving) {
+        climbing_ = false;
+        if (climbScaled_) setScale(movingScaleIndex_), climbScaled_ = false;
+        settings_ = options_.rungs.empty() ? userSettings_ : options_.rungs[size_t(rung_)].s;
+      } else if (climbing_ && !canClimb()) {
+        climbing_ = false, settings_ = userSettings_, changed = true;
+      } else if (!climbing_ && canClimb()) {
+        startClimb(), changed = true;
+      } else if (moving_ && !climbing_) {
+        settings_ = userSettings_, changed = true;
+      }
     }
     if (!autoRung_) userSettings_ = settings_;
     moving_ = moving;
-    if (changed) restart();
+    if (changed) {
+      restart();
+      climb_.start = Clock::now();  // still from now on
+    }
+  }
+
+  // ---- Climbing to the reference when still ---------------------------------------------
+  //
+  // When nothing moves the viewer renders the scene's reference rung and accumulates it frame
+  // after frame until the pixels have its samples per pixel; then frames only present. The
+  // samples are those `render --quality reference` takes (frame.spp = the reference's spp,
+  // sample k of every pixel before sample k + 1, the same seed), so the image reached is that
+  // render's, not one like it. The rungs between the moving rung and the reference are not
+  // climbed: every sample of another rung is a sample of another image (another depth and
+  // cutoff) or a noisier one (fewer light and sky rays), which the reference's image would
+  // have to discard or outweigh, so the fastest way to it is to spend every still frame on
+  // its own samples from the first. The price is the first seconds: a few reference samples
+  // per pixel are noisier in the pixel's area than many samples of a cheap rung would be
+  // (docs/quality.md, "Still: climbing to the reference").
+  //
+  // A frame's work is a run of (sample, pixel) units in the order of the frameless pixel list
+  // (seeded 64-pixel chunks of a Hilbert curve, so a run's cost is about proportional to its
+  // length wherever it starts), sized to the frame budget from the measured time per unit of
+  // the previous still frames. A pixel's first sample replaces what the moving frames left,
+  // so the image fills in over the last moving frame instead of black. Samples that suspend
+  // (render.comp's loop budget: the reference's 256 shadow and sky rays a hit suspend a sample
+  // some 20 times) are resumed by the rounds after each run; those still suspended at the end
+  // of a frame are resumed by the next frame before it begins new ones, and the rounds per run
+  // double (up to kMaxClimbRounds) whenever a frame ends with some.
+
+  bool canClimb() const { return autoRung_ && options_.reference && !frameless_ && !scripted_; }
+
+  void startClimb() {
+    climbing_ = true;
+    settings_ = *options_.reference;
+    // The reference is the image at the scale asked for: a scale the moving frames lowered is
+    // restored (and taken again when the camera moves).
+    if (scaleIndex_ == baseScaleIndex_) return;
+    movingScaleIndex_ = scaleIndex_;
+    climbScaled_ = true;
+    setScale(baseScaleIndex_);
+  }
+
+  uint64_t climbTotal() const { return uint64_t(settings_.spp) * listSize(); }
+
+  // "37.5/64 spp": the samples per pixel so far, of the reference's.
+  std::string climbProgress() const {
+    char text[48];
+    std::snprintf(text, sizeof text, "%.1f/%d spp", double(climb_.units) / std::max(listSize(), 1u),
+                  settings_.spp);
+    return text;
+  }
+
+  // "1536 pixel samples a frame, 32 resume rounds a run": the climb's pace at the end.
+  std::string climbPace() const {
+    char text[96];
+    std::snprintf(text, sizeof text, "%llu pixel samples a frame, %u resume rounds a run",
+                  static_cast<unsigned long long>(climb_.chunk), climb_.rounds);
+    return text;
+  }
+
+  // Records a still frame's work of the climb (frame: this frame's uniform block, not yet set).
+  void recordClimb(VkCommandBuffer cmd, uint32_t slot, gpu::GpuFrame frame) {
+    ensureList();
+    if (targetNew_) renderer_.recordClear(cmd, target_);
+    if (targetNew_ || restart_) {
+      climb_.units = 0;
+      climb_.drain = climb_.reached = false;
+      climb_.frames = 0;
+      climb_.emaMs = climb_.emaUnits = 0.0;
+    }
+    frame.spp = static_cast<uint32_t>(settings_.spp);
+    frame.flags |= gpu::kFrameFlagPixelList;
+    renderer_.setFrame(target_, slot, frame);
+    climb_.inFrame = true;
+    climb_.frameUnits = 0;
+    // Samples left suspended by a frame of another kind, or by a climb given up, are counted as
+    // truncated when the first run begins: expected, not a sign of too few rounds.
+    climb_.expectedTruncated = climb_.drain ? 0u : renderer_.suspendedSamples(target_);
+    if (climb_.drain) {
+      renderer_.recordResumeRounds(cmd, target_, slot, settings_, climb_.rounds, climb_.lastBlend);
+      return;
+    }
+    const uint64_t end = std::min(climbTotal(), climb_.units + climb_.chunk);
+    for (uint64_t u = climb_.units; u < end;) {
+      const uint32_t k = static_cast<uint32_t>(u / listSize()),
+                     offset = static_cast<uint32_t>(u % listSize());
+      // A run is one sample of consecutive list entries, at most one bank of records.
+      const uint32_t n = static_cast<uint32_t>(
+          std::min<uint64_t>({end - u, uint64_t(listSize() - offset), uint64_t(target_.contCapacity)}));
+      climb_.lastBlend = k == 0 ? 1.0f : 0.0f;  // sample 0 replaces, the others add
+      renderer_.recordPixelList(cmd, target_, slot, settings_, offset, n, k, climb_.lastBlend, climb_.rounds);
+      u += n;
+    }
+    climb_.frameUnits = end - climb_.units;
+    climb_.units = end;
+  }
+
+  // After a climb frame finished, `ms` after it began: a truncation (too few rounds before
+  // the frame's next run began) restarts the climb with twice the rounds; samples still
+  // suspended make the next frame only resume them, and double the rounds; the next frame's
+  // run is sized to the budget; the reference reached is announced.
+  void afterClimbFrame(double ms) {
+    climb_.inFrame = false;
+    ++climb_.frames;
+    // (At the most rounds a truncation is the driver's loop limit, which more rounds cannot
+    // help: the climb goes on without those samples, as render() does.)
+    if (lastTruncated_ > climb_.expectedTruncated && climb_.rounds < kMaxClimbRounds) {
+      climb_.rounds = std::min(2 * climb_.rounds, kMaxClimbRounds);
+      restart();
+      return;
+    }
+    const bool draining = climb_.drain;
+    climb_.drain = renderer_.suspendedSamples(target_) > 0;
+    if (climb_.drain) climb_.rounds = std::min(2 * climb_.rounds, kMaxClimbRounds);
+    // The first two frames may include the kernels' compilation (lavapipe compiles a
+    // pipeline at its first dispatch).
+    if (climb_.frames > 2 && (climb_.frameUnits > 0 || draining)) {
+      climb_.emaMs = climb_.emaMs > 0.0 ? 0.7 * climb_.emaMs + 0.3 * ms : ms;
+      climb_.emaUnits = climb_.emaUnits > 0.0 ? 0.7 * climb_.emaUnits + 0.3 * double(climb_.frameUnits)
+                                              : double(climb_.frameUnits);
+    }
+    if (climb_.emaMs > 0.0 && climb_.emaUnits > 0.0) {
+      const double fit = 1000.0 / options_.targetFps * climb_.emaUnits / climb_.emaMs;
+      climb_.chunk =
+          static_cast<uint64_t>(std::clamp(fit, double(climb_.chunk) / 2, double(climb_.chunk) * 4));
+      climb_.chunk = std::max<uint64_t>(climb_.chunk, 64);
+    }
+    if (climb_.reached || climb_.drain || climb_.units < climbTotal()) return;
+    climb_.reached = true;
+    climb_.doneFrame = frame_;
+    climb_.reachedMs = msBetween(climb_.start, Clock::now());
+    std::printf(
+        "whitted view: reference reached in %.1f s since the camera stopped (%d spp at %dx%d, %d frames, "
+        "%s)\n",
+        climb_.reachedMs * 1e-3, settings_.spp, target_.width, target_.height, climb_.frames,
+        climbPace().c_str());
+    std::fflush(stdout);
   }
 
   // After a moving frame of the rung choice: counts it, and steps the rung down when the frames
@@ -491,7 +652,7 @@ class Viewer {
   // predicted within 0.9x of it; below the cheapest rung the resolution scale steps down, and
   // comes back up first when the frames are fast enough.
   void adaptRung(double ms) {
-    if (!autoRung_ || !moving_) return;
+    if (!autoRung_ || !moving_ || options_.rungs.empty()) return;
     ++rungUse_[size_t(rung_)];
     if (++rungFrames_ <= 2) return;
     rungMs_ = rungFrames_ == 3 ? ms : 0.7 * rungMs_ + 0.3 * ms;
@@ -543,11 +704,11 @@ class Viewer {
     gpu::GpuFrame frame = renderer_.frameFor(rig_.camera, settings_, target_.width, target_.height);
     int tiles = renderer_.tileCount(target_, settings_);
     // The tiles that take the primary pass (PrimaryPass::Auto: mostly background), once its
-    // kernels are there; until then the inline kernel. Frameless frames (pixel lists) take no
-    // plan, and ask for none of the pass's kernels.
+    // kernels are there; until then the inline kernel. Frameless and climb frames (pixel
+    // lists) take no plan, and ask for none of the pass's kernels.
     std::vector<uint8_t> primary(size_t(std::max(tiles, 0)), 0);
     autoPrimaryTiles_ = false;
-    if (!frameless_) {
+    if (!frameless_ && !climbing_) {
       primary = renderer_.primaryTiles(frame, settings_);
       autoPrimaryTiles_ = std::find(primary.begin(), primary.end(), 1) != primary.end();
       if (settings_.primaryPass == PrimaryPass::Auto && !renderer_.primaryReady(settings_))
@@ -573,6 +734,8 @@ class Viewer {
       for (uint32_t off = 0; off < listSize(); off += perFrame_)
         renderer_.recordPixelList(cmd, target_, slot, settings_, off, std::min(perFrame_, listSize() - off),
                                   0, 0.0f);
+    } else if (climbing_) {
+      recordClimb(cmd, slot, frame);
     } else if (scripted_) {
       // Every frame is the render `whitted render` makes of these settings.
       renderer_.recordClear(cmd, target_);
@@ -635,7 +798,14 @@ class Viewer {
     std::string title = head;
     if (scale_ < 1.0f) title += " (x" + std::to_string(scale_).substr(0, 4) + ")";
     if (frameless_) title += " - frameless " + std::to_string(perFrame_) + " px/frame";
-    else title += " - " + std::to_string(samples_) + " spp";
+    else if (climbing_) {
+      char reached[48] = "";
+      if (climb_.reached)
+        std::snprintf(reached, sizeof reached, ", reached in %.1f s", climb_.reachedMs * 1e-3);
+      title += " - still: reference " + climbProgress() + reached;
+    } else title += " - " + std::to_string(samples_) + " spp";
+    if (autoRung_ && moving_ && !options_.rungs.empty())
+      title += " - moving: " + options_.rungs[size_t(rung_)].name;
     if (player_) {
       char t[96];
       std::snprintf(t, sizeof t, " - t %.2f s%s (pose %.1f ms)", time_, playing_ ? "" : " paused", poseMs_);
@@ -706,6 +876,24 @@ class Viewer {
   float lowestScale_ = 1.0f;  // the lowest scale a moving frame was rendered at
   double rungMs_ = 0.0;
   std::vector<int> rungUse_;
+  int movingScaleIndex_ = 3;    // the scale of the last moving frames, when the climb restored the base
+  bool climbScaled_ = false;    // (and then the moving frames take it again)
+  uint32_t lastTruncated_ = 0;  // samples the last finished frame counted as truncated
+  // The climb to the reference when still (recordClimb): on, and its state since the camera
+  // stopped: (sample, pixel) units recorded and per run, resume rounds per run, whether the
+  // next frame only resumes (and the blend of the samples it resumes), the smoothed time and
+  // units of a frame, and the reference reached.
+  bool climbing_ = false;
+  static constexpr uint32_t kMaxClimbRounds = 256;
+  struct Climb {
+    uint64_t units = 0, chunk = 1024, frameUnits = 0;
+    uint32_t rounds = 8, expectedTruncated = 0;
+    bool drain = false, inFrame = false, reached = false;
+    float lastBlend = 1.0f;
+    int frames = 0, doneFrame = -1;
+    double emaMs = 0.0, emaUnits = 0.0, reachedMs = 0.0;
+    Clock::time_point start = Clock::now();
+  } climb_;
 };
 
 }  // namespace

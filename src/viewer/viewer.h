@@ -10,6 +10,7 @@
 // The command line (src/app/view.cpp) parses the options, loads the scene and calls in here.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,9 +39,16 @@ struct ViewOptions {
   int studyRefSpp = 64;
   bool paused = false;  // an animated scene starts paused (Space plays)
   // Holding a frame rate (issue 29): while the camera moves, the highest rung of `rungs` that
-  // holds targetFps; when it stops, the given settings, accumulating. 0: off. A knob key turns
-  // it off for the session.
+  // holds targetFps; when it stops, the `reference` rung's settings, accumulated frame after
+  // frame (each frame sized to 1000 / targetFps ms) up to its samples per pixel. 0: off. A
+  // knob key turns it off for the session (the given settings then, accumulating).
   double targetFps = 20.0;
+  // The scene's reference rung (budget::sceneLadder's last, at the window's size): filled by
+  // the command line; without it a still camera accumulates the given settings.
+  std::optional<RenderSettings> reference;
+  // Exit once the reference rung's image is reached (printing the seconds it took); with
+  // `screenshot`, that image is saved.
+  bool untilReference = false;
   double orbitDegPerS = 0.0;  // a scripted orbit about the camera's target, every frame
   // The quality ladder's rungs for moving frames (one sample per pixel), cheapest first, with
   // their predicted frame times at the render size: filled by the command line from the cost

@@ -64,6 +64,8 @@ expect 2 "\-\-max-depth: info takes the render knobs only with --predict" info "
 expect 2 "unknown option --budget-ms" info "$scene" --predict --budget-ms 5
 expect 2 "\-\-target-fps" view "$scene" --target-fps -1
 expect 2 "\-\-orbit" view "$scene" --orbit fast
+expect 2 "\-\-until-reference needs" view "$scene" --until-reference --target-fps 0
+expect 2 "\-\-until-reference needs" view "$scene" --until-reference --orbit 30
 expect 2 "unknown command 'frobnicate'" frobnicate
 expect 2 "unknown option --bogus" --bogus
 expect 2 "Usage" 
