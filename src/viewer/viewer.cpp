@@ -518,7 +518,9 @@ class Viewer {
   // after frame until the pixels have its samples per pixel; then frames only present. The
   // samples are those `render --quality reference` takes (frame.spp = the reference's spp,
   // sample k of every pixel before sample k + 1, the same seed), so the image reached is that
-  // render's, not one like it. The rungs between the moving rung and the reference are not
+  // render's, not one like it (the order has a price too: render's strata are row-major, so
+  // until the last row of strata the pixels' samples lean to one side of the pixel, by up to
+  // half a pixel at first). The rungs between the moving rung and the reference are not
   // climbed: every sample of another rung is a sample of another image (another depth and
   // cutoff) or a noisier one (fewer light and sky rays), which the reference's image would
   // have to discard or outweigh, so the fastest way to it is to spend every still frame on
