@@ -9,7 +9,9 @@
 #
 # usage: tools/bench_spheres.sh [BUILD_DIR] [DIR] [N ...]   (default N: 1e5 1e6 1e7)
 #   BUILD_THREADS=K passes --bvh-threads K (default: one per core); FORMATS="ply nff" (default
-#   both). The clouds take 16 B (PLY) and 35 B (NFF) per sphere on disk.
+#   both). The clouds take 16 B (PLY) and 35 B (NFF) per sphere on disk. FORMATS=tri measures
+#   the triangle half instead: N random triangles of tools/make_triangle_cloud.py (binary PLY,
+#   49 B a triangle), with the same camera; its column "B/sphere" is then bytes a triangle.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build}"
@@ -29,8 +31,10 @@ for n in "${counts[@]}"; do
   n=$(python3 -c "print(int(float('$n')))")
   for f in $formats; do
     file="$dir/cloud_$n.$f"
+    [ "$f" = tri ] && file="$dir/tris_$n.ply"
     if [ ! -s "$file" ]; then
-      python3 "$root/tools/make_sphere_cloud.py" "$n" "--$f" "$file"
+      if [ "$f" = tri ]; then python3 "$root/tools/make_triangle_cloud.py" "$n" --ply "$file"
+      else python3 "$root/tools/make_sphere_cloud.py" "$n" "--$f" "$file"; fi
     fi
     load=$(cut -d' ' -f1 /proc/loadavg)
     out=$(/usr/bin/time -f 'peak_kb %M' "$build/whitted" render "$file" --width 640 --height 480 \
@@ -50,7 +54,8 @@ print("| %d | %s | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %.0f | %s |" % (
     stats["upload_ms"], stats["render_ms"], peak / 1e6, peak / n, load))
 EOF
   done
-  if [ -s "$dir/cloud_${n}_ply.pfm" ] && [ -s "$dir/cloud_${n}_nff.pfm" ]; then
+  if [[ " $formats " == *" ply "* && " $formats " == *" nff "* ]] &&
+    [ -s "$dir/cloud_${n}_ply.pfm" ] && [ -s "$dir/cloud_${n}_nff.pfm" ]; then
     python3 - "$dir/cloud_${n}_ply.pfm" "$dir/cloud_${n}_nff.pfm" "$n" <<'PY'
 import struct, sys
 def pfm(path):

@@ -7,6 +7,8 @@
 #include <utility>
 
 #include "scene/scene.h"
+
+#include "util/memory.h"
 #include "scene/scene_internal.h"
 
 namespace whitted {
@@ -22,7 +24,12 @@ std::string readFile(const std::string& path) {
   // One read into a string of the file's size (a stream copy went through a second buffer).
   std::streamoff size = in.tellg();
   if (size < 0) fail("read error");
-  std::string bytes(static_cast<size_t>(size), '\0');
+  // Huge pages before its first touch: a 560 MB point cloud's 4 KiB faults were a tenth of
+  // its load.
+  std::string bytes;
+  bytes.reserve(static_cast<size_t>(size));
+  adviseHugePages(bytes.data(), bytes.capacity());
+  bytes.resize(static_cast<size_t>(size));
   in.seekg(0);
   if (size > 0 && !in.read(bytes.data(), size)) fail("read error");
   return bytes;

@@ -32,9 +32,12 @@ python3 "$root/tools/tradeoff_plot.py" --markdown "$tmp/glass.json" | grep -q "^
 out="$(python3 "$root/tools/bench_plot.py" 2026-12-14-scaling "$tmp/scaling.svg" 2>&1)" ||
   { echo "FAIL: bench_plot.py: $out"; fail=1; }
 check "$tmp/scaling.png" "$tmp/scaling.svg"
+out="$(python3 "$root/tools/scaling_plot.py" "$root/docs/scaling/clouds-2026-12-25.md" "$tmp/clouds.svg" \
+  --embree-spheres 1e6:250,1e7:2900 2>&1)" || { echo "FAIL: scaling_plot.py: $out"; fail=1; }
+check "$tmp/clouds.png" "$tmp/clouds.svg"
 python3 "$root/tools/bench_table.py" --run 2026-12-23f2 | grep -q '^| Sponza.gltf | 262,087 |' ||
   { echo "FAIL: bench_table.py prints no row for Sponza of the run 2026-12-23f2"; fail=1; }
 leftover="$(find "$tmp" -name '*.tmp*')"
 [ -z "$leftover" ] || { echo "FAIL: temporary files left: $leftover"; fail=1; }
 if [ "$fail" -ne 0 ]; then exit 1; fi
-echo "plot scripts: PNG and SVG written for the tradeoff, BVH and scaling plots"
+echo "plot scripts: PNG and SVG written for the tradeoff, BVH, bench-scaling and cloud-scaling plots"
