@@ -8,8 +8,8 @@
 
 #include "scene/scene.h"
 
-#include "util/memory.h"
 #include "scene/scene_internal.h"
+#include "util/memory.h"
 
 namespace whitted {
 namespace scene_detail {
