@@ -404,7 +404,17 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
   if (hasFaces) {
     for (const glm::dvec3& p : points) mesh.positions.push_back(placer.place(p));
     if (!hasColors) mesh.colors.clear();
-    fixNormals(mesh, true);
+    // Normals where the file has none, averaged over the triangles that share each vertex; but a
+    // soup, where no vertex is shared, gets none: each would be its own face's normal, which
+    // the renderer takes without storing it (a 64-byte shading record a triangle, on the host
+    // and on the device: 10^7 random triangles, docs/scaling.md).
+    bool shared = false;
+    if (mesh.normals.empty()) {
+      std::vector<uint8_t> used(mesh.positions.size(), 0);
+      for (const glm::uvec3& t : mesh.indices)
+        for (int k = 0; k < 3 && !shared; ++k) shared = used[t[k]]++ != 0;
+    }
+    fixNormals(mesh, shared);
     scene.meshes.push_back(std::move(mesh));
   } else {
     // (A binary cloud's spheres are made as it is read, above; an ASCII one's here.)

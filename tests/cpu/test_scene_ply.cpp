@@ -49,6 +49,25 @@ TEST(ScenePly, AsciiPolygonsAreFannedWithNormalsAndColours) {
   EXPECT_EQ(r->lights.size(), 1u);
 }
 
+// Normals where the file has none: averaged where triangles share vertices, none for a soup
+// (each vertex its own triangle's, which the renderer takes from the face).
+TEST(ScenePly, NormalsAreMadeOnlyWhereTrianglesShareVertices) {
+  const std::string faces = "element face 2\nproperty list uchar int vertex_indices\n";
+  auto shared = load(
+      header("ascii", "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n" + faces) +
+      "0 0 0\n1 0 0\n1 1 0\n0 1 1\n3 0 1 2\n3 0 2 3\n");
+  ASSERT_TRUE(shared) << shared.error().message;
+  ASSERT_EQ(shared->meshes.size(), 1u);
+  EXPECT_EQ(shared->meshes[0].normals.size(), 4u);
+  auto soup = load(
+      header("ascii", "element vertex 6\nproperty float x\nproperty float y\nproperty float z\n" + faces) +
+      "0 0 0\n1 0 0\n1 1 0\n0 0 1\n1 0 1\n1 1 1\n3 0 1 2\n3 3 4 5\n");
+  ASSERT_TRUE(soup) << soup.error().message;
+  ASSERT_EQ(soup->meshes.size(), 1u);
+  EXPECT_TRUE(soup->meshes[0].normals.empty());
+  EXPECT_EQ(soup->meshes[0].indices.size(), 2u);
+}
+
 TEST(ScenePly, BinaryPointCloudsInBothByteOrdersAreSpheres) {
   for (bool big : {false, true}) {
     std::string s = header(big ? "binary_big_endian" : "binary_little_endian",
