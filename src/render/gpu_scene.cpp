@@ -755,7 +755,6 @@ Result<GpuScene> uploadSceneFreeing(vk::Context& ctx, const CompiledScene& c, Co
 // nodes' 35 bytes a sphere before the primitives' 16 are made).
 Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene& c, CompiledScene* release) {
   auto t0 = std::chrono::steady_clock::now();
-  if (release) release->releasedPrimitives = bvh::firstReferences(c.bvh).size();  // (before they go)
   if (c.features & gpu::kFeatureCompactSpheres) {
     // The spheres packed as they are written, on every core (no host copy of the packed array).
     const std::vector<gpu::GpuPrim>& prims = c.bvh.prims;
@@ -800,6 +799,7 @@ Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene&
       if (st) std::decay_t<decltype(host)>().swap(host);
     };
     freeAfter(items[0], release->bvh.wide);
+    release->releasedPrimitives = bvh::firstReferences(c.bvh).size();  // (before they go)
     freeAfter(items[1], release->bvh.prims);
     freeAfter(items[2], release->bvh.shading);
     const SceneArray lights[] = {items[3]};
