@@ -326,15 +326,29 @@ Scene rebased(const Scene& scene, glm::dvec3 origin) {
   return out;
 }
 
+// Whether some instanced mesh is drawn by one instance alone.
+bool hasMeshDrawnOnce(const Scene& scene) {
+  std::vector<uint32_t> drawn(scene.instanceMeshes.size(), 0);
+  for (const MeshInstance& in : scene.instances)
+    if (in.mesh < drawn.size()) drawn[in.mesh] += 1;
+  return std::find(drawn.begin(), drawn.end(), 1u) != drawn.end();
+}
+
+// A still scene whose copies hold at most this many triangles is flattened by --instances
+// auto: one tree renders it faster (Sponza: the two-level frame took 2.5 times the flattened
+// one, docs/instances.md), and its copies build in about 2 s and take about 300 MB here.
+constexpr size_t kFlattenTriangles = size_t(1) << 20;
+
 // Whether compileGeometry keeps a scene's instances under a two-level tree (--instances auto):
-// where the copies would hold more than twice the primitives the instanced meshes hold once
-// (the memory a copy costs), or the scene is animated (its instances move without their trees
-// being rebuilt). Else one tree of copies: a ray then enters no instance (docs/instances.md).
+// where the scene is animated (its instances move without their trees being rebuilt), or the
+// copies would hold more than kFlattenTriangles and more than twice the triangles the instanced
+// meshes hold once (the memory a copy costs). Else one tree of copies: a ray then enters no
+// instance (docs/instances.md).
 bool keepsInstances(const Scene& scene, InstanceMode mode, std::string& why) {
-  // On: two levels even without instances (the world's geometry under its identity instance:
-  // what the two-level path costs a still scene, docs/instances.md).
-  if (mode == InstanceMode::On) {
-    why = "--instances on";
+  // On and All: two levels even without instances (the world's geometry a subtree of the top
+  // level: what the two-level path costs a still scene, docs/instances.md).
+  if (mode == InstanceMode::On || mode == InstanceMode::All) {
+    why = mode == InstanceMode::On ? "--instances on" : "--instances all";
     return true;
   }
   if (scene.instances.empty() || mode == InstanceMode::Off) {
@@ -346,13 +360,15 @@ bool keepsInstances(const Scene& scene, InstanceMode mode, std::string& why) {
     why = "auto: animated";
     return true;
   }
-  if (drawn > 2 * stored) {
+  if (drawn > 2 * stored && drawn > kFlattenTriangles) {
     why = "auto: the copies would hold " + std::to_string(drawn) + " triangles, the meshes " +
           std::to_string(stored);
     return true;
   }
-  why = "auto: copies hold " + std::to_string(drawn) + " triangles, at most twice the " +
-        std::to_string(stored) + " stored";
+  why = drawn > 2 * stored ? "auto: a still scene of " + std::to_string(drawn) + " triangles, at most " +
+                                 std::to_string(kFlattenTriangles) + " copied"
+                           : "auto: copies hold " + std::to_string(drawn) + " triangles, at most twice the " +
+                                 std::to_string(stored) + " stored";
   return false;
 }
 
@@ -398,6 +414,16 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
     if (!twoLevel && !scenePtr->instances.empty()) {
       flat = *scenePtr;
       flattenInstances(flat);
+      scenePtr = &flat;
+    } else if (twoLevel && settings.instances != InstanceMode::All && !scenePtr->animator &&
+               hasMeshDrawnOnce(*scenePtr)) {
+      // A still scene's mesh drawn once saves nothing as an instance and never moves: it joins
+      // the world's tree, where its rays enter no instance and its triangles share the world's
+      // SAH splits (Sponza's 100 meshes, each drawn once and overlapping, took 1.55 times the
+      // frame as instances).
+      flat = *scenePtr;
+      size_t n = flattenInstances(flat, 2);
+      why += ", " + std::to_string(n) + (n == 1 ? " mesh" : " meshes") + " drawn once in the world's tree";
       scenePtr = &flat;
     }
     const Scene& scene = *scenePtr;
@@ -450,7 +476,10 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
                              : "one level, " + std::to_string(world.instances.size()) +
                                    " instances flattened (" + why + ")";
     }
-    c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading) | (twoLevel ? gpu::kFeatureInstances : 0u);
+    // A top level without instances (the world's tree its only child) is read by the
+    // one-level kernels: one more node visit per query, and none of the instance code.
+    c.features = sceneFeatures(scene, c.bvh.prims, c.bvh.shading) |
+                 (twoLevel && c.bvh.instances > 0 ? gpu::kFeatureInstances : 0u);
     // Spheres alone go to the device as GpuSphere texels with their materials by runs
     // (kFeatureCompactSpheres): 16 bytes a sphere where a GpuPrim and its object take 52.
     // WHITTED_SPHERE_LAYOUT=full keeps the GpuPrim records (for comparisons and their tests).

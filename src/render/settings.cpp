@@ -231,12 +231,13 @@ const std::vector<KnobInfo>& knobTable() {
        kKnobRender,
        [](S& s, const K& k, const V& v) { return setSwitch(s.wavefront, k, v, 1); }},
       {"--instances",
-       "off|on|auto",
+       "off|on|auto|all",
        {},
        "auto",
        "a mesh that glTF nodes or EXT_mesh_gpu_instancing draw several times: stored once under a "
        "two-level BVH (on), or copied into one tree (off: less traversal work, memory per copy); auto: two "
-       "levels where the copies would hold more than twice the primitives, or the scene is animated",
+       "levels where the copies would hold more than twice the primitives, or the scene is animated; a "
+       "still scene's mesh drawn once joins the world's tree (all: it stays an instance too)",
        kKnobBvh,
        [](S& s, const K& k, const V& v) { return setChoice(s.instances, k, v); }},
       {"--bvh-bins", "N", ints(2, 256), "16", "binned-SAH bins per axis: build time against tree quality",

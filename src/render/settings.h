@@ -21,7 +21,9 @@ enum class AmbientMode : uint32_t { Constant = 0, Paper = 1, Exact = 2, Traced =
 enum class PrimaryPass : uint32_t { Off = 0, On = 1, Auto = 2 };
 // Instances (glTF nodes drawing one mesh, EXT_mesh_gpu_instancing): a two-level tree, flattened
 // world-space copies in one tree, or whichever the scene's figures favour (compileGeometry).
-enum class InstanceMode : uint32_t { Off = 0, On = 1, Auto = 2 };
+// All: two levels with every drawing an instance, even of a mesh drawn once in a still scene
+// (which On and Auto copy into the world's tree): what entering instances costs.
+enum class InstanceMode : uint32_t { Off = 0, On = 1, Auto = 2, All = 3 };
 
 // --from and --at are world coordinates in double, as the loaders read a file's: they are
 // rounded to float only relative to the scene's origin (resolveCamera).

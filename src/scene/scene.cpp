@@ -341,15 +341,34 @@ void meshBounds(const Mesh& mesh, const glm::mat4& toWorld, glm::vec3& lo, glm::
   }
 }
 
-void flattenInstances(Scene& scene) {
-  scene.meshes.reserve(scene.meshes.size() + scene.instances.size());
+size_t flattenInstances(Scene& scene, size_t keepDrawnAtLeast) {
+  std::vector<size_t> drawn(scene.instanceMeshes.size(), 0);
+  for (const MeshInstance& in : scene.instances) drawn.at(in.mesh) += 1;
+  // The kept meshes' new indices, in their order.
+  std::vector<uint32_t> index(drawn.size(), 0);
+  std::vector<Mesh> kept;
+  for (size_t m = 0; m < drawn.size(); ++m)
+    if (drawn[m] >= keepDrawnAtLeast) {
+      index[m] = static_cast<uint32_t>(kept.size());
+      kept.push_back(std::move(scene.instanceMeshes[m]));
+    }
+  std::vector<MeshInstance> instances;
+  size_t flattened = 0;
   for (const MeshInstance& in : scene.instances) {
-    Mesh m = scene.instanceMeshes.at(in.mesh);
+    if (drawn[in.mesh] >= keepDrawnAtLeast) {
+      instances.push_back({index[in.mesh], in.toWorld});
+      continue;
+    }
+    Mesh m;
+    if (drawn[in.mesh] == 1) m = std::move(scene.instanceMeshes[in.mesh]);
+    else m = scene.instanceMeshes[in.mesh];
     scene_detail::transformMesh(m, in.toWorld);
     scene.meshes.push_back(std::move(m));
+    ++flattened;
   }
-  scene.instances.clear();
-  scene.instanceMeshes.clear();
+  scene.instances = std::move(instances);
+  scene.instanceMeshes = std::move(kept);
+  return flattened;
 }
 
 Status validateScene(const Scene& scene) {
