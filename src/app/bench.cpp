@@ -274,6 +274,11 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
     j[kind + "_mrays"] = k.mrays;
   }
   j["agreement_ref_primary"] = refAgreement;
+  // The tree's work per camera ray, in the CPU twin of the traversal (no load changes it).
+  double primaries = std::max<double>(1.0, double(sets.primary.size()));
+  j["primary_node_visits"] = double(sets.primaryRefWork.nodeVisits) / primaries;
+  j["primary_prim_tests"] = double(sets.primaryRefWork.primTests) / primaries;
+  j["primary_instance_entries"] = double(sets.primaryRefWork.instanceEntries) / primaries;
   j["frame_ms"] = frame_ms;
   j["frame_runs"] = frameRuns;
   j["frame_rays"] = frameRays.total();

@@ -301,6 +301,7 @@ int render(const RenderArgs& args) {
         j["top_refits"] = compiled->bvh.stats.topRefits;
       }
       j["upload_ms"] = gpuScene->uploadMs;
+      j["upload_bytes"] = gpuScene->uploadBytes;  // the scene's geometry (a pose: what it changed)
       j["render_ms"] = out->gpuMs;
       j["render_wall_ms"] = out->wallMs;
       // Rays actually traced (a shadow or sky ray that needs no traversal is not counted).

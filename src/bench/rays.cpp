@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 #include "bvh/bvh.h"
@@ -91,6 +92,9 @@ RaySets makeRays(const CompiledScene& compiled, const gpu::GpuFrame& frame, int 
   const glm::vec3 light = haveLight ? compiled.lights[0].position : glm::vec3(0.0f);
   for (size_t i = 0; i < hits.size(); ++i) {
     sets.primaryRefHit[i] = hits[i].hit ? 1 : 0;
+    sets.primaryRefWork.nodeVisits += hits[i].nodeVisits;
+    sets.primaryRefWork.primTests += hits[i].primTests;
+    sets.primaryRefWork.instanceEntries += hits[i].instanceEntries;
     if (!hits[i].hit) continue;
     ++sets.primaryHits;
     const BenchRay& pr = sets.primary[i];
@@ -102,6 +106,16 @@ RaySets makeRays(const CompiledScene& compiled, const gpu::GpuFrame& frame, int 
     } else {
       pos = ref::triangleHitPoint(p.p0, p.p1, p.p2, glm::vec2(hits[i].u, hits[i].v));
       ng = glm::cross(p.p1 - p.p0, p.p2 - p.p0);
+    }
+    if (hits[i].inst != gpu::kNoInstance) {
+      // An instance's triangle is in its mesh's space: the point by the record's object-to-world
+      // rows, the normal by the transpose of its world-to-object rows (surfaceAt of the kernels).
+      gpu::GpuInstance r;
+      std::memcpy(&r, &tree.wide.at(hits[i].inst), sizeof r);
+      pos = glm::vec3(glm::dot(glm::vec3(r.toWorld0), pos) + r.toWorld0.w,
+                      glm::dot(glm::vec3(r.toWorld1), pos) + r.toWorld1.w,
+                      glm::dot(glm::vec3(r.toWorld2), pos) + r.toWorld2.w);
+      ng = ng.x * glm::vec3(r.toObject0) + ng.y * glm::vec3(r.toObject1) + ng.z * glm::vec3(r.toObject2);
     }
     float len = glm::length(ng);
     if (!(len > 0.0f) || !std::isfinite(len)) continue;

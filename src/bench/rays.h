@@ -24,6 +24,9 @@ struct RaySets {
   std::vector<BenchRay> primary, shadow, secondary, diffuse;
   uint64_t primaryHits = 0, refraction = 0;
   std::vector<uint8_t> primaryRefHit;  // CPU reference hit/miss of every primary ray
+  struct Work {
+    uint64_t nodeVisits = 0, primTests = 0, instanceEntries = 0;
+  } primaryRefWork;  // what the CPU reference's primary rays did, summed (bvh::Hit)
   double refMs = 0;
 };
 

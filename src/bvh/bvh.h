@@ -83,6 +83,12 @@ struct Bvh {
   uint32_t instances = 0;
   uint32_t instanceBase = 0;  // the node index of the first record
   bool twoLevel = false;      // the layout of a two-level tree (with or without instances)
+  // What the last updateTwoLevelBvh changed of the arrays it was given: the first
+  // `changedNodes` of `wide` (the rest as they were), and whether prims, shading and objects
+  // changed. A build changes everything; a refit of a still world only the top level and the
+  // records, so that a pose uploads those alone (uploadGeometry).
+  size_t changedNodes = SIZE_MAX;
+  bool changedPrims = true;
   BvhStats stats;
 };
 
@@ -206,6 +212,11 @@ struct Hit {
   float v = 0.0f;
   uint32_t inst = gpu::kNoInstance;  // the instance record of a two-level tree's hit
   bool hit = false;
+  // The query's work: interior nodes visited, primitives tested, instances entered (a figure
+  // of the tree's quality that no load on the machine changes; bench reports it).
+  uint32_t nodeVisits = 0;
+  uint32_t primTests = 0;
+  uint32_t instanceEntries = 0;
 };
 
 // Nearest hit in (tMin, tMax); on a miss hit = false, t = tMax, prim = 0xffffffff.

@@ -87,6 +87,7 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
   for (;;) {
     if (!enter) {  // one step (its closing brace is the refill's)
       if (node != kNoNode && cur == kNoLeaf) {
+        ++hit.nodeVisits;
         const gpu::GpuWideNode& n = nodes[node];
         float tn[4];
         uint32_t child[4];
@@ -127,6 +128,7 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
       takeInstance();
       if (cur != kNoLeaf) {
         uint32_t i = cur;
+        ++hit.primTests;
         const gpu::GpuPrim& p = prims.at(i);
         cur = (p.kindMaterial & gpu::kPrimFlagLast) != 0 ? kNoLeaf : cur + 1;
         // Ties: a hit at exactly tBest wins when its primitive comes first in leaf order (the
@@ -177,6 +179,7 @@ float traverse(const std::vector<gpu::GpuWideNode>& nodes, const std::vector<gpu
     if (enter) {
       // Enter the instance whose record is node `record` (enterInstance): the slots and the
       // marker are pushed, the ray is moved into its space.
+      ++hit.instanceEntries;
       gpu::GpuInstance r;
       static_assert(sizeof r == sizeof(gpu::GpuWideNode));
       std::memcpy(&r, &nodes.at(record), sizeof r);

@@ -290,6 +290,8 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
     rewriteRecords(scene, cache, tree);
     double cost = refitTop(scene, cache, tree);
     if (cost <= kRebuildGrowth * cache.topCost) {
+      tree.changedNodes = worldSame ? size_t(tree.instanceBase) + tree.instances : SIZE_MAX;
+      tree.changedPrims = !worldSame;
       cache.refits += 1;
       tree.stats.topBuildMs = msSince(tTop);
       tree.stats.topRefits = cache.refits;
@@ -408,6 +410,8 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   out.instances = records;
   out.instanceBase = topNodes;
   out.twoLevel = true;
+  out.changedNodes = SIZE_MAX;
+  out.changedPrims = true;
   cache.built = true;
   cache.hadWorld = hasWorld;
   cache.meshOfInstance.clear();

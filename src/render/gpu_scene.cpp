@@ -708,6 +708,9 @@ struct SceneArray {
   size_t bytes;
   VkFormat format;
   vk::FillBytes fill = {};  // makes the bytes instead of `data` (vk::uploadFilled)
+  // The bytes from the start that differ from the array's last upload into `dst`, which holds
+  // the rest already (a pose's refit: Bvh::changedNodes); SIZE_MAX: all of them.
+  size_t changed = SIZE_MAX;
 };
 constexpr VkFormat kRecord = VK_FORMAT_R32G32B32A32_UINT, kWord = VK_FORMAT_R32_UINT;
 
@@ -722,6 +725,12 @@ Status uploadArrays(vk::Context& ctx, GpuScene& g, const SceneArray (&items)[N])
       if (it.fill) vk::uploadFilled(ctx, b, it.bytes, it.fill);
       else vk::uploadBytes(ctx, b, it.data, it.bytes);
     };
+    if (*it.dst && it.dst->size >= it.bytes && it.changed < it.bytes && !it.fill) {
+      if (it.changed > 0) vk::uploadBytes(ctx, *it.dst, it.data, it.changed);
+      g.uploadBytes += it.changed;
+      continue;
+    }
+    g.uploadBytes += it.bytes;
     if (*it.dst && it.dst->mapped && it.dst->size >= it.bytes) {
       upload(*it.dst);
       continue;
@@ -784,6 +793,7 @@ Result<GpuScene> uploadSceneFreeing(vk::Context& ctx, const CompiledScene& c, Co
 // nodes' 35 bytes a sphere before the primitives' 16 are made).
 Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene& c, CompiledScene* release) {
   auto t0 = std::chrono::steady_clock::now();
+  g.uploadBytes = 0;
   if (c.features & gpu::kFeatureCompactSpheres) {
     // The spheres packed as they are written, on every core (no host copy of the packed array).
     const std::vector<gpu::GpuPrim>& prims = c.bvh.prims;
@@ -810,12 +820,22 @@ Status uploadGeometryFreeing(vk::Context& ctx, GpuScene& g, const CompiledScene&
     g.uploadMs = msSince(t0);
     return st;
   }
+  // A pose that refitted the top level over a still world uploads the top level and the
+  // records alone (Bvh::changedNodes; the buffers hold the rest from the last pose).
+  const size_t nodesChanged =
+      c.bvh.changedNodes == SIZE_MAX ? SIZE_MAX : c.bvh.changedNodes * sizeof(gpu::GpuWideNode);
+  const size_t primsChanged = c.bvh.changedPrims ? SIZE_MAX : 0;
   const SceneArray items[] = {
-      {&g.nodes, c.bvh.wide.data(), c.bvh.wide.size() * sizeof(gpu::GpuWideNode), kRecord},
-      {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord},
-      {&g.shading, c.bvh.shading.data(), c.bvh.shading.size() * sizeof(gpu::GpuTriShading), kRecord},
+      {&g.nodes, c.bvh.wide.data(), c.bvh.wide.size() * sizeof(gpu::GpuWideNode), kRecord, {}, nodesChanged},
+      {&g.prims, c.bvh.prims.data(), c.bvh.prims.size() * sizeof(gpu::GpuPrim), kRecord, {}, primsChanged},
+      {&g.shading,
+       c.bvh.shading.data(),
+       c.bvh.shading.size() * sizeof(gpu::GpuTriShading),
+       kRecord,
+       {},
+       primsChanged},
       {&g.lights, c.lights.data(), c.lights.size() * sizeof(gpu::GpuLight), kRecord},
-      {&g.objects, c.bvh.objects.data(), c.bvh.objects.size() * 4, kWord},
+      {&g.objects, c.bvh.objects.data(), c.bvh.objects.size() * 4, kWord, {}, primsChanged},
   };
   Status st = okStatus();
   if (!release) {

@@ -109,6 +109,7 @@ struct GpuScene {
   vk::Buffer nodes, prims, shading, materials, lights, textures, texels, objects;
   bool texelAccess = true;
   double uploadMs = 0;
+  size_t uploadBytes = 0;  // written by the last upload (a pose's refit: its top level alone)
 };
 
 // Uploads the arrays; a scene larger than the device's memory is an error naming the sizes.

@@ -29,9 +29,18 @@ class ScenePlayer {
 
   // Poses the scene at `time`. The device must no longer use the scene's geometry buffers,
   // and a renderer's targets must make their descriptor sets anew (Renderer::releaseTarget).
-  // Errors name the file.
+  // Errors name the file. poseAt is prepare then commit.
   Status poseAt(double time);
-  double lastPoseMs() const { return poseMs_; }  // pose, BVH build and upload of the last poseAt
+  // The host's half of a pose: the scene posed, its BVH built or refitted, its lights and media
+  // compiled. The device may still be rendering from the geometry buffers meanwhile (it reads
+  // their device copies, not the host's arrays), so the viewer runs it while the frame before
+  // renders; until commit, the host's compiled scene is ahead of the device's.
+  Status prepare(double time);
+  // The device's half: uploads what the prepared pose changed (the same conditions as poseAt).
+  Status commit();
+  bool prepared() const { return prepared_; }
+  double lastPoseMs() const { return poseMs_; }        // pose, BVH build and upload of the last pose
+  double lastPrepareMs() const { return prepareMs_; }  // its host half
 
   const Scene& scene() const { return scene_; }
 
@@ -42,7 +51,11 @@ class ScenePlayer {
   GpuScene& gpu_;
   RenderSettings settings_;
   bool sticky_;
+  bool prepared_ = false;
+  bool released_ = false;  // the host tree had been released before the prepared pose
+  uint32_t features_ = 0;  // the feature mask before it
   double poseMs_ = 0.0;
+  double prepareMs_ = 0.0;
 };
 
 }  // namespace whitted

@@ -194,12 +194,18 @@ class Viewer {
           !options_.screenshot.empty() && captureSlot_ < 0)
         capturePath_ = options_.screenshot;
       bool capture = !capturePath_.empty() && captureSlot_ < 0;
-      // The animation moves on by the time since the last frame was recorded.
-      if (playing_) advance(playDt_);
+      // The animation moves on: to the pose prepared while the last frame rendered, or by the
+      // time since the last frame was recorded.
+      if (player_ && player_->prepared()) commitPrepared();
+      else if (playing_) advance(playDt_);
       playDt_ = 0.0;
       record(f, image, capture);
       if (capture) captureSlot_ = static_cast<int>(slot_);
       submit(f, image);
+      // While it renders, the host poses the next frame (ScenePlayer::prepare: the scene, its
+      // BVH refitted or rebuilt, lights and media), one frame interval on; the upload waits for
+      // the frame (commitPrepared).
+      if (playing_) prepareNext();
       // The frame is waited for before it is presented, handling window events meanwhile:
       // lavapipe's present copies the image on the CPU and blocks until the frame is done (and
       // a knob change's first frame includes seconds of kernel compilation), which froze the
@@ -393,22 +399,50 @@ class Viewer {
 
   // Playback: the scene's time moves on by dt (looping over the keyframes' span when it has an
   // end), or to `time` when stepping.
-  void advance(double dt) {
+  void advance(double dt) { poseAt(playedOn(dt)); }
+
+  // The time dt after the current one, looped over the keyframes' span when it has an end.
+  double playedOn(double dt) const {
     double t = time_ + dt;
     double a = player_->start(), b = player_->end();
     if (std::isfinite(b) && b > a && t > b) t = a + std::fmod(t - a, b - a);
-    poseAt(t);
+    return t;
+  }
+
+  // The host's half of the next frame's pose, one frame interval (the last ones' average) on.
+  void prepareNext() {
+    double dt = frameMs_ > 0.0 ? std::min(frameMs_, 250.0) * 1e-3 : 1.0 / kStepFps;
+    double t = playedOn(dt);
+    if (t == time_) return;
+    Status st = player_->prepare(t);
+    if (!st) throw std::runtime_error(st.error().message);
+    preparedTime_ = t;
+  }
+
+  // The device's half of the prepared pose (poseAt's conditions: no frame in flight).
+  void commitPrepared() {
+    vkDeviceWaitIdle(ctx_.device);
+    for (FrameSlot& f : slots_) waitSlot(f);
+    Status st = player_->commit();
+    if (!st) throw std::runtime_error(st.error().message);
+    posed(preparedTime_);
   }
 
   // Poses the scene at t: the frames in flight finish first (they read the geometry buffers
   // that the pose replaces), the target's descriptor sets are made anew, accumulation
   // restarts, and the camera follows the scene's until the user moves it.
   void poseAt(double t) {
-    if (!player_ || t == time_) return;
+    if (!player_ || (t == time_ && !player_->prepared())) return;
     vkDeviceWaitIdle(ctx_.device);
     for (FrameSlot& f : slots_) waitSlot(f);
     Status st = player_->poseAt(t);
     if (!st) throw std::runtime_error(st.error().message);
+    posed(t);
+  }
+
+  // After a pose's upload: the target's sets made anew, the figures kept, accumulation
+  // restarted, the camera following the scene's.
+  void posed(double t) {
     renderer_.releaseTarget(target_);
     time_ = t;
     poseMs_ = player_->lastPoseMs();
@@ -825,6 +859,7 @@ class Viewer {
   bool playing_ = false;
   bool followCamera_ = true;  // the camera follows the scene's (an animated glTF camera)
   double time_ = 0.0;
+  double preparedTime_ = 0.0;  // the time of the pose prepared while the last frame rendered
   double poseMs_ = 0.0, poseTotalMs_ = 0.0, firstTime_ = 0.0;
   double playDt_ = 0.0;  // playing: seconds since the last frame's pose
   int poses_ = 0;

@@ -22,6 +22,17 @@ if [ "$got" != "f_000.pfm f_001.pfm f_002.pfm f_003.pfm " ]; then echo "FAIL: fr
 "$whitted" render "$scene" "${common[@]}" --time 1.0 --hdr "$tmp/single.pfm" || fail=1
 cmp -s "$tmp/single.pfm" "$tmp/f_002.pfm" || { echo "FAIL: frame 2 differs from render --time 1.0"; fail=1; }
 
+# A pose that refits the top level over a still world uploads the top level and its records
+# alone (Bvh::changedNodes): BoxAnimated's two moving nodes, 3 nodes and the lights.
+"$whitted" render "$scene" "${common[@]}" --time-range 0:1 --fps 4 -o "$tmp/u_%d.png" --stats 2>/dev/null |
+  python3 -c '
+import json, sys
+f = [json.loads(l) for l in sys.stdin if l.startswith("{")]
+b = [x["upload_bytes"] for x in f]
+print("upload bytes per frame:", b)
+sys.exit(0 if len(b) == 4 and all(0 < x <= 3 * 112 + 256 < b[0] for x in b[1:]) else "FAIL: a refit uploads more than the top level")
+' || fail=1
+
 expect_usage() {  # expect_usage TEXT ARGS...: exit 2 and TEXT on stderr
   local text="$1"; shift
   local err rc
