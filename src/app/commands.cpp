@@ -299,6 +299,7 @@ int render(const RenderArgs& args) {
       if (compiled->bvh.twoLevel) {
         j["top_build_ms"] = compiled->bvh.stats.topBuildMs;  // or its refit's
         j["top_refits"] = compiled->bvh.stats.topRefits;
+        j["world_refit_ms"] = compiled->bvh.stats.worldRefitMs;  // 0: the world's tree was kept or built
       }
       j["upload_ms"] = gpuScene->uploadMs;
       j["upload_bytes"] = gpuScene->uploadBytes;  // the scene's geometry (a pose: what it changed)

@@ -45,6 +45,10 @@ struct BvhBuildOptions {
   // Whether Bvh::nodes keeps the binary tree once the four-wide one is made from it (the
   // reference traversal and the two-level builder read it; the device does not).
   bool keepBinaryNodes = true;
+  // Two-level trees (updateTwoLevelBvh): whether a world whose primitives moved may have its
+  // tree refitted. false: rebuilt, as a fresh render of the pose builds it (a refitted tree
+  // keeps its last build's leaf order, which decides exact ties between primitives).
+  bool refitWorld = true;
 };
 
 struct BvhStats {
@@ -66,8 +70,9 @@ struct BvhStats {
   // trees (one per instanced mesh, and the world's), and the top level's share of buildMs.
   uint32_t instances = 0;
   uint32_t bottomTrees = 0;
-  double topBuildMs = 0.0;  // or the refit's
-  uint32_t topRefits = 0;   // refits of the top level since it was last built
+  double topBuildMs = 0.0;    // or the refit's
+  double worldRefitMs = 0.0;  // the world tree's refit (its primitives moved), 0 if none
+  uint32_t topRefits = 0;     // refits of the top level since it was last built
 };
 
 struct Bvh {
@@ -151,6 +156,7 @@ struct BottomLevelCache {
   glm::vec3 worldLo{0.0f}, worldHi{0.0f};
   uint32_t worldNodeBase = 0, worldPrimBase = 0, worldShadingBase = 0, worldUniqueBase = 0;
   double topCost = 0.0;
+  double worldCost = 0.0;  // the world tree's box areas over its root's, as last built
   uint32_t refits = 0;
 };
 // Makes `tree` the two-level tree of the scene: where `tree` is the last one made with `cache`

@@ -48,6 +48,25 @@ void rowsOf(const glm::dmat4& m, glm::vec4& r0, glm::vec4& r1, glm::vec4& r2) {
     *rows[k] = glm::vec4(float(m[0][k]), float(m[1][k]), float(m[2][k]), float(m[3][k]));
 }
 
+// Writes shading records to dst with their GpuTriExtra indices moved by `base`: a record is
+// followed by its two GpuTriExtra halves when its w names one (primsFromScene).
+void relocateShading(const std::vector<gpu::GpuTriShading>& src, uint32_t base, gpu::GpuTriShading* dst) {
+  for (size_t i = 0; i < src.size();) {
+    gpu::GpuTriShading s = src[i];
+    uint32_t extra;
+    std::memcpy(&extra, &s.v1u2v2.w, 4);
+    size_t records = 1;
+    if (extra != 0xffffffffu) {
+      extra += base;
+      std::memcpy(&s.v1u2v2.w, &extra, 4);
+      records = 3;
+    }
+    dst[i] = s;
+    for (size_t k = 1; k < records && i + k < src.size(); ++k) dst[i + k] = src[i + k];
+    i += records;
+  }
+}
+
 // Appends a bottom tree to the arrays: nodes relocated by nodeBase (interior children) and by
 // the primitive base (leaf ranges), primitives with their shading records moved by the shading
 // base and `original` by the unique base, shading records with their GpuTriExtra indices moved.
@@ -70,21 +89,9 @@ void appendTree(const Bvh& t, Bvh& out, uint32_t uniqueBase) {
     p.original += uniqueBase;
     out.prims.push_back(p);
   }
-  // A record is followed by its two GpuTriExtra halves when its w names one (primsFromScene).
-  for (size_t i = 0; i < t.shading.size();) {
-    gpu::GpuTriShading s = t.shading[i];
-    uint32_t extra;
-    std::memcpy(&extra, &s.v1u2v2.w, 4);
-    size_t records = 1;
-    if (extra != 0xffffffffu) {
-      extra += shadingBase;
-      std::memcpy(&s.v1u2v2.w, &extra, 4);
-      records = 3;
-    }
-    out.shading.push_back(s);
-    for (size_t k = 1; k < records && i + k < t.shading.size(); ++k) out.shading.push_back(t.shading[i + k]);
-    i += records;
-  }
+  size_t shadingAt = out.shading.size();
+  out.shading.resize(shadingAt + t.shading.size());
+  relocateShading(t.shading, shadingBase, out.shading.data() + shadingAt);
   if (t.objects.size() == t.prims.size())
     out.objects.insert(out.objects.end(), t.objects.begin(), t.objects.end());
   else out.objects.insert(out.objects.end(), t.prims.size(), 0xffffffffu);
@@ -222,6 +229,94 @@ void replaceWorld(BottomLevelCache& cache, const Bvh& world, Bvh& tree) {
   treeBounds(world, cache.worldLo, cache.worldHi);
 }
 
+// The area of a box (0 for an empty one).
+double boxArea(glm::vec3 a, glm::vec3 b) {
+  glm::dvec3 e = glm::max(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(0.0));
+  return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
+}
+
+// The cost of the subtree of wide nodes [first, end) rooted at `first`: the area of all its
+// boxes over its root's (grows as a refitted tree's nodes come to hold primitives that have
+// moved apart).
+double wideCost(const Bvh& tree, size_t first, size_t end) {
+  double area = 0.0;
+  glm::vec3 rootLo(INFINITY), rootHi(-INFINITY);
+  for (size_t n = first; n < end; ++n)
+    for (int k = 0; k < 4; ++k) {
+      const gpu::GpuWideNode& node = tree.wide[n];
+      if (!(node.loX[k] <= node.hiX[k])) continue;
+      glm::vec3 a(node.loX[k], node.loY[k], node.loZ[k]), b(node.hiX[k], node.hiY[k], node.hiZ[k]);
+      area += boxArea(a, b);
+      if (n == first) rootLo = glm::min(rootLo, a), rootHi = glm::max(rootHi, b);
+    }
+  double root = boxArea(rootLo, rootHi);
+  return root > 0.0 ? area / root : 0.0;
+}
+
+// Sets the boxes of the wide nodes [first, end) of `tree` from their leaves' primitives and
+// their children's boxes, children before parents (a child's index is above its parent's);
+// rootLo/rootHi get the root's box. Empty slots stay.
+void refitBoxes(Bvh& tree, size_t first, size_t end, glm::vec3& rootLo, glm::vec3& rootHi) {
+  std::vector<glm::vec3> lo(end - first), hi(end - first);
+  for (size_t n = end; n-- > first;) {
+    gpu::GpuWideNode& node = tree.wide[n];
+    glm::vec3 nlo(INFINITY), nhi(-INFINITY);
+    for (int k = 0; k < 4; ++k) {
+      if (!(node.loX[k] <= node.hiX[k])) continue;
+      uint32_t c = node.child[k];
+      glm::vec3 a(INFINITY), b(-INFINITY);
+      if (c & gpu::kWideLeaf) {
+        for (size_t i = c & gpu::kWideFirstMask;; ++i) {
+          glm::vec3 pa, pb;
+          primBounds(tree.prims[i], pa, pb);
+          a = glm::min(a, pa);
+          b = glm::max(b, pb);
+          if (tree.prims[i].kindMaterial & gpu::kPrimFlagLast) break;
+        }
+      } else {
+        a = lo[c - first];
+        b = hi[c - first];
+      }
+      node.loX[k] = a.x, node.loY[k] = a.y, node.loZ[k] = a.z;
+      node.hiX[k] = b.x, node.hiY[k] = b.y, node.hiZ[k] = b.z;
+      nlo = glm::min(nlo, a);
+      nhi = glm::max(nhi, b);
+    }
+    lo[n - first] = nlo;
+    hi[n - first] = nhi;
+  }
+  rootLo = lo.empty() ? glm::vec3(INFINITY) : lo[0];
+  rootHi = hi.empty() ? glm::vec3(-INFINITY) : hi[0];
+}
+
+// Refits the world's tree where it lies in `tree` to `prims` and `shading` (primsFromScene's,
+// in the order it was built from): the same primitives moved (a skin, morph targets, JSON
+// motion), each leaf's primitives given their new corners and every world box recomputed.
+// False, with nothing changed, where the tree cannot be refitted: another count of
+// primitives or records, a primitive of another kind, material or record, or a tree with
+// spatial splits (a primitive in several leaves).
+bool refitWorld(BottomLevelCache& cache, const std::vector<gpu::GpuPrim>& prims,
+                const std::vector<gpu::GpuTriShading>& shading, Bvh& tree) {
+  const std::vector<gpu::GpuPrim>& was = cache.worldPrims;
+  if (prims.empty() || prims.size() != was.size() || shading.size() != cache.worldShading.size() ||
+      tree.prims.size() - cache.worldPrimBase != prims.size() || tree.wide.size() <= cache.worldNodeBase)
+    return false;
+  for (size_t i = 0; i < prims.size(); ++i)
+    if (prims[i].kindMaterial != was[i].kindMaterial || prims[i].id != was[i].id) return false;
+  for (size_t j = cache.worldPrimBase; j < tree.prims.size(); ++j) {
+    gpu::GpuPrim& leaf = tree.prims[j];
+    const gpu::GpuPrim& p = prims[leaf.original - cache.worldUniqueBase];
+    leaf.p0 = p.p0;
+    leaf.p1 = p.p1;
+    leaf.p2 = p.p2;
+  }
+  relocateShading(shading, cache.worldShadingBase, tree.shading.data() + cache.worldShadingBase);
+  refitBoxes(tree, cache.worldNodeBase, tree.wide.size(), cache.worldLo, cache.worldHi);
+  cache.worldPrims = prims;
+  cache.worldShading = shading;
+  return true;
+}
+
 }  // namespace
 
 Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options) {
@@ -238,6 +333,7 @@ Bvh buildTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomL
 void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, BottomLevelCache& cache,
                        Bvh& tree) {
   auto t0 = std::chrono::steady_clock::now();
+  tree.stats.worldRefitMs = 0.0;
   BvhBuildOptions bottom = options;
   bottom.maxDepth = std::min<uint32_t>(options.maxDepth, gpu::kBottomMaxDepth);
   // One tree per instanced mesh, built once (kept in the cache where the meshes are the same).
@@ -266,11 +362,30 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
     return w;
   };
   Bvh world;
-  if (!worldSame && !worldPrims.empty()) {
+  // The same shape of instances (below) over a world whose primitives moved: its tree is
+  // refitted where it lies unless its cost has grown past kRebuildGrowth times its build's.
+  constexpr double kRebuildGrowth = 1.5;
+  bool sameShape = cache.built && tree.instances == cache.itemOfRecord.size() &&
+                   tree.instanceBase + tree.instances <= tree.wide.size() &&
+                   scene.instances.size() == cache.meshOfInstance.size() &&
+                   !worldPrims.empty() == cache.hadWorld;
+  for (size_t i = 0; sameShape && i < scene.instances.size(); ++i)
+    sameShape = scene.instances[i].mesh == cache.meshOfInstance[i];
+  bool worldRefitted = false;
+  if (sameShape && !worldSame && cache.hadWorld && options.refitWorld) {
+    auto tWorld = std::chrono::steady_clock::now();
+    // (One grown too costly is rebuilt below, and replaceWorld writes over it.)
+    if (refitWorld(cache, worldPrims, shading, tree) &&
+        wideCost(tree, cache.worldNodeBase, tree.wide.size()) <= kRebuildGrowth * cache.worldCost) {
+      worldRefitted = true;
+      tree.stats.worldRefitMs = msSince(tWorld);
+    }
+  }
+  if (!worldSame && !worldRefitted && !worldPrims.empty()) {
     cache.worldPrims = worldPrims;
     cache.worldShading = shading;
     world = buildWorld(std::move(worldPrims), std::move(shading));
-  } else if (!worldSame) {
+  } else if (!worldSame && !worldRefitted) {
     cache.worldPrims.clear();
     cache.worldShading.clear();
   }
@@ -278,15 +393,12 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   // The same instances of the same meshes over a tree made with this cache: refit the top level
   // in place (records and boxes), unless its cost has grown past kRebuildGrowth times the
   // rebuilt level's; then rebuild it.
-  constexpr double kRebuildGrowth = 1.5;
-  bool sameShape = cache.built && tree.instances == cache.itemOfRecord.size() &&
-                   tree.instanceBase + tree.instances <= tree.wide.size() &&
-                   scene.instances.size() == cache.meshOfInstance.size() && hasWorld == cache.hadWorld;
-  for (size_t i = 0; sameShape && i < scene.instances.size(); ++i)
-    sameShape = scene.instances[i].mesh == cache.meshOfInstance[i];
   if (sameShape) {
     auto tTop = std::chrono::steady_clock::now();
-    if (!worldSame) replaceWorld(cache, world, tree);
+    if (!worldSame && !worldRefitted) {
+      replaceWorld(cache, world, tree);
+      cache.worldCost = wideCost(tree, cache.worldNodeBase, tree.wide.size());
+    }
     rewriteRecords(scene, cache, tree);
     double cost = refitTop(scene, cache, tree);
     if (cost <= kRebuildGrowth * cache.topCost) {
@@ -301,7 +413,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
     }
     // Grown too costly: a new top level (below), over the world's tree as it now is.
   }
-  if (worldSame && hasWorld) {  // kept, but the arrays are made anew: build it again
+  if ((worldSame || worldRefitted) && hasWorld) {  // kept, but the arrays are made anew: build it again
     world = buildWorld(cache.worldPrims, cache.worldShading);
   }
   treeBounds(world, cache.worldLo, cache.worldHi);
@@ -394,6 +506,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   cache.worldShadingBase = static_cast<uint32_t>(out.shading.size());
   cache.worldUniqueBase = uniqueBase;
   uint32_t worldRoot = hasWorld ? place(world) : 0u;
+  cache.worldCost = hasWorld ? wideCost(out, worldRoot, out.wide.size()) : 0.0;
   for (uint32_t n = 0; n < topNodes; ++n)
     for (int k = 0; k < 4; ++k)
       if (out.wide[n].child[k] == kWorld) out.wide[n].child[k] = worldRoot;

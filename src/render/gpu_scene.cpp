@@ -340,7 +340,7 @@ bool hasMeshDrawnOnce(const Scene& scene) {
 constexpr size_t kFlattenTriangles = size_t(1) << 20;
 
 // Whether compileGeometry keeps a scene's instances under a two-level tree (--instances auto):
-// where the scene is animated (its instances move without their trees being rebuilt), or the
+// where the scene is animated (its trees are refitted as it moves, not rebuilt), or the
 // copies would hold more than kFlattenTriangles and more than twice the triangles the instanced
 // meshes hold once (the memory a copy costs). Else one tree of copies: a ray then enters no
 // instance (docs/instances.md).
@@ -351,15 +351,18 @@ bool keepsInstances(const Scene& scene, InstanceMode mode, std::string& why) {
     why = mode == InstanceMode::On ? "--instances on" : "--instances all";
     return true;
   }
-  if (scene.instances.empty() || mode == InstanceMode::Off) {
+  if (mode == InstanceMode::Off) {
     why = scene.instances.empty() ? "" : "--instances off";
     return false;
   }
-  size_t drawn = scene.triangleCount(), stored = scene.uniqueTriangleCount();
+  // An animated scene keeps its trees from pose to pose: the instanced meshes' as they are,
+  // the top level and the world's (a skin, morph targets, moving objects) refitted.
   if (scene.animator) {
     why = "auto: animated";
     return true;
   }
+  if (scene.instances.empty()) return false;
+  size_t drawn = scene.triangleCount(), stored = scene.uniqueTriangleCount();
   if (drawn > 2 * stored && drawn > kFlattenTriangles) {
     why = "auto: the copies would hold " + std::to_string(drawn) + " triangles, the meshes " +
           std::to_string(stored);
@@ -456,6 +459,7 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
                      " MiB are available"};
     }
     o.bins = settings.bvhBins;
+    o.refitWorld = settings.refitWorld;
     o.threads = settings.bvhThreads;
     o.maxLeafSize = settings.bvhLeafSize;
     if (twoLevel) {

@@ -14,12 +14,14 @@ namespace whitted {
 
 class ScenePlayer {
  public:
-  // stickyFeatures false: each pose compiles its own feature mask (the kernels of a fresh
-  // render of that pose, bit for bit: the farm's units), at the price of new pipelines when it
-  // changes.
+  // stickyFeatures false: each pose compiles its own feature mask and builds its own tree (the
+  // kernels and BVH of a fresh render of that pose, bit for bit: the farm's units), at the
+  // price of new pipelines when the mask changes and of a build where a refit would do.
   ScenePlayer(vk::Context& ctx, Scene& scene, CompiledScene& compiled, GpuScene& gpu, const RenderSettings& s,
               bool stickyFeatures = true)
-      : ctx_(ctx), scene_(scene), compiled_(compiled), gpu_(gpu), settings_(s), sticky_(stickyFeatures) {}
+      : ctx_(ctx), scene_(scene), compiled_(compiled), gpu_(gpu), settings_(s), sticky_(stickyFeatures) {
+    settings_.refitWorld = sticky_;  // (a fresh render's tree for each pose: rebuilt, never refitted)
+  }
 
   bool animated() const { return scene_.animator != nullptr; }
   // The span of the keyframes (end is +infinity for periodic motion); 0, 0 without animation.

@@ -91,6 +91,9 @@ struct RenderSettings {
   // 10,000-triangle mesh the build takes 50 ms with splits, 6 ms without).
   float bvhSplits = -1.0f;
   bool wavefront = false;  // wavefront kernels (trace/shade queues) instead of the megakernel
+  // A pose may refit the moved world's tree (bvh::BvhBuildOptions::refitWorld); not a flag:
+  // ScenePlayer clears it where each pose must equal a fresh render bit for bit (farm units).
+  bool refitWorld = true;
   InstanceMode instances = InstanceMode::Auto;  // --instances: two levels, or one tree of copies
   // render --region X0,Y0,X1,Y1: only that rectangle [X0, X1) x [Y0, Y1) of the width x height
   // image, with the whole image's camera and per-pixel random streams (tiles of a farm compose

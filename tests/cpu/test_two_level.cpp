@@ -246,10 +246,19 @@ TEST(TwoLevel, RefitsInPlaceWhileTheInstancesMoveAndRebuildsWhenItPays) {
   bvh::updateTwoLevelBvh(scene, {}, cache, tree);
   EXPECT_EQ(tree.stats.topRefits, 1u);
   agrees("refitted");
-  // The world's geometry moves too: its tree is replaced at the end of the arrays.
+  // The world's geometry moves too: its tree is refitted where it lies.
   scene.spheres[0].center += vec3(0.5f, 0.0f, 0.0f);
   bvh::updateTwoLevelBvh(scene, {}, cache, tree);
   EXPECT_EQ(tree.stats.topRefits, 2u);
+  EXPECT_GT(tree.stats.worldRefitMs, 0.0);
+  agrees("refitted with the world refitted");
+  // Not where the options forbid it: rebuilt, replaced at the end of the arrays.
+  scene.spheres[1].center += vec3(0.0f, 0.5f, 0.0f);
+  bvh::BvhBuildOptions rebuild;
+  rebuild.refitWorld = false;
+  bvh::updateTwoLevelBvh(scene, rebuild, cache, tree);
+  EXPECT_EQ(tree.stats.topRefits, 3u);
+  EXPECT_EQ(tree.stats.worldRefitMs, 0.0);
   agrees("refitted with the world rebuilt");
   // Instances scattered far apart: the refitted level would cost too much, so it is rebuilt.
   for (MeshInstance& in : scene.instances) in.toWorld = randomMap(rng, 8.0f, false);
@@ -263,6 +272,56 @@ TEST(TwoLevel, RefitsInPlaceWhileTheInstancesMoveAndRebuildsWhenItPays) {
   bvh::updateTwoLevelBvh(scene, {}, cache, tree);
   EXPECT_EQ(tree.stats.topRefits, 0u);
   agrees("new shape");
+}
+
+// A world mesh that deforms (what a skin or morph targets do to it, pose after pose): its tree
+// is refitted (the leaves' triangles given their new corners, every box recomputed) while its
+// cost stays within 1.5 times its build's, and finds what brute force finds; a deformation that
+// tears its leaves apart is rebuilt instead.
+TEST(TwoLevel, AMovingWorldIsRefittedUntilItsTreeGrowsTooCostly) {
+  Rng rng(29);
+  Scene scene;
+  scene.materials.resize(1);
+  Mesh rest = lumpy(rng, 24, 32);
+  scene.meshes.push_back(rest);
+  scene.instanceMeshes.push_back(lumpy(rng, 4, 6));
+  scene.instances.push_back({0, glm::translate(glm::mat4(1.0f), vec3(3.0f, 0.0f, 0.0f))});
+  bvh::BottomLevelCache cache;
+  bvh::Bvh tree;
+  bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+  auto agrees = [&](const char* what) {
+    std::vector<gpu::GpuPrim> flat = flatPrims(scene);
+    int bad = 0, hits = 0;
+    for (int i = 0; i < 1500; ++i) {
+      bvh::Ray ray{rng.inBox(4.0f) + vec3(0.0f, 0.0f, 8.0f), glm::normalize(rng.inBox(1.0f) - vec3(0, 0, 8))};
+      bvh::Hit a = bvh::closestHit(tree, ray, 0.0f, 1e30f);
+      bvh::Hit b = bvh::closestHitBruteForce(flat, ray, 0.0f, 1e30f);
+      hits += b.hit ? 1 : 0;
+      if (a.hit != b.hit || (a.hit && std::fabs(a.t - b.t) > 1e-4f * std::max(1.0f, b.t))) ++bad;
+    }
+    EXPECT_GT(hits, 100) << what;
+    EXPECT_EQ(bad, 0) << what;
+  };
+  // A bend: every vertex turned about the y axis by an angle that grows with its height.
+  auto bend = [&](float amount) {
+    for (size_t i = 0; i < rest.positions.size(); ++i) {
+      vec3 p = rest.positions[i];
+      float a = amount * p.y;
+      scene.meshes[0].positions[i] =
+          vec3(std::cos(a) * p.x + std::sin(a) * p.z, p.y, -std::sin(a) * p.x + std::cos(a) * p.z);
+    }
+  };
+  for (int k = 1; k <= 3; ++k) {
+    bend(0.1f * float(k));
+    bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+    EXPECT_GT(tree.stats.worldRefitMs, 0.0) << "pose " << k;
+    agrees("bent, refitted");
+  }
+  // Every vertex scattered: the refitted tree would cost far more than a new one.
+  for (vec3& p : scene.meshes[0].positions) p = rng.inBox(1.0f);
+  bvh::updateTwoLevelBvh(scene, {}, cache, tree);
+  EXPECT_EQ(tree.stats.worldRefitMs, 0.0);
+  agrees("scattered, rebuilt");
 }
 
 TEST(TwoLevel, ValidationRefusesBadInstances) {
