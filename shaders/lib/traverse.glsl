@@ -394,13 +394,12 @@ void takeInstance(inout bool enter, inout uint record, inout uint cur) {
 }
 
 // Enters the instance whose record is node `record` (a top-level leaf): the slots (a top-level
-// node still to visit, what remains of a leaf) and kInstanceExit are pushed, `node` becomes the root of the
-// instance's tree, and `ray` the world ray (kept at kWorldSave) in the instance's space with a
-// unit direction (gInstanceScale its length there: distances along it are the world's times
-// that).
-void enterInstance(NodeBuffer nodes, uint record, inout RayInfo ray, inout uint node, inout uint cur, inout uint sp) {
-  vec3 origin = uintBitsToFloat(uvec3(gBvhStack[kWorldSave], gBvhStack[kWorldSave + 1u], gBvhStack[kWorldSave + 2u]));
-  vec3 dir = uintBitsToFloat(uvec3(gBvhStack[kWorldSave + 3u], gBvhStack[kWorldSave + 4u], gBvhStack[kWorldSave + 5u]));
+// node still to visit, what remains of a leaf) and kInstanceExit are pushed, `node` becomes the
+// root of the instance's tree, and origin and dir (the world ray's) the ray in the instance's
+// space with a unit direction; returns the direction's length there (distances along it are
+// the world's times that).
+float enterInstance(NodeBuffer nodes, uint record, inout vec3 origin, inout vec3 dir, inout uint node, inout uint cur,
+                    inout uint sp) {
   GpuInstance r = loadInstance(nodes, record);
   gBvhStack[sp] = node;
   sp += node != kNoNode ? 1u : 0u;
@@ -412,10 +411,9 @@ void enterInstance(NodeBuffer nodes, uint record, inout RayInfo ray, inout uint 
   node = r.info.x;
   vec3 d = mapVector(r.toObject0, r.toObject1, r.toObject2, dir);
   float len = length(d);
-  ray = makeRay(mapPoint(r.toObject0, r.toObject1, r.toObject2, origin), d / len);
-  gInstanceScale = len;
-  gInstanceInvScale = 1.0 / len;
-  gInstance = record;
+  origin = mapPoint(r.toObject0, r.toObject1, r.toObject2, origin);
+  dir = d / len;
+  return len;
 }
 
 // Runs the query `mode` on the ray. Closest: tBest shrinks to the nearest hit in
@@ -472,6 +470,17 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
   gInstance = kNoInstance;
   gInstanceScale = 1.0;
   gInstanceInvScale = 1.0;
+  if (kInstances) {  // the world ray and limits, for every entry and exit of the query
+    gBvhStack[kWorldSave] = floatBitsToUint(ray.origin.x);
+    gBvhStack[kWorldSave + 1u] = floatBitsToUint(ray.origin.y);
+    gBvhStack[kWorldSave + 2u] = floatBitsToUint(ray.origin.z);
+    gBvhStack[kWorldSave + 3u] = floatBitsToUint(ray.dir.x);
+    gBvhStack[kWorldSave + 4u] = floatBitsToUint(ray.dir.y);
+    gBvhStack[kWorldSave + 5u] = floatBitsToUint(ray.dir.z);
+    gBvhStack[kWorldSave + 6u] = floatBitsToUint(tMin);
+    gBvhStack[kWorldSave + 7u] = floatBitsToUint(tMax);
+    gBvhStack[kWorldSave + 8u] = floatBitsToUint(rL);
+  }
   bool more = true;
   do {
     if (more && !enter) do {
@@ -499,47 +508,41 @@ float traverseBvh(NodeBuffer nodes, PrimBuffer prims, RayInfo ray, float tMin, f
       if (resolveCandidate(prims, shadow, ask, tBest, s, hit, found)) return 0.0;
     }
 #endif
-    if (kInstances && enter) {
-      steps += 1u;
-      gBvhStack[kWorldSave] = floatBitsToUint(ray.origin.x);
-      gBvhStack[kWorldSave + 1u] = floatBitsToUint(ray.origin.y);
-      gBvhStack[kWorldSave + 2u] = floatBitsToUint(ray.origin.z);
-      gBvhStack[kWorldSave + 3u] = floatBitsToUint(ray.dir.x);
-      gBvhStack[kWorldSave + 4u] = floatBitsToUint(ray.dir.y);
-      gBvhStack[kWorldSave + 5u] = floatBitsToUint(ray.dir.z);
-      gBvhStack[kWorldSave + 6u] = floatBitsToUint(tMin);
-      gBvhStack[kWorldSave + 7u] = floatBitsToUint(tMax);
-      gBvhStack[kWorldSave + 8u] = floatBitsToUint(rL);
-      enterInstance(nodes, record, ray, node, cur, sp);
-      float k = gInstanceScale;
-      tMin *= k;
-      tMax *= k;
-      tBest *= k;
-      rL *= k;
-      inside = true;
-      enter = false;
-      stackFloor = sp;
-    }
+    // Entering an instance and leaving one share their code (lavapipe runs every line of it
+    // for every lane): the world ray, mapped into the instance's space or as it is, made once.
     // Inside an instance the slots run empty with kInstanceExit on top (refillSlot leaves it):
     // the instance is done.
-    if (kInstances && inside && node == kNoNode && cur == kNoLeaf && sp == stackFloor) {
+    bool leave = kInstances && inside && node == kNoNode && cur == kNoLeaf && sp == stackFloor;
+    if (kInstances && (enter || leave)) {
       steps += 1u;
-      sp -= 1u;
-      inside = false;
-      ray = makeRay(uintBitsToFloat(uvec3(gBvhStack[kWorldSave], gBvhStack[kWorldSave + 1u], gBvhStack[kWorldSave + 2u])),
-                    uintBitsToFloat(uvec3(gBvhStack[kWorldSave + 3u], gBvhStack[kWorldSave + 4u], gBvhStack[kWorldSave + 5u])));
-      tMin = uintBitsToFloat(gBvhStack[kWorldSave + 6u]);
-      tMax = uintBitsToFloat(gBvhStack[kWorldSave + 7u]);
-      rL = uintBitsToFloat(gBvhStack[kWorldSave + 8u]);
-      tBest = found ? hit.t : tMax;
-      gInstance = kNoInstance;
-      gInstanceScale = 1.0;
-      gInstanceInvScale = 1.0;
-      stackFloor = 0u;
-      refillSlot(node, cur, sp, stackFloor);
-      more = node != kNoNode || cur != kNoLeaf;
-      if (!more) break;
-      takeInstance(enter, record, cur);  // the next instance, straight from the stack
+      vec3 origin = uintBitsToFloat(uvec3(gBvhStack[kWorldSave], gBvhStack[kWorldSave + 1u], gBvhStack[kWorldSave + 2u]));
+      vec3 dir = uintBitsToFloat(uvec3(gBvhStack[kWorldSave + 3u], gBvhStack[kWorldSave + 4u], gBvhStack[kWorldSave + 5u]));
+      float k = 1.0;
+      if (enter) {
+        k = enterInstance(nodes, record, origin, dir, node, cur, sp);
+        tBest *= k;
+        stackFloor = sp;
+        gInstance = record;
+      } else {
+        sp -= 1u;
+        tBest = found ? hit.t : uintBitsToFloat(gBvhStack[kWorldSave + 7u]);
+        stackFloor = 0u;
+        gInstance = kNoInstance;
+      }
+      ray = makeRay(origin, dir);
+      tMin = uintBitsToFloat(gBvhStack[kWorldSave + 6u]) * k;
+      tMax = uintBitsToFloat(gBvhStack[kWorldSave + 7u]) * k;
+      rL = uintBitsToFloat(gBvhStack[kWorldSave + 8u]) * k;
+      gInstanceScale = k;
+      gInstanceInvScale = 1.0 / k;
+      inside = enter;
+      enter = false;
+      if (leave) {
+        refillSlot(node, cur, sp, stackFloor);
+        more = node != kNoNode || cur != kNoLeaf;
+        if (!more) break;
+        takeInstance(enter, record, cur);  // the next instance, straight from the stack
+      }
     }
   } while (more);
   return shadow ? s : (found ? 1.0 : 0.0);

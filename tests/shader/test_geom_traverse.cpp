@@ -163,6 +163,48 @@ TEST_F(ShaderTraverse, CompactSpheresMatchCpuReference) {
   expectDeviceMatchesCpu(b, "test_traverse_compact", prims.address, rng);
 }
 
+// A two-level tree (gpu_types.h, kFeatureInstances): 40 instances of two meshes under rotations
+// and non-uniform scales, with the world's own triangles and spheres, entered and left by the
+// device's traversal as by the CPU twin (the hits named by the same primitive and t).
+TEST_F(ShaderTraverse, TwoLevelTreeMatchesCpuReference) {
+  Rng rng(2718);
+  whitted::Scene scene;
+  scene.materials.resize(1);
+  for (int m = 0; m < 2; ++m) {
+    whitted::Mesh mesh;
+    for (int i = 0; i < 60 * (m + 1); ++i) {
+      vec3 c = rng.inBox(1.0f);
+      uint32_t b = static_cast<uint32_t>(mesh.positions.size());
+      for (int k = 0; k < 3; ++k) mesh.positions.push_back(c + 0.3f * rng.dir());
+      mesh.indices.push_back({b, b + 1, b + 2});
+    }
+    scene.instanceMeshes.push_back(mesh);
+  }
+  for (int i = 0; i < 40; ++i) {
+    glm::mat4 m(1.0f);
+    vec3 axis = rng.dir(), t = rng.inBox(9.0f);
+    float a = rng.uni(0.0f, 6.28f), c = std::cos(a), s = std::sin(a);
+    // Rodrigues' rotation, then a non-uniform scale, then the translation.
+    glm::mat3 k(0.0f, axis.z, -axis.y, -axis.z, 0.0f, axis.x, axis.y, -axis.x, 0.0f);
+    glm::mat3 r = glm::mat3(1.0f) + s * k + (1.0f - c) * k * k;
+    glm::mat3 rs = r * glm::mat3(glm::vec3(rng.uni(0.4f, 2.0f), 0, 0), glm::vec3(0, rng.uni(0.4f, 2.0f), 0),
+                                 glm::vec3(0, 0, rng.uni(0.4f, 2.0f)));
+    m = glm::mat4(rs);
+    m[3] = vec4(t, 1.0f);
+    scene.instances.push_back({static_cast<uint32_t>(i % 2), m});
+  }
+  whitted::Mesh floor;
+  floor.positions = {{-12, -9, -12}, {12, -9, -12}, {12, -9, 12}, {-12, -9, 12}};
+  floor.indices = {{0, 2, 1}, {0, 3, 2}};
+  scene.meshes.push_back(floor);
+  for (int i = 0; i < 30; ++i) scene.spheres.push_back({rng.inBox(9.0f), rng.uni(0.1f, 0.8f), 0});
+  bvh::Bvh b = bvh::buildTwoLevelBvh(scene, {}, nullptr);
+  ASSERT_TRUE(b.twoLevel);
+  ASSERT_EQ(b.instances, 40u);
+  auto prims = whitted::test::uploadForTest(b.prims);
+  expectDeviceMatchesCpu(b, "test_traverse_two_level", prims.address, rng);
+}
+
 // An empty tree and a root leaf traverse without reading past the arrays.
 TEST_F(ShaderTraverse, EmptyTreeAndRootLeaf) {
   for (size_t count : {size_t(0), size_t(1), size_t(3)}) {
