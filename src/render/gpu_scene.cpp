@@ -326,12 +326,18 @@ Scene rebased(const Scene& scene, glm::dvec3 origin) {
   return out;
 }
 
-// Whether some instanced mesh is drawn by one instance alone.
-bool hasMeshDrawnOnce(const Scene& scene) {
-  std::vector<uint32_t> drawn(scene.instanceMeshes.size(), 0);
-  for (const MeshInstance& in : scene.instances)
-    if (in.mesh < drawn.size()) drawn[in.mesh] += 1;
-  return std::find(drawn.begin(), drawn.end(), 1u) != drawn.end();
+// A still scene's instanced mesh whose copies would add at most this many triangles to the
+// world's tree (copiedTriangles: a mesh drawn once adds none) is copied there under
+// --instances on and auto: its instances would save at most about 6 MB of device memory
+// (48-byte primitives and their nodes) and cost every ray that enters one (docs/instances.md:
+// Sponza's 34 meshes drawn 2-10 times, whose copies add 1,104-17,406 triangles each, took
+// their instances' frame to 1.3-1.6 times the flattened one).
+constexpr size_t kKeepInstanceCopies = size_t(1) << 16;
+
+// Whether some instanced mesh would be copied into the world's tree (kKeepInstanceCopies).
+bool copiesSomeMesh(const Scene& scene) {
+  std::vector<size_t> copies = copiedTriangles(scene);
+  return std::any_of(copies.begin(), copies.end(), [](size_t n) { return n <= kKeepInstanceCopies; });
 }
 
 // A still scene whose copies hold at most this many triangles is flattened by --instances
@@ -419,14 +425,14 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
       flattenInstances(flat);
       scenePtr = &flat;
     } else if (twoLevel && settings.instances != InstanceMode::All && !scenePtr->animator &&
-               hasMeshDrawnOnce(*scenePtr)) {
-      // A still scene's mesh drawn once saves nothing as an instance and never moves: it joins
-      // the world's tree, where its rays enter no instance and its triangles share the world's
-      // SAH splits (Sponza's 100 meshes, each drawn once and overlapping, took 1.55 times the
-      // frame as instances).
+               copiesSomeMesh(*scenePtr)) {
+      // A still scene's mesh drawn once, or whose copies are small, never moves and saves
+      // little as an instance: it joins the world's tree, where its rays enter no instance and
+      // its triangles share the world's SAH splits (kKeepInstanceCopies).
       flat = *scenePtr;
-      size_t n = flattenInstances(flat, 2);
-      why += ", " + std::to_string(n) + (n == 1 ? " mesh" : " meshes") + " drawn once in the world's tree";
+      size_t n = flattenInstances(flat, kKeepInstanceCopies);
+      why += ", " + std::to_string(n) + " of " + std::to_string(scenePtr->instances.size()) +
+             " instances copied into the world's tree";
       scenePtr = &flat;
     }
     const Scene& scene = *scenePtr;

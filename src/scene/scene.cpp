@@ -341,26 +341,38 @@ void meshBounds(const Mesh& mesh, const glm::mat4& toWorld, glm::vec3& lo, glm::
   }
 }
 
-size_t flattenInstances(Scene& scene, size_t keepDrawnAtLeast) {
+std::vector<size_t> copiedTriangles(const Scene& scene) {
   std::vector<size_t> drawn(scene.instanceMeshes.size(), 0);
   for (const MeshInstance& in : scene.instances) drawn.at(in.mesh) += 1;
-  // The kept meshes' new indices, in their order.
-  std::vector<uint32_t> index(drawn.size(), 0);
-  std::vector<Mesh> kept;
   for (size_t m = 0; m < drawn.size(); ++m)
-    if (drawn[m] >= keepDrawnAtLeast) {
+    drawn[m] = drawn[m] > 1 ? (drawn[m] - 1) * scene.instanceMeshes[m].indices.size() : 0;
+  return drawn;
+}
+
+size_t flattenInstances(Scene& scene, size_t keepCopiesAbove) {
+  std::vector<size_t> copies = copiedTriangles(scene);
+  // Whether mesh m stays instanced; the kept meshes' new indices, in their order.
+  std::vector<char> keep(copies.size(), 0);
+  std::vector<uint32_t> index(copies.size(), 0);
+  std::vector<Mesh> kept;
+  for (size_t m = 0; m < copies.size(); ++m)
+    keep[m] = keepCopiesAbove != SIZE_MAX && copies[m] > keepCopiesAbove;
+  for (size_t m = 0; m < copies.size(); ++m)
+    if (keep[m]) {
       index[m] = static_cast<uint32_t>(kept.size());
       kept.push_back(std::move(scene.instanceMeshes[m]));
     }
+  std::vector<size_t> left(copies.size(), 0);  // drawings still to copy: the last one moves the mesh
+  for (const MeshInstance& in : scene.instances) left[in.mesh] += 1;
   std::vector<MeshInstance> instances;
   size_t flattened = 0;
   for (const MeshInstance& in : scene.instances) {
-    if (drawn[in.mesh] >= keepDrawnAtLeast) {
+    if (keep[in.mesh]) {
       instances.push_back({index[in.mesh], in.toWorld});
       continue;
     }
     Mesh m;
-    if (drawn[in.mesh] == 1) m = std::move(scene.instanceMeshes[in.mesh]);
+    if (--left[in.mesh] == 0) m = std::move(scene.instanceMeshes[in.mesh]);
     else m = scene.instanceMeshes[in.mesh];
     scene_detail::transformMesh(m, in.toWorld);
     scene.meshes.push_back(std::move(m));

@@ -224,11 +224,15 @@ struct LoadOptions {
 // flattened copy (an empty mesh: lo = +inf, hi = -inf).
 void meshBounds(const Mesh& mesh, const glm::mat4& toWorld, glm::vec3& lo, glm::vec3& hi);
 
-// Turns every instance of a mesh drawn fewer than `keepDrawnAtLeast` times into a world-space
-// copy of its mesh in Scene::meshes (after the meshes already there, in instance order), and
-// drops those meshes from instanceMeshes (the others keep their order). By default every
-// instance: instanceMeshes and instances end empty. Returns the number of instances flattened.
-size_t flattenInstances(Scene& scene, size_t keepDrawnAtLeast = SIZE_MAX);
+// The triangles that flattening each instanced mesh's instances would add: (drawings - 1) x its
+// triangles (0 for a mesh drawn once or never).
+std::vector<size_t> copiedTriangles(const Scene& scene);
+// Turns every instance of a mesh whose copies would add at most `keepCopiesAbove` triangles
+// (copiedTriangles) into a world-space copy of its mesh in Scene::meshes (after the meshes
+// already there, in instance order), and drops those meshes from instanceMeshes (the others
+// keep their order). By default every instance: instanceMeshes and instances end empty.
+// Returns the number of instances flattened.
+size_t flattenInstances(Scene& scene, size_t keepCopiesAbove = SIZE_MAX);
 
 // Loads a scene chosen by extension (.gltf, .glb, .nff, .ply, .json). On failure the error message
 // is one to three lines naming the file and what is wrong.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Instances under a two-level BVH (--instances all: every drawing an instance; on: meshes drawn
-# more than once) render what the same scene flattened into one tree (--instances off) renders,
-# in both kernels (issue 27, docs/instances.md):
+# Instances under a two-level BVH (--instances all: every drawing an instance; on: the meshes
+# whose copies would be large) render what the same scene flattened into one tree
+# (--instances off) renders, in both kernels (issue 27, docs/instances.md):
 #   scenes/instances/instances.gltf (a hierarchy with non-uniform scales, 16 EXT_mesh_gpu_instancing
 #   instances, two instances of a glass box, a mirrored node the loader flattens) and the Khronos
 #   SimpleInstancing sample;
@@ -12,8 +12,8 @@
 #     and none);
 #   - the wavefront kernel equals the megakernel on the two-level tree (100 dB);
 #   - a camera inside an instanced glass box starts inside its medium, as it does flattened;
-#   - --stats names the tree ("two levels: ...") and stores the mesh once; `on` puts a still
-#     scene's meshes drawn once into the world's tree, and auto flattens a small still scene.
+#   - --stats names the tree ("two levels: ...") and stores the mesh once; `on` copies a still
+#     scene's small meshes into the world's tree, and auto flattens a small still scene.
 set -u
 whitted="$1"; root="$2"
 tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
@@ -48,7 +48,7 @@ render "$tmp/off.pfm" "$scene" --instances off
 render "$tmp/on.pfm" "$scene" --instances all
 compare "$tmp/off.pfm" "$tmp/on.pfm" 90 0.001 "instances.gltf"
 render "$tmp/part.pfm" "$scene" --instances on
-compare "$tmp/off.pfm" "$tmp/part.pfm" 90 0.001 "instances.gltf, meshes drawn once in the world's tree"
+compare "$tmp/off.pfm" "$tmp/part.pfm" 90 0.001 "instances.gltf, meshes copied into the world's tree"
 render "$tmp/wf.pfm" "$scene" --instances all --kernel wavefront
 compare "$tmp/on.pfm" "$tmp/wf.pfm" 100 0 "instances.gltf, wavefront against megakernel"
 # Inside the near glass box (translation 0.2 0.62 1.9, half-depth 0.2 along its own z).
@@ -58,27 +58,27 @@ render "$tmp/in_on.pfm" "$scene" --instances all "${inside[@]}"
 compare "$tmp/in_off.pfm" "$tmp/in_on.pfm" 90 0.001 "camera inside an instanced glass box"
 si="$root/scenes/gltf/SimpleInstancing/SimpleInstancing.glb"
 render "$tmp/si_off.pfm" "$si" --instances off
-render "$tmp/si_on.pfm" "$si" --instances on
+render "$tmp/si_on.pfm" "$si" --instances all
 compare "$tmp/si_off.pfm" "$tmp/si_on.pfm" 100 0 "SimpleInstancing"
 levels() {  # scene args...: the "levels" of --stats
   "$whitted" render "$@" --width 32 --height 24 -o "$tmp/s.png" --stats --no-progress 2>&1 |
     grep -o '"primitives":[0-9]*,\|"levels":"[^"]*"' | tr -d '\n'
 }
-stats="$(levels "$si" --instances on)"
+stats="$(levels "$si" --instances all)"
 case "$stats" in
   '"primitives":12,"levels":"two levels: 125 instances'*) ;;
-  *) echo "FAIL: SimpleInstancing --instances on --stats: $stats"; fail=1 ;;
+  *) echo "FAIL: SimpleInstancing --instances all --stats: $stats"; fail=1 ;;
 esac
 stats="$(levels "$si")"
 case "$stats" in
   *'"levels":"one level, 125 instances flattened (auto: a still scene of 1500 triangles'*) ;;
   *) echo "FAIL: SimpleInstancing auto --stats: $stats"; fail=1 ;;
 esac
-# instances.gltf: `on` keeps the glass box (two instances) and the 16 EXT_mesh_gpu_instancing
-# copies as instances, and copies the meshes drawn once into the world's tree.
+# instances.gltf: `on` copies every mesh into the world's tree (drawn once, or its copies
+# small: the top level holds the world alone); `all` keeps every drawing an instance.
 stats="$(levels "$scene" --instances on)"
 case "$stats" in
-  *'"levels":"two levels: '*' meshes drawn once in the world'*) ;;
+  *'"levels":"two levels: 0 instances, 1 bottom trees (--instances on, 21 of 21 instances copied into the world'*) ;;
   *) echo "FAIL: instances.gltf --instances on --stats: $stats"; fail=1 ;;
 esac
 stats="$(levels "$scene" --instances all)"
