@@ -22,6 +22,12 @@ counts=("$@")
 formats="${FORMATS:-ply nff}"
 mkdir -p "$dir"
 camera=(--from 2.2,1.6,2.8 --at 0.5,0.5,0.5 --up 0,1,0 --fov 40)
+# The cloud writers: a python3 with numpy where there is one (make_sphere_cloud.py is then
+# fast: 17 s for the 3.5x10^7 NFF and PLY, against over an hour for its plain loop).
+py=python3
+for c in python3 /usr/bin/python3; do
+  if "$c" -c 'import numpy' 2>/dev/null; then py="$c"; break; fi
+done
 threads=()
 [ -n "${BUILD_THREADS:-}" ] && threads=(--bvh-threads "$BUILD_THREADS")
 
@@ -33,8 +39,8 @@ for n in "${counts[@]}"; do
     file="$dir/cloud_$n.$f"
     [ "$f" = tri ] && file="$dir/tris_$n.ply"
     if [ ! -s "$file" ]; then
-      if [ "$f" = tri ]; then python3 "$root/tools/make_triangle_cloud.py" "$n" --ply "$file"
-      else python3 "$root/tools/make_sphere_cloud.py" "$n" "--$f" "$file"; fi
+      if [ "$f" = tri ]; then "$py" "$root/tools/make_triangle_cloud.py" "$n" --ply "$file"
+      else "$py" "$root/tools/make_sphere_cloud.py" "$n" "--$f" "$file"; fi
     fi
     load=$(cut -d' ' -f1 /proc/loadavg)
     out=$(/usr/bin/time -f 'peak_kb %M' "$build/whitted" render "$file" --width 640 --height 480 \
