@@ -150,6 +150,14 @@ Result<std::vector<double>> renderTimes(const RenderArgs& a) {
   return frameTimes(*range);
 }
 
+// Frees the scene's own geometry (the meshes' vertex and index arrays, the spheres), which a
+// render that poses nothing again no longer reads: the compiled arrays hold it. 48 bytes a
+// triangle of a 10^7-triangle soup, freed before the upload's peak (docs/scaling.md).
+void releaseSceneGeometry(Scene& scene) {
+  for (Mesh& m : scene.meshes) m = Mesh{m.name, {}, {}, {}, {}, {}, {}, {}, m.material};
+  std::vector<Sphere>().swap(scene.spheres);
+}
+
 int render(const RenderArgs& args) {
   const CommonOptions& o = args.o;
   const std::string &png = args.png, &hdr = args.hdr, &depth = args.depth, &normal = args.normal,
@@ -204,6 +212,9 @@ int render(const RenderArgs& args) {
   s.height = size.y;
   if (std::string problem = regionProblem(s); !problem.empty()) return usageError(problem);
 
+  // One frame: nothing is posed or compiled again (a sequence of a still scene compiles each
+  // frame's geometry anew).
+  if (times->size() == 1) releaseSceneGeometry(*scene);
   auto ctx = vk::createContext(o.context);
   if (!ctx) {
     std::fprintf(stderr, "whitted: %s\n", ctx.error().message.c_str());

@@ -41,24 +41,29 @@ struct Box {
 };
 
 // One primitive reference, 32 bytes. With spatial splits a primitive may have several, each
-// the whole primitive under a part of its box.
+// the whole primitive under a part of its box. `split` says whether they may cut it
+// (splittablePrim), so that no primitive is looked at to know.
 struct Ref {
   glm::vec3 lo;
   uint32_t prim;
   glm::vec3 hi;
-  float pad;
+  uint32_t split;
   glm::vec3 centroid() const { return 0.5f * (lo + hi); }
 };
 static_assert(sizeof(Ref) == 32 && offsetof(Ref, hi) == 16, "refLanes reads lo and hi as 16 bytes each");
 
-// A node's two children: their refs are base[lb, le) and [rb, re), their boxes, and how they
-// were chosen. An object or median split partitions the node's range in place (base is the
-// node's array); a spatial split, which may send a reference to both sides, puts both
-// children's refs in `storage`, freed once both subtrees are built.
+// A node's two children: their refs are base[lb, le) and rightRefs()[rb, re), their boxes,
+// and how they were chosen. An object or median split partitions the node's range in place
+// (base is the node's array, and the right side's too); a spatial split, which may send a
+// reference to both sides, puts the left child's refs in `storage` and the right's in
+// `rightStorage` (each as the partition wrote it: no copy of both), freed once both subtrees
+// are built.
 struct Split {
   size_t lb = 0, le = 0, rb = 0, re = 0;
   Ref* base = nullptr;
-  std::vector<Ref> storage;
+  Ref* rightBase = nullptr;  // nullptr: base
+  std::vector<Ref> storage, rightStorage;
+  Ref* rightRefs() const { return rightBase ? rightBase : base; }
   Box left, right;
   // The children's centroid bounds, where the split found them on the way (an object split's
   // partition): a child then skips the pass over its refs that would find them again.
@@ -70,11 +75,12 @@ struct Split {
   size_t rightCount() const { return re - rb; }
 };
 
-// What every builder of one tree shares: the options, the primitives, and the threads still
-// free to take a subtree (BvhBuildOptions::threads).
+// What every builder of one tree shares: the options, the primitives (primAt(i) is primitive
+// i, which spatial splits clip), and the threads still free to take a subtree
+// (BvhBuildOptions::threads).
 struct BuildContext {
   const BvhBuildOptions& opt;
-  const std::vector<gpu::GpuPrim>& prims;
+  const std::function<gpu::GpuPrim(size_t)>& primAt;
   int bins = 16;
   uint32_t leaf = 4;
   uint32_t maxDepth = 46;
@@ -108,7 +114,7 @@ using F4 = float __attribute__((vector_size(16)));
 using I4 = int32_t __attribute__((vector_size(16)));
 F4 splat(float x) { return F4{x, x, x, x}; }
 F4 lanes(const glm::vec3& v) { return F4{v.x, v.y, v.z, 0.0f}; }
-// A ref's lo (which 0) or hi (1) in one 16-byte load, the word after it (prim, pad) masked to 0
+// A ref's lo (which 0) or hi (1) in one 16-byte load, the word after it (prim, split) masked to 0
 // (a primitive index read as a float is a denormal, slow to add).
 F4 refLanes(const void* ref, int which) {
   I4 bits;
@@ -251,7 +257,7 @@ class Builder {
   Builder(BuildContext& ctx, Ref* refs, size_t spare)
       : ctx_(ctx),
         opt_(ctx.opt),
-        prims_(ctx.prims),
+        primAt_(ctx.primAt),
         refs_(refs),
         bins_(ctx.bins),
         leaf_(ctx.leaf),
@@ -278,6 +284,12 @@ class Builder {
   // and what is left to write of it hold the tree about once (twice, for a moment, had been
   // 40 bytes a sphere more at a large cloud's peak).
   void emit(std::vector<gpu::GpuBvhNode>& out, std::vector<uint32_t>& outOrder, bool task) {
+    size_t freed = 0;
+    emit(out, outOrder, task, freed);
+  }
+  // (freed: the bytes of the tasks freed since the allocator last gave pages back: glibc keeps
+  // those of blocks below its mmap threshold, and the output grows meanwhile.)
+  void emit(std::vector<gpu::GpuBvhNode>& out, std::vector<uint32_t>& outOrder, bool task, size_t& freed) {
     uint32_t nodeBase = static_cast<uint32_t>(out.size()) - (task ? 1u : 0u);
     uint32_t orderBase = static_cast<uint32_t>(outOrder.size());
     size_t nextNode = task ? 1 : 0, nextOrder = 0;
@@ -294,11 +306,15 @@ class Builder {
     };
     for (Splice& sp : splices) {
       own(sp.node, sp.order);
-      sp.task->emit(out, outOrder, true);
+      sp.task->emit(out, outOrder, true, freed);
+      freed += sp.task->nodes.capacity() * sizeof(gpu::GpuBvhNode) + sp.task->order.capacity() * 4;
       sp.task.reset();
+      if (freed >= kTrimBytes) returnFreedMemory(), freed = 0;
     }
     own(nodes.size(), order.size());
   }
+
+  static constexpr size_t kTrimBytes = size_t(128) << 20;
 
   // The whole tree over refs_[0, n).
   void build(size_t n, const Box& box, const Box& centroids) {
@@ -398,13 +414,14 @@ class Builder {
     size_t total = s.leftCount() + s.rightCount();
     if (total < kTaskRefs) {
       setChild(node, 0, s.lb, s.le, s.left, s.centroids ? &s.leftCentroids : nullptr, depth);
+      refs_ = s.rightRefs();
       setChild(node, 1, s.rb, s.re, s.right, s.centroids ? &s.rightCentroids : nullptr, depth);
       refs_ = saved;
       return;
     }
     size_t share = static_cast<size_t>(uint64_t(spare_) * s.rightCount() / total);
     spare_ -= share;
-    auto right = std::make_unique<Builder>(ctx_, refs_ + s.rb, share);
+    auto right = std::make_unique<Builder>(ctx_, s.rightRefs() + s.rb, share);
     std::exception_ptr failed;
     auto work = [&] {
       try {
@@ -500,7 +517,7 @@ class Builder {
 
   // A triangle's reference may be split: spheres and alpha-tested or blended triangles never
   // are (a blended triangle's transmittance is multiplied into a shadow ray once per test).
-  bool splittable(const Ref& r) const { return splittablePrim(prims_[r.prim]); }
+  static bool splittable(const Ref& r) { return r.split != 0u; }
 
   // The best spatial split of refs_[begin, end) over the node box nb: its SAH cost (area times
   // count, as the object split's) and plane; +inf when none.
@@ -543,7 +560,7 @@ class Builder {
         }
         Box rb{r.lo, r.hi};
         // The parts bin by bin, each cut from what lies above the previous plane.
-        Polygon rest = refPolygon(prims_[r.prim], r);
+        Polygon rest = refPolygon(primAt_(r.prim), r);
         for (int k = k0; k <= k1 && !rest.empty(); ++k) {
           Polygon part = k < k1 ? clipPolygon(rest, a, pos[k + 1], true) : rest;
           if (k < k1) rest = clipPolygon(rest, a, pos[k + 1], false);
@@ -579,12 +596,12 @@ class Builder {
       }
       if (toLeft && toRight) {
         Box rb{r.lo, r.hi}, lb, hb;
-        Polygon poly = refPolygon(prims_[r.prim], r);
+        Polygon poly = refPolygon(primAt_(r.prim), r);
         bool hasL = polygonBox(clipPolygon(poly, axis, pos, true), slab(rb, axis, -kInf, pos), lb);
         bool hasR = polygonBox(clipPolygon(poly, axis, pos, false), slab(rb, axis, pos, kInf), hb);
         if (!hasL && !hasR) hasL = true, lb = rb;  // never lose a reference
-        if (hasL) left.push_back(Ref{lb.lo, r.prim, lb.hi, 0.0f});
-        if (hasR) right.push_back(Ref{hb.lo, r.prim, hb.hi, 0.0f});
+        if (hasL) left.push_back(Ref{lb.lo, r.prim, lb.hi, r.split});
+        if (hasR) right.push_back(Ref{hb.lo, r.prim, hb.hi, r.split});
       } else if (toLeft) {
         left.push_back(r);
       } else {
@@ -687,20 +704,24 @@ class Builder {
       if (overlapping && overlap.area() > kSpatialAlpha * rootArea_ && n <= spare_) {
         SpatialChoice sp = findSpatial(begin, end, nb);
         if (sp.axis >= 0 && sp.cost < bestCost) {
-          std::vector<Ref> left, right;
-          spatialPartition(begin, end, sp.axis, sp.pos, left, right);
+          // Each side gets at most every ref: reserved so, neither grows by copying itself.
+          Split t;
+          t.storage.reserve(n);
+          t.rightStorage.reserve(n);
+          spatialPartition(begin, end, sp.axis, sp.pos, t.storage, t.rightStorage);
+          const std::vector<Ref>&left = t.storage, &right = t.rightStorage;
           uint32_t big = static_cast<uint32_t>(std::max(left.size(), right.size()));
           if (!left.empty() && !right.empty() && big < n && childDepth + needed(big) <= maxDepth_) {
-            Split t;
             t.spatial = true;
-            t.storage.reserve(left.size() + right.size());
-            t.storage.insert(t.storage.end(), left.begin(), left.end());
-            t.le = t.rb = t.storage.size();
-            t.storage.insert(t.storage.end(), right.begin(), right.end());
-            t.re = t.storage.size();
+            t.le = left.size();
+            t.re = right.size();
             t.base = t.storage.data();
+            t.rightBase = t.rightStorage.data();
             for (const Ref& r : left) t.left.grow(r.lo, r.hi);
             for (const Ref& r : right) t.right.grow(r.lo, r.hi);
+            // The node's own refs are read no more (its range is its alone; the children read
+            // the copies): their pages go back while the subtree is built.
+            releaseDeadPages(refs_ + begin, n * sizeof(Ref));
             return t;
           }
         }
@@ -751,7 +772,7 @@ class Builder {
 
   BuildContext& ctx_;
   const BvhBuildOptions& opt_;
-  const std::vector<gpu::GpuPrim>& prims_;
+  const std::function<gpu::GpuPrim(size_t)>& primAt_;
   Ref* refs_;  // the array the ranges of the node being built index
   int bins_;
   uint32_t leaf_;
@@ -786,7 +807,7 @@ namespace {
 
 // buildBvh over n primitives, primitive i being primAt(i) (a GpuPrim by value) and `prims` the
 // array they are read from, which the gather frees; or, with `prims` empty, made by primAt
-// where the build needs them (no primitive of the source may then be split).
+// where the build needs them: for the refs, the spatial splits' clipping and the gather.
 template <class PrimAt>
 Bvh buildFrom(size_t n, PrimAt primAt, std::vector<gpu::GpuPrim>& prims, const BvhBuildOptions& options) {
   auto start = std::chrono::steady_clock::now();
@@ -809,18 +830,19 @@ Bvh buildFrom(size_t n, PrimAt primAt, std::vector<gpu::GpuPrim>& prims, const B
         const gpu::GpuPrim p = primAt(i);
         primBounds(p, refs[i].lo, refs[i].hi);
         refs[i].prim = static_cast<uint32_t>(i);
-        refs[i].pad = 0.0f;
+        refs[i].split = splittablePrim(p) ? 1u : 0u;
         chunkBoxes[c].grow(refs[i].lo, refs[i].hi);
         glm::vec3 centroid = (refs[i].lo + refs[i].hi) * 0.5f;
         chunkCentroids[c].grow(centroid, centroid);
-        if (splittablePrim(p)) chunkSplittable[c] = 1;
+        chunkSplittable[c] |= static_cast<uint8_t>(refs[i].split);
       }
   });
   Box root, rootCentroids;
   bool splittable = false;
   for (size_t c = 0; c < chunkBoxes.size(); ++c)
     root.grow(chunkBoxes[c]), rootCentroids.grow(chunkCentroids[c]), splittable |= chunkSplittable[c] != 0;
-  BuildContext ctx{options, prims};
+  const std::function<gpu::GpuPrim(size_t)> at = primAt;
+  BuildContext ctx{options, at};
   ctx.bins = std::clamp(options.bins, 2, kMaxBins);
   ctx.leaf = static_cast<uint32_t>(std::max(1, options.maxLeafSize));
   ctx.maxDepth = std::max<uint32_t>(1, options.maxDepth);
@@ -829,8 +851,6 @@ Bvh buildFrom(size_t n, PrimAt primAt, std::vector<gpu::GpuPrim>& prims, const B
   // The references spatial splits may add: none where no primitive can be split (spheres,
   // alpha-tested triangles), and none past what the nodes address.
   size_t spare = 0;
-  if (splittable && prims.size() != n)
-    throw std::logic_error("buildBvh: a primitive made on the way may not be split");
   if (splittable) {
     double budget = std::max(0.0, static_cast<double>(options.spatialSplitBudget));
     size_t cap = size_t(gpu::kWideFirstMask) + 1;
@@ -847,6 +867,7 @@ Bvh buildFrom(size_t n, PrimAt primAt, std::vector<gpu::GpuPrim>& prims, const B
     b.emit(bvh.nodes, order, false);
     bvh.stats = std::move(b.stats);  // the tree's statistics, its tasks' added in
   }
+  returnFreedMemory();  // the builder's tasks, freed as they were written out
   // The four-wide tree, the SAH cost and where the leaves end come from the binary nodes alone,
   // before the gather, so that a caller that keeps no binary tree (keepBinaryNodes) has it
   // freed before the primitives are gathered: 36 bytes a sphere less at a large cloud's peak.

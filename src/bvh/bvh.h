@@ -103,13 +103,15 @@ std::vector<gpu::GpuPrim> primsFromScene(const Scene& scene, std::vector<gpu::Gp
 // bounds, median split by index when all centroids coincide or no SAH split beats a leaf of an
 // over-full node; leaves hold at most maxLeafSize primitives; depth <= maxDepth.
 Bvh buildBvh(std::vector<gpu::GpuPrim> prims, const BvhBuildOptions& options = {});
-// buildBvh over n primitives that primAt(i) makes where the build needs them (the leaf order's
-// gather among them), instead of an array held through the build: 48 bytes a sphere less at a
-// large cloud's peak. None may be splittable (splittablePrim): spheres.
+// buildBvh over n primitives that primAt(i) makes where the build needs them (the references,
+// the spatial splits' clipping, the leaf order's gather), instead of an array held through the
+// build: 48 bytes a primitive less at a large scene's peak. primAt is called from several
+// threads at once.
 Bvh buildBvhMaking(size_t n, const std::function<gpu::GpuPrim(size_t)>& primAt,
                    const BvhBuildOptions& options);
 
-// primsFromScene + buildBvh, with shading and droppedTriangles filled in.
+// primsFromScene + buildBvh, with shading and droppedTriangles filled in; the primitives are
+// made from the scene where the build needs them (buildBvhMaking), not held.
 Bvh buildSceneBvh(const Scene& scene, const BvhBuildOptions& options = {});
 
 // Appends the GpuPrims of one mesh (as primsFromScene does for each of Scene::meshes, with the

@@ -306,7 +306,10 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
         continue;
       }
       // Huge pages for the large arrays: their first touches were a third of a 10M-sphere load.
-      reserveHuge(points, e.count);
+      // A mesh's vertices are placed as they are read (the first fixes the origin, as it would
+      // after the loop): no array of doubles between, 24 bytes a vertex at the load's peak.
+      reserveHuge(points, cloud ? e.count : 0);
+      reserveHuge(mesh.positions, cloud ? 0 : e.count);
       if (hasNormals) reserveHuge(mesh.normals, e.count);
       if (hasColors) reserveHuge(mesh.colors, e.count);
       if (hasRadius) reserveHuge(radii, e.count);
@@ -326,7 +329,9 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
           }
           v[k] = r.value(p.type, what + " " + std::to_string(i));
         }
-        points.push_back({v[size_t(ix)], v[size_t(iy)], v[size_t(iz)]});
+        const glm::dvec3 p{v[size_t(ix)], v[size_t(iy)], v[size_t(iz)]};
+        if (cloud) points.push_back(p);
+        else mesh.positions.push_back(placer.place(p));
         if (hasNormals)
           mesh.normals.push_back(
               glm::vec3(float(v[size_t(inx)]), float(v[size_t(iny)]), float(v[size_t(inz)])));
@@ -345,6 +350,8 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
       if (il < 0) il = e.find("vertex_index");
       if (il < 0 || !e.props[size_t(il)].list) fail(what + ": needs a list property vertex_indices");
       hasFaces = e.count > 0;
+      reserveHuge(mesh.indices, e.count);  // (a triangle a face, the most common)
+      const size_t vertices = mesh.positions.size();
       std::vector<uint32_t> poly;
       for (size_t i = 0; i < e.count; ++i) {
         if ((i & 65535u) == 65535u) progress::advance(65536);
@@ -362,9 +369,9 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
           for (long long j = 0; j < static_cast<long long>(n); ++j) {
             double idx = r.value(p.type, fw);
             if (static_cast<int>(k) != il) continue;
-            if (!(idx >= 0) || idx >= double(points.size()) || idx != std::floor(idx))
+            if (!(idx >= 0) || idx >= double(vertices) || idx != std::floor(idx))
               fail(fw + ": vertex index " + std::to_string(idx) + " out of range (" +
-                   std::to_string(points.size()) + " vertices)");
+                   std::to_string(vertices) + " vertices)");
             poly.push_back(static_cast<uint32_t>(idx));
           }
           if (static_cast<int>(k) != il) continue;
@@ -387,7 +394,7 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
         }
     }
   }
-  if (points.empty() && scene.spheres.empty()) fail("no vertices");
+  if (points.empty() && mesh.positions.empty() && scene.spheres.empty()) fail("no vertices");
 
   Material m;
   m.name = "ply";
@@ -402,7 +409,6 @@ Scene loadPlyBytes(const std::string& bytes, const SourceInfo& src, const LoadOp
   }
   scene.materials.push_back(m);
   if (hasFaces) {
-    for (const glm::dvec3& p : points) mesh.positions.push_back(placer.place(p));
     if (!hasColors) mesh.colors.clear();
     // Normals where the file has none, averaged over the triangles that share each vertex; but a
     // soup, where no vertex is shared, gets none: each would be its own face's normal, which

@@ -18,6 +18,9 @@
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace whitted {
 
@@ -37,11 +40,40 @@ inline void adviseHugePages(const void* p, size_t bytes) {
 #endif
 }
 
+// Gives the kernel back the whole pages inside [p, p + bytes), memory still allocated but whose
+// contents are dead (madvise MADV_DONTNEED: they read as zeros if touched again; nothing below
+// 1 MiB, nothing where the call is unknown). The BVH builder's refs of a node that a spatial
+// split copies into its children's arrays: the whole scene's, once, at a large soup's root.
+inline void releaseDeadPages(const void* p, size_t bytes) {
+#if defined(__linux__) && defined(MADV_DONTNEED)
+  constexpr uintptr_t kPage = 4096;
+  if (p == nullptr || bytes < (uintptr_t(1) << 20)) return;
+  uintptr_t lo = (reinterpret_cast<uintptr_t>(p) + kPage - 1) & ~(kPage - 1);
+  uintptr_t hi = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kPage - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
 // v.reserve(n), and the reserved memory advised as above.
 template <class T>
 void reserveHuge(std::vector<T>& v, size_t n) {
   v.reserve(n);
   adviseHugePages(v.data(), v.capacity() * sizeof(T));
+}
+
+// Gives the kernel back the pages of freed memory that the allocator keeps (glibc's
+// malloc_trim; nothing elsewhere). glibc serves blocks below its mmap threshold, which rises
+// to 32 MiB once a block that large is freed, from its heaps, and keeps a freed block's pages
+// unless it lies at a heap's top: the BVH builder's tasks (nodes and leaf orders of 64 KiB to
+// a few MiB each, freed in emit's order) left 680 MiB of a 10^7-triangle build resident
+// after they were all freed (docs/scaling.md). Call it where many such blocks have just died.
+inline void returnFreedMemory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
 }
 
 // The host memory the kernel says a new allocation can have without swapping (Linux

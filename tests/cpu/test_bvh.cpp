@@ -565,6 +565,107 @@ TEST(Bvh, SameTreeForAnyThreadCount) {
   compareWithBruteForce(b, balls, 50.0f, 300, 23);
 }
 
+// buildSceneBvh makes its primitives from the scene where the build needs them; the tree, the
+// leaf order, the shading records and the objects are those of the same build over the held
+// array of primsFromScene: meshes that drop triangles (one all of them), shading records with
+// and without GpuTriExtra, spheres after the meshes, spatial splits, on 1 and 3 threads.
+TEST(Bvh, SceneBuildMadeOnTheWayIsTheHeldArraysBuild) {
+  Rng rng(31);
+  whitted::Scene s;
+  s.materials.resize(3);
+  auto mesh = [&](size_t tris, float size, uint32_t material) {
+    whitted::Mesh m;
+    m.material = material;
+    for (size_t t = 0; t < tris; ++t) {
+      vec3 c = rng.inBox(20.0f);
+      for (int k = 0; k < 3; ++k) m.positions.push_back(c + size * rng.inBox(1.0f));
+      m.indices.push_back(glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2));
+    }
+    return m;
+  };
+  whitted::Mesh a = mesh(6000, 2.0f, 0);
+  for (size_t t = 100; t < a.indices.size(); t += 97) a.indices[t].y = a.indices[t].x;  // zero area
+  whitted::Mesh none = mesh(5, 1.0f, 1);
+  for (glm::uvec3& t : none.indices) t = glm::uvec3(t.x);
+  whitted::Mesh smooth = mesh(4000, 3.0f, 2);
+  for (size_t i = 0; i < smooth.positions.size(); ++i) {
+    smooth.normals.push_back(rng.dir());
+    smooth.uvs.push_back(glm::vec2(rng.uni(0, 1), rng.uni(0, 1)));
+  }
+  smooth.indices[7].z = 999999;  // out of range: dropped
+  whitted::Mesh tangents = mesh(3000, 1.5f, 1);
+  for (size_t i = 0; i < tangents.positions.size(); ++i)
+    tangents.tangents.push_back(glm::vec4(rng.dir(), 1.0f));
+  tangents.indices[0] = glm::uvec3(0, 0, 1);  // the first triangle dropped
+  s.meshes = {a, none, smooth, tangents};
+  for (int i = 0; i < 2000; ++i) s.spheres.push_back({rng.inBox(20.0f), rng.uni(0.1f, 1.0f), 1});
+  std::vector<gpu::GpuTriShading> heldShading;
+  std::vector<uint32_t> objectOf;
+  uint32_t dropped = 0;
+  const auto held = bvh::primsFromScene(s, &heldShading, &dropped, &objectOf);
+  EXPECT_EQ(dropped, 6000u / 97 + 5 + 1 + 1);
+  // The primitives themselves, against the scene triangle by triangle (kept: indices in range,
+  // the edges' cross product not zero), then the spheres.
+  std::vector<std::pair<uint32_t, glm::uvec3>> kept;
+  for (uint32_t m = 0; m < s.meshes.size(); ++m)
+    for (const glm::uvec3& t : s.meshes[m].indices) {
+      const auto& p = s.meshes[m].positions;
+      if (t.x >= p.size() || t.y >= p.size() || t.z >= p.size()) continue;
+      glm::dvec3 c =
+          glm::cross(glm::dvec3(p[t.y]) - glm::dvec3(p[t.x]), glm::dvec3(p[t.z]) - glm::dvec3(p[t.x]));
+      if (c != glm::dvec3(0.0)) kept.push_back({m, t});
+    }
+  ASSERT_EQ(held.size(), kept.size() + s.spheres.size());
+  for (size_t i = 0; i < kept.size(); ++i) {
+    const whitted::Mesh& m = s.meshes[kept[i].first];
+    const glm::uvec3 t = kept[i].second;
+    const gpu::GpuPrim& p = held[i];
+    ASSERT_TRUE(p.p0 == m.positions[t.x] && p.p1 == m.positions[t.y] && p.p2 == m.positions[t.z]) << i;
+    ASSERT_EQ(objectOf[i], kept[i].first) << i;
+    ASSERT_EQ(p.original, i);
+    if (m.normals.empty() && m.tangents.empty()) {
+      ASSERT_EQ(p.id, 0xffffffffu) << i;
+      continue;
+    }
+    ASSERT_LT(p.id, heldShading.size()) << i;
+    const gpu::GpuTriShading& r = heldShading[p.id];
+    if (!m.normals.empty()) {
+      ASSERT_EQ(vec3(r.n2u1), m.normals[t.z]) << i;
+      ASSERT_EQ(r.n0u0.w, m.uvs[t.x].x) << i;
+    }
+    if (!m.tangents.empty()) {
+      ASSERT_LT(p.id + 2, heldShading.size()) << i;
+      gpu::GpuTriExtra e;
+      std::memcpy(&e, &heldShading[p.id + 1], sizeof e);
+      ASSERT_EQ(e.t1, m.tangents[t.y]) << i;
+    }
+  }
+  for (size_t k = 0; k < s.spheres.size(); ++k) {
+    const gpu::GpuPrim& p = held[kept.size() + k];
+    ASSERT_TRUE(p.p0 == s.spheres[k].center && p.p1.x == s.spheres[k].radius && p.id == k) << k;
+    ASSERT_EQ(objectOf[kept.size() + k], s.meshes.size() + k);
+  }
+  auto bytes = [](const auto& v) {
+    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof v[0]);
+  };
+  for (int threads : {1, 3}) {
+    bvh::BvhBuildOptions opt;
+    opt.spatialSplitBudget = 0.5f;
+    opt.threads = threads;
+    bvh::Bvh want = bvh::buildBvh(held, opt);
+    bvh::Bvh got = bvh::buildSceneBvh(s, opt);
+    EXPECT_GT(got.stats.spatialSplits, 0u);
+    EXPECT_EQ(got.stats.droppedTriangles, dropped);
+    EXPECT_TRUE(bytes(got.nodes) == bytes(want.nodes)) << threads << " threads: binary nodes differ";
+    EXPECT_TRUE(bytes(got.wide) == bytes(want.wide)) << threads << " threads: wide nodes differ";
+    EXPECT_TRUE(bytes(got.prims) == bytes(want.prims)) << threads << " threads: leaf order differs";
+    EXPECT_TRUE(bytes(got.shading) == bytes(heldShading)) << threads << " threads: shading differs";
+    ASSERT_EQ(got.objects.size(), got.prims.size());
+    for (size_t i = 0; i < got.prims.size(); ++i)
+      ASSERT_EQ(got.objects[i], objectOf[got.prims[i].original]) << "reference " << i;
+  }
+}
+
 TEST(Bvh, MillionTriangleMeshBuildsAndTraces) {
   auto mesh = bumpySphere(700, 720, vec3(0.0f), 10.0f);  // ~1.0M triangles
   bvh::Bvh b = bvh::buildBvh(mesh, {});
