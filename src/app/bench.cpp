@@ -79,6 +79,31 @@ double agreement(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, u
   return a.empty() ? 1.0 : double(n) / double(a.size());
 }
 
+// The depth of closest-hit rays against Embree's: the share of rays that both miss or both hit
+// at distances within `rel` of each other (relative to Embree's distance), for each tolerance
+// of kDepthTolerances; and the largest relative difference where both hit.
+constexpr double kDepthTolerances[] = {1e-6, 1e-5, 1e-4, 1e-3};
+struct DepthAgreement {
+  double share[4] = {1.0, 1.0, 1.0, 1.0};
+  double maxRel = 0.0;
+};
+DepthAgreement depthAgreement(const std::vector<uint8_t>& hitA, const std::vector<float>& tA,
+                              const std::vector<uint8_t>& hitB, const std::vector<float>& tB) {
+  DepthAgreement d;
+  const size_t n = std::min({hitA.size(), tA.size(), hitB.size(), tB.size()});
+  if (n == 0) return d;
+  uint64_t within[4] = {};
+  for (size_t i = 0; i < n; ++i) {
+    double rel = 0.0;
+    if (hitA[i] != hitB[i]) rel = INFINITY;
+    else if (hitA[i]) rel = std::fabs(double(tA[i]) - double(tB[i])) / std::max(double(tB[i]), 1e-30);
+    if (std::isfinite(rel)) d.maxRel = std::max(d.maxRel, rel);
+    for (int k = 0; k < 4; ++k) within[k] += rel <= kDepthTolerances[k];
+  }
+  for (int k = 0; k < 4; ++k) d.share[k] = double(within[k]) / double(n);
+  return d;
+}
+
 double mrays(size_t count, double ms) { return ms > 0 ? double(count) / (ms * 1e3) : 0.0; }
 
 // ---- One scene ---------------------------------------------------------------------------
@@ -154,21 +179,23 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   }
 #endif
   uint64_t same = 0, total = 0;
-  std::vector<uint8_t> gpuHit[4];
+  std::vector<uint8_t> gpuHit[4], embreePrimaryHit;
+  std::vector<float> gpuPrimaryT, embreePrimaryT;  // the primary rays' hit distances
   for (int k = 0; k < 4; ++k) {
     std::vector<uint8_t> embreeHit, packetHit;
     std::vector<double> singleMs, packetMs;
     auto afterRun = [&](int run) {
 #ifdef WHITTED_HAVE_EMBREE
       if (!tracer) return;
-      double t1 = tracer->trace(*lists[k], k == 1, false, embreeHit);
+      double t1 = tracer->trace(*lists[k], k == 1, false, embreeHit, k == 0 ? &embreePrimaryT : nullptr);
       double t8 = opt.packets ? tracer->trace(*lists[k], k == 1, true, packetHit) : -1.0;
       if (run >= opt.warmup) singleMs.push_back(t1), packetMs.push_back(t8);
 #else
       (void)run;
 #endif
     };
-    auto ms = gpuBench.trace(*lists[k], k == 1, s.width, gpuHit[k], afterRun);
+    auto ms =
+        gpuBench.trace(*lists[k], k == 1, s.width, gpuHit[k], afterRun, k == 0 ? &gpuPrimaryT : nullptr);
     if (!ms) {
       std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), ms.error().message.c_str());
       return 1;
@@ -185,6 +212,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
         r.packetMrays = mrays(r.rays, r.packetMs);
       }
       r.agreement = agreement(gpuHit[k], embreeHit, &r.same);
+      if (k == 0) embreePrimaryHit = embreeHit;
       if (std::getenv("WHITTED_BENCH_DEBUG")) {
         int shown = 0;
         for (size_t i = 0; i < embreeHit.size() && shown < 8; ++i)
@@ -206,6 +234,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   double refAgreement = agreement(gpuHit[0], sets.primaryRefHit, &refSame);
   double totalAgreement = haveEmbree ? (total ? double(same) / double(total) : 1.0) : refAgreement;
   if (totalAgreement < 0.999) agreementFailed = true;
+  const DepthAgreement depth = depthAgreement(gpuHit[0], gpuPrimaryT, embreePrimaryHit, embreePrimaryT);
 
   // The full Whitted frame, default settings (the bench's size and camera knobs applied).
   int frameRuns = opt.frameRuns < 0 ? opt.runs : opt.frameRuns;
@@ -290,6 +319,16 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
       j["agreement_" + kind] = k.agreement;
     }
     j["agreement"] = totalAgreement;
+    // Depth: the primary rays within 1e-4 relative of Embree's distance (and at each tolerance).
+    j["depth_agreement_primary"] = depth.share[2];
+    nlohmann::ordered_json byTolerance;
+    for (int k = 0; k < 4; ++k) {
+      char key[16];
+      std::snprintf(key, sizeof key, "%g", kDepthTolerances[k]);
+      byTolerance[key] = depth.share[k];
+    }
+    j["depth_agreement_primary_by_tolerance"] = byTolerance;
+    j["depth_max_rel_diff_primary"] = depth.maxRel;
     j["embree_frame_ms"] = embreeFrameMs;
     j["ratio_frame"] = frame_ms > 0 ? embreeFrameMs / frame_ms : 0.0;
   }
@@ -320,6 +359,13 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
   std::fprintf(table, "  primary vs CPU reference: %.4f%%; full Whitted frame: %.1f ms (median of %d)%s\n",
                100.0 * refAgreement, frame_ms, frameRuns,
                haveEmbree && totalAgreement < 0.999 ? "  AGREEMENT LOW" : "");
+  if (haveEmbree)
+    std::fprintf(
+        table,
+        "  primary depth vs Embree within 1e-6 / 1e-5 / 1e-4 / 1e-3 relative: %.4f%% / %.4f%% / %.4f%% / "
+        "%.4f%% (largest difference where both hit %.3g)\n",
+        100.0 * depth.share[0], 100.0 * depth.share[1], 100.0 * depth.share[2], 100.0 * depth.share[3],
+        depth.maxRel);
   if (frameRuns > 0)
     std::fprintf(table, "  full frame: %llu rays, %.2f M rays/s\n",
                  static_cast<unsigned long long>(frameRays.total()), frameMrays);

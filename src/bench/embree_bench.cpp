@@ -85,9 +85,11 @@ class EmbreeTracerImpl final : public EmbreeTracer {
     return true;
   }
 
-  double trace(const std::vector<BenchRay>& rays, bool shadow, bool packets,
-               std::vector<uint8_t>& hit) override {
+  double trace(const std::vector<BenchRay>& rays, bool shadow, bool packets, std::vector<uint8_t>& hit,
+               std::vector<float>* t) override {
     hit.assign(rays.size(), 0);
+    float* tOut = nullptr;
+    if (t && !shadow) t->assign(rays.size(), 0.0f), tOut = t->data();
     std::atomic<size_t> next{0};
     auto worker = [&]() {
       RTCIntersectContext context;
@@ -96,15 +98,15 @@ class EmbreeTracerImpl final : public EmbreeTracer {
         size_t begin = next.fetch_add(kChunk);
         if (begin >= rays.size()) break;
         size_t end = std::min(rays.size(), begin + kChunk);
-        if (packets) tracePackets(rays, begin, end, shadow, context, hit);
-        else traceSingle(rays, begin, end, shadow, context, hit);
+        if (packets) tracePackets(rays, begin, end, shadow, context, hit, tOut);
+        else traceSingle(rays, begin, end, shadow, context, hit, tOut);
       }
     };
     auto t0 = std::chrono::steady_clock::now();
     std::vector<std::thread> pool;
     for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
     worker();
-    for (std::thread& t : pool) t.join();
+    for (std::thread& th : pool) th.join();
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
 
@@ -124,8 +126,9 @@ class EmbreeTracerImpl final : public EmbreeTracer {
     r.flags = 0;
   }
 
+  // (tOut: each closest ray's tfar, its hit distance or tMax, where not null.)
   void traceSingle(const std::vector<BenchRay>& rays, size_t begin, size_t end, bool shadow,
-                   RTCIntersectContext& context, std::vector<uint8_t>& hit) const {
+                   RTCIntersectContext& context, std::vector<uint8_t>& hit, float* tOut) const {
     for (size_t i = begin; i < end; ++i) {
       if (shadow) {
         RTCRay r;
@@ -139,6 +142,7 @@ class EmbreeTracerImpl final : public EmbreeTracer {
         rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
         rtcIntersect1(scene_, &context, &rh);
         hit[i] = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? 1 : 0;
+        if (tOut) tOut[i] = rh.ray.tfar;
       }
     }
   }
@@ -160,7 +164,7 @@ class EmbreeTracerImpl final : public EmbreeTracer {
   }
 
   void tracePackets(const std::vector<BenchRay>& rays, size_t begin, size_t end, bool shadow,
-                    RTCIntersectContext& context, std::vector<uint8_t>& hit) const {
+                    RTCIntersectContext& context, std::vector<uint8_t>& hit, float* tOut) const {
     for (size_t base = begin; base < end; base += 8) {
       alignas(32) int valid[8];
       size_t n = std::min<size_t>(8, end - base);
@@ -182,7 +186,10 @@ class EmbreeTracerImpl final : public EmbreeTracer {
           rh.hit.instID[0][l] = RTC_INVALID_GEOMETRY_ID;
         }
         rtcIntersect8(valid, scene_, &context, &rh);
-        for (size_t l = 0; l < n; ++l) hit[base + l] = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID ? 1 : 0;
+        for (size_t l = 0; l < n; ++l) {
+          hit[base + l] = rh.hit.geomID[l] != RTC_INVALID_GEOMETRY_ID ? 1 : 0;
+          if (tOut) tOut[base + l] = rh.ray.tfar[l];
+        }
       }
     }
   }

@@ -25,9 +25,10 @@ class EmbreeTracer {
   virtual ~EmbreeTracer() = default;
 
   // Traces every ray; hit[i] = 1 when ray i hits something in [tMin, tMax] (closest) or is
-  // occluded (shadow). Returns the wall time in milliseconds.
+  // occluded (shadow); *t (closest rays, optional) gets each ray's hit distance, tMax on a
+  // miss. Returns the wall time in milliseconds.
   virtual double trace(const std::vector<BenchRay>& rays, bool shadow, bool packets,
-                       std::vector<uint8_t>& hit) = 0;
+                       std::vector<uint8_t>& hit, std::vector<float>* t = nullptr) = 0;
 
   double buildMs = 0;
   int threads = 1;

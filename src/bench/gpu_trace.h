@@ -56,11 +56,13 @@ struct GpuBench {
     return *pipelines.back().second;
   }
 
-  // Traces `rays` warmup + runs times; returns the median GPU time in ms and the hit flags.
+  // Traces `rays` warmup + runs times; returns the median GPU time in ms and the hit flags,
+  // and in *t (closest rays, optional) each ray's hit distance (tMax on a miss).
   // `afterRun(run)` is called after each run (the CPU tracers run there, interleaved with the
   // device runs, so that both see the same machine load).
   Result<double> trace(const std::vector<BenchRay>& rays, bool shadow, int rowWidth,
-                       std::vector<uint8_t>& hit, const std::function<void(int)>& afterRun) {
+                       std::vector<uint8_t>& hit, const std::function<void(int)>& afterRun,
+                       std::vector<float>* t = nullptr) {
     hit.assign(rays.size(), 0);
     if (rays.empty()) return 0.0;
     // bench_trace.comp binds the list and the results whole: a clipped binding would leave
@@ -104,10 +106,12 @@ struct GpuBench {
       if (afterRun) afterRun(run);
     }
     std::vector<glm::vec2> out = vk::readback<glm::vec2>(ctx, *hitBuf, rays.size());
+    if (t && !shadow) t->resize(rays.size());
     for (size_t i = 0; i < rays.size(); ++i) {
       uint32_t prim;
       std::memcpy(&prim, &out[i].y, 4);
       hit[i] = shadow ? (out[i].x == 0.0f ? 1 : 0) : (prim != 0xffffffffu ? 1 : 0);
+      if (t && !shadow) (*t)[i] = out[i].x;
     }
     return median(ms);
   }

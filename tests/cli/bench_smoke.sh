@@ -17,7 +17,8 @@ if len(lines) != 2:
 need = ["scene", "width", "height", "primitives", "build_ms", "sah_cost", "depth", "node_bytes",
         "prim_bytes", "primary_mrays", "shadow_mrays", "secondary_mrays", "diffuse_mrays", "frame_ms"]
 embree = ["embree_primary_mrays", "embree_shadow_mrays", "embree_secondary_mrays",
-          "embree_diffuse_mrays", "embree_packet_primary_mrays", "agreement"]
+          "embree_diffuse_mrays", "embree_packet_primary_mrays", "agreement", "depth_agreement_primary",
+          "depth_agreement_primary_by_tolerance", "depth_max_rel_diff_primary"]
 for l in lines:
     d = json.loads(l)
     keys = need + (embree if "embree_version" in d else [])
@@ -30,6 +31,13 @@ for l in lines:
         sys.exit(f"FAIL: {d['scene']}: implausible figures {d}")
     if d.get("agreement", 1.0) < 0.999 or d["agreement_ref_primary"] < 0.999:
         sys.exit(f"FAIL: {d['scene']}: agreement below 99.9%")
+    # The primary rays' depth against Embree's (at 1e-4 relative), and the shares growing with
+    # the tolerance.
+    if d.get("depth_agreement_primary", 1.0) < 0.999:
+        sys.exit(f"FAIL: {d['scene']}: primary depth agrees with Embree's on {d['depth_agreement_primary']}")
+    shares = list(d.get("depth_agreement_primary_by_tolerance", {}).values())
+    if shares != sorted(shares) or (shares and shares[2] != d["depth_agreement_primary"]):
+        sys.exit(f"FAIL: {d['scene']}: depth agreement by tolerance {shares}")
 PY
 # Usage errors.
 "$whitted" bench >/dev/null 2>&1; [ $? -eq 2 ] || { echo "FAIL: bench without a scene is not a usage error"; exit 1; }
