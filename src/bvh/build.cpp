@@ -527,53 +527,74 @@ class Builder {
     float pos = 0.0f;
   };
   SpatialChoice findSpatial(size_t begin, size_t end, const Box& nb) const {
-    SpatialChoice best;
-    for (int a = 0; a < 3; ++a) {
-      float lo = nb.lo[a], ext = nb.hi[a] - nb.lo[a];
-      if (!(ext > 0.0f)) continue;
-      // Planes pos[0 .. bins]: bin k is [pos[k], pos[k + 1]).
-      float pos[kMaxBins + 1];
-      for (int k = 0; k <= bins_; ++k) pos[k] = lo + ext * static_cast<float>(k) / static_cast<float>(bins_);
-      pos[bins_] = nb.hi[a];
-      auto binOf = [&](float x) {
-        int k = std::clamp(static_cast<int>((x - lo) / ext * static_cast<float>(bins_)), 0, bins_ - 1);
-        while (k > 0 && x < pos[k]) --k;
-        while (k < bins_ - 1 && x >= pos[k + 1]) ++k;
-        return k;
-      };
+    // Each axis's planes and bins. The refs are passed over once for the three axes, so that a
+    // straddling ref's triangle is made (primAt) and clipped to its box once, not once an axis
+    // (a made triangle's fetch was a fifth of a soup's build); each axis's bins grow in the
+    // refs' order as before, so the choice is the same.
+    struct Axis {
+      float lo = 0.0f, ext = 0.0f;
+      float pos[kMaxBins + 1];  // planes pos[0 .. bins]: bin k is [pos[k], pos[k + 1])
       Box box[kMaxBins];
       uint32_t enter[kMaxBins] = {}, leave[kMaxBins] = {};
-      for (size_t i = begin; i < end; ++i) {
-        const Ref& r = refs_[i];
+    } axes[3];
+    bool used[3] = {false, false, false};
+    for (int a = 0; a < 3; ++a) {
+      Axis& x = axes[a];
+      x.lo = nb.lo[a], x.ext = nb.hi[a] - nb.lo[a];
+      if (!(x.ext > 0.0f)) continue;
+      used[a] = true;
+      for (int k = 0; k <= bins_; ++k)
+        x.pos[k] = x.lo + x.ext * static_cast<float>(k) / static_cast<float>(bins_);
+      x.pos[bins_] = nb.hi[a];
+    }
+    auto binOf = [&](const Axis& x, float v) {
+      int k = std::clamp(static_cast<int>((v - x.lo) / x.ext * static_cast<float>(bins_)), 0, bins_ - 1);
+      while (k > 0 && v < x.pos[k]) --k;
+      while (k < bins_ - 1 && v >= x.pos[k + 1]) ++k;
+      return k;
+    };
+    for (size_t i = begin; i < end; ++i) {
+      const Ref& r = refs_[i];
+      Polygon poly;
+      bool clipped = false;
+      for (int a = 0; a < 3; ++a) {
+        if (!used[a]) continue;
+        Axis& x = axes[a];
         int k0, k1;
         if (!splittable(r)) {
-          k0 = k1 = binOf(r.centroid()[a]);
+          k0 = k1 = binOf(x, r.centroid()[a]);
         } else {
-          k0 = binOf(r.lo[a]);
-          k1 = binOf(r.hi[a]);
+          k0 = binOf(x, r.lo[a]);
+          k1 = binOf(x, r.hi[a]);
         }
-        ++enter[k0];
-        ++leave[k1];
+        ++x.enter[k0];
+        ++x.leave[k1];
         if (k0 == k1) {
-          box[k0].grow(r.lo, r.hi);
+          x.box[k0].grow(r.lo, r.hi);
           continue;
         }
+        if (!clipped) poly = refPolygon(primAt_(r.prim), r), clipped = true;
         Box rb{r.lo, r.hi};
         // The parts bin by bin, each cut from what lies above the previous plane.
-        Polygon rest = refPolygon(primAt_(r.prim), r);
+        Polygon rest = poly;
         for (int k = k0; k <= k1 && !rest.empty(); ++k) {
-          Polygon part = k < k1 ? clipPolygon(rest, a, pos[k + 1], true) : rest;
-          if (k < k1) rest = clipPolygon(rest, a, pos[k + 1], false);
+          Polygon part = k < k1 ? clipPolygon(rest, a, x.pos[k + 1], true) : rest;
+          if (k < k1) rest = clipPolygon(rest, a, x.pos[k + 1], false);
           Box pb;
-          if (polygonBox(part, slab(rb, a, pos[k], pos[k + 1]), pb)) box[k].grow(pb);
+          if (polygonBox(part, slab(rb, a, x.pos[k], x.pos[k + 1]), pb)) x.box[k].grow(pb);
         }
       }
+    }
+    SpatialChoice best;
+    for (int a = 0; a < 3; ++a) {
+      if (!used[a]) continue;
+      const Axis& x = axes[a];
       int k = sweepBins(
-          bins_, [&](int b) { return box[b]; }, [&](int b) { return enter[b]; },
-          [&](int b) { return leave[b]; }, best.cost);
+          bins_, [&](int b) { return x.box[b]; }, [&](int b) { return x.enter[b]; },
+          [&](int b) { return x.leave[b]; }, best.cost);
       if (k >= 0) {
         best.axis = a;
-        best.pos = pos[k + 1];
+        best.pos = x.pos[k + 1];
       }
     }
     return best;
