@@ -444,6 +444,28 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   if (items.size() > maxItems)
     throw std::length_error(std::to_string(items.size()) + " instances, more than the top level holds (" +
                             std::to_string(maxItems) + ")");
+  if (items.size() == 1 && items[0] == kWorld) {
+    // The world alone (a scene without instances, or whose instanced meshes are empty): its
+    // tree is the whole of the arrays, as a one-level scene's, with no top-level node to visit.
+    tree = Bvh();
+    appendTree(world, tree, 0);
+    tree.nodes = world.nodes;
+    tree.stats = world.stats;
+    tree.stats.bottomTrees = 1;
+    tree.twoLevel = true;
+    cache.itemOfRecord.clear();
+    cache.worldNodeBase = cache.worldPrimBase = cache.worldShadingBase = cache.worldUniqueBase = 0;
+    cache.built = true;
+    cache.hadWorld = true;
+    cache.meshOfInstance.clear();
+    for (const MeshInstance& in : scene.instances) cache.meshOfInstance.push_back(in.mesh);
+    cache.topCost = 0.0;
+    cache.worldCost = wideCost(tree, 0, tree.wide.size());
+    cache.refits = 0;
+    arrayStats(tree);
+    tree.stats.buildMs = msSince(t0);
+    return;
+  }
   auto tTop = std::chrono::steady_clock::now();
   BvhBuildOptions topOptions;
   topOptions.bins = options.bins;

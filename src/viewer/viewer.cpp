@@ -165,6 +165,7 @@ class Viewer {
       last = now;
       handleInput(dt);
       if (playing_) playDt_ += dt;
+      else playDt_ = 0.0;
       if (events_.resized) {
         events_.resized = false;
         if (!recreate()) break;
@@ -196,9 +197,13 @@ class Viewer {
       bool capture = !capturePath_.empty() && captureSlot_ < 0;
       // The animation moves on: to the pose prepared while the last frame rendered, or by the
       // time since the last frame was recorded.
-      if (player_ && player_->prepared()) commitPrepared();
-      else if (playing_) advance(playDt_);
-      playDt_ = 0.0;
+      if (player_ && player_->prepared()) {
+        commitPrepared();
+        playDt_ = playing_ ? playDt_ - preparedStep_ : 0.0;  // what the guess missed, played next
+      } else if (playing_) {
+        advance(playDt_);
+        playDt_ = 0.0;
+      }
       record(f, image, capture);
       if (capture) captureSlot_ = static_cast<int>(slot_);
       submit(f, image);
@@ -409,14 +414,17 @@ class Viewer {
     return t;
   }
 
-  // The host's half of the next frame's pose, one frame interval (the last ones' average) on.
+  // The host's half of the next frame's pose: as far on as the wall time not yet played
+  // (playDt_) and one frame interval more (the last ones' average: until the next frame starts).
   void prepareNext() {
-    double dt = frameMs_ > 0.0 ? std::min(frameMs_, 250.0) * 1e-3 : 1.0 / kStepFps;
-    double t = playedOn(dt);
+    double ahead = frameMs_ > 0.0 ? std::min(frameMs_, 250.0) * 1e-3 : 1.0 / kStepFps;
+    double step = std::clamp(playDt_ + ahead, 0.0, 0.25);
+    double t = playedOn(step);
     if (t == time_) return;
     Status st = player_->prepare(t);
     if (!st) throw std::runtime_error(st.error().message);
     preparedTime_ = t;
+    preparedStep_ = step;
   }
 
   // The device's half of the prepared pose (poseAt's conditions: no frame in flight).
@@ -860,8 +868,9 @@ class Viewer {
   bool followCamera_ = true;  // the camera follows the scene's (an animated glTF camera)
   double time_ = 0.0;
   double preparedTime_ = 0.0;  // the time of the pose prepared while the last frame rendered
+  double preparedStep_ = 0.0;  // how far on from the time before it (seconds of play)
   double poseMs_ = 0.0, poseTotalMs_ = 0.0, firstTime_ = 0.0;
-  double playDt_ = 0.0;  // playing: seconds since the last frame's pose
+  double playDt_ = 0.0;  // playing: seconds of wall time not yet played by the poses
   int poses_ = 0;
   static constexpr double kStepFps = 30.0;  // the arrow keys step 1 / kStepFps seconds
   Display& display_;
