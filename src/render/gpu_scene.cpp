@@ -501,10 +501,11 @@ Status compileGeometry(CompiledScene& c, const Scene& world, const RenderSetting
       c.runs = materialRuns(c.bvh.prims);
     }
     compileLightsAndMedia(c, scene);
-    // (A two-level tree's leaves stay boxes: no primitives. Not a ?: of two vectors, which
-    // copies the one it picks.)
+    // (Instances' leaves stay boxes: their primitives are in their meshes' space; a two-level
+    // tree without instances is the world's tree alone, laid out as one level. Not a ?: of two
+    // vectors, which copies the one it picks.)
     static const std::vector<gpu::GpuPrim> kNoPrims;
-    c.coverage = coverageBoxes(c.bvh.wide, c.bvh.twoLevel ? kNoPrims : c.bvh.prims);
+    c.coverage = coverageBoxes(c.bvh.wide, c.bvh.instances > 0 ? kNoPrims : c.bvh.prims);
     c.hostTreeReleased = false;
     // A compact scene's objects are its spheres' leaf-order indices (gpu_types.h).
     if (c.features & gpu::kFeatureCompactSpheres) std::vector<uint32_t>().swap(c.bvh.objects);
