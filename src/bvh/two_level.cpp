@@ -152,6 +152,12 @@ bool isInstanceChild(uint32_t c) {
   return (c & (gpu::kWideLeaf | gpu::kWideInstance)) == (gpu::kWideLeaf | gpu::kWideInstance);
 }
 
+// The area of a box (0 for an empty one).
+double boxArea(glm::vec3 a, glm::vec3 b) {
+  glm::dvec3 e = glm::max(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(0.0));
+  return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
+}
+
 // Sets the boxes of the top level's nodes [0, topNodes) from the records' items, children
 // before parents (a child's index is above its parent's: depth-first numbering), and returns
 // the level's cost: the area of all its boxes over the area of the items' own boxes. That
@@ -161,10 +167,6 @@ double refitTop(const Scene& scene, const BottomLevelCache& cache, Bvh& tree) {
   uint32_t topNodes = tree.instanceBase;
   std::vector<glm::vec3> lo(topNodes), hi(topNodes);
   double area = 0.0, items = 0.0;
-  auto surface = [](glm::vec3 a, glm::vec3 b) {
-    glm::dvec3 e = glm::max(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(0.0));
-    return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
-  };
   for (uint32_t n = topNodes; n-- > 0;) {
     gpu::GpuWideNode& node = tree.wide[n];
     glm::vec3 nlo(INFINITY), nhi(-INFINITY);
@@ -182,8 +184,8 @@ double refitTop(const Scene& scene, const BottomLevelCache& cache, Bvh& tree) {
       node.hiX[k] = b.x, node.hiY[k] = b.y, node.hiZ[k] = b.z;
       nlo = glm::min(nlo, a);
       nhi = glm::max(nhi, b);
-      area += surface(a, b);
-      if (leaf) items += surface(a, b);
+      area += boxArea(a, b);
+      if (leaf) items += boxArea(a, b);
     }
     lo[n] = nlo;
     hi[n] = nhi;
@@ -227,12 +229,6 @@ void replaceWorld(BottomLevelCache& cache, const Bvh& world, Bvh& tree) {
   tree.objects.resize(cache.worldPrimBase);
   if (!world.prims.empty()) appendTree(world, tree, cache.worldUniqueBase);
   treeBounds(world, cache.worldLo, cache.worldHi);
-}
-
-// The area of a box (0 for an empty one).
-double boxArea(glm::vec3 a, glm::vec3 b) {
-  glm::dvec3 e = glm::max(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(0.0));
-  return 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
 }
 
 // The cost of the subtree of wide nodes [first, end) rooted at `first`: the area of all its
@@ -444,6 +440,13 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   if (items.size() > maxItems)
     throw std::length_error(std::to_string(items.size()) + " instances, more than the top level holds (" +
                             std::to_string(maxItems) + ")");
+  // What the next update compares to decide on a refit (sameShape).
+  auto rememberShape = [&](bool withWorld) {
+    cache.built = true;
+    cache.hadWorld = withWorld;
+    cache.meshOfInstance.clear();
+    for (const MeshInstance& in : scene.instances) cache.meshOfInstance.push_back(in.mesh);
+  };
   if (items.size() == 1 && items[0] == kWorld) {
     // The world alone (a scene without instances, or whose instanced meshes are empty): its
     // tree is the whole of the arrays, as a one-level scene's, with no top-level node to visit.
@@ -455,10 +458,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
     tree.twoLevel = true;
     cache.itemOfRecord.clear();
     cache.worldNodeBase = cache.worldPrimBase = cache.worldShadingBase = cache.worldUniqueBase = 0;
-    cache.built = true;
-    cache.hadWorld = true;
-    cache.meshOfInstance.clear();
-    for (const MeshInstance& in : scene.instances) cache.meshOfInstance.push_back(in.mesh);
+    rememberShape(true);
     cache.topCost = 0.0;
     cache.worldCost = wideCost(tree, 0, tree.wide.size());
     cache.refits = 0;
@@ -547,10 +547,7 @@ void updateTwoLevelBvh(const Scene& scene, const BvhBuildOptions& options, Botto
   out.twoLevel = true;
   out.changedNodes = SIZE_MAX;
   out.changedPrims = true;
-  cache.built = true;
-  cache.hadWorld = hasWorld;
-  cache.meshOfInstance.clear();
-  for (const MeshInstance& in : scene.instances) cache.meshOfInstance.push_back(in.mesh);
+  rememberShape(hasWorld);
   cache.topCost = refitTop(scene, cache, out);  // the boxes as built; its cost
   cache.refits = 0;
   out.stats.instances = records;

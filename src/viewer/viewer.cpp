@@ -441,11 +441,10 @@ class Viewer {
   // restarts, and the camera follows the scene's until the user moves it.
   void poseAt(double t) {
     if (!player_ || (t == time_ && !player_->prepared())) return;
-    vkDeviceWaitIdle(ctx_.device);
-    for (FrameSlot& f : slots_) waitSlot(f);
-    Status st = player_->poseAt(t);
+    Status st = player_->prepare(t);
     if (!st) throw std::runtime_error(st.error().message);
-    posed(t);
+    preparedTime_ = t;
+    commitPrepared();
   }
 
   // After a pose's upload: the target's sets made anew, the figures kept, accumulation
