@@ -108,10 +108,12 @@ def main():
             ratio = j["render_ms"] / float(t)
             ratios.append(ratio)
             fits = "" if j["budget_fits"] else " (none fits)"
+            if j.get("spp", j.get("rung_spp")) != j.get("rung_spp"):
+                fits += ", filled to spp %d" % j["spp"]
             print("| %s | %s | %s%s | %.1f | %.1f | %.2f | %s / %s |" % (name, t, j["rung"], fits, j["predicted_ms"],
                                                                     j["render_ms"], ratio, before, after))
             sys.stdout.flush()
-            record({"kind": "budget", "scene": name, "budget_ms": float(t), "rung": j["rung"],
+            record({"kind": "budget", "scene": name, "budget_ms": float(t), "rung": j["rung"], "spp": j.get("spp"),
                     "fits": j["budget_fits"], "predicted_ms": j["predicted_ms"], "actual_ms": j["render_ms"],
                     "width": a.width, "height": a.height, "load_before": before, "load_after": after})
     print()

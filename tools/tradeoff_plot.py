@@ -36,6 +36,7 @@ GROUP_COLOURS = {
 }
 LEAF_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"]
 PARETO = "#ff7f0e"
+BUDGET = "#222222"  # what render --budget-ms chose (tradeoff --budgets)
 RMSE_FLOOR = 1e-7  # an RMSE of 0 (the reference itself) still goes on a log axis
 
 # Candidate label offsets from a point, in points (x right, y up), tried in order: next to the
@@ -145,11 +146,16 @@ def plot_sweep(data):
     if rungs:
         ax.plot([p["gpu_ms"] for p in rungs], [rmse(p) for p in rungs], "-", color=GROUP_COLOURS["ladder"],
                 linewidth=1.5, zorder=2)
+    # What --budget-ms chose at each budget (tradeoff --budgets): its time and error, joined.
+    budgets = [b for b in data.get("budgets", []) if b.get("gpu_ms") and b.get("rmse") is not None]
+    if budgets:
+        ax.plot([b["gpu_ms"] for b in budgets], [rmse(b) for b in budgets], "x--", color=BUDGET, markersize=8,
+                markeredgewidth=2, linewidth=1, zorder=4)
     if floor:
         ax.axhline(floor, color="#999999", linewidth=1, linestyle=(0, (5, 4)), zorder=1)
     # Limits on quarter decades around the data (and the noise floor), as the old plots had.
-    ys = [rmse(p) for p in pts] + ([floor] if floor else [])
-    xs = [p["gpu_ms"] for p in pts]
+    ys = [rmse(p) for p in pts] + [rmse(b) for b in budgets] + ([floor] if floor else [])
+    xs = [p["gpu_ms"] for p in pts] + [b["gpu_ms"] for b in budgets]
     ax.set_xlim(*quarter_decades(min(xs), max(xs)))
     ax.set_ylim(*quarter_decades(min(ys), max(ys)))
     if floor:
@@ -169,6 +175,9 @@ def plot_sweep(data):
     if rungs:
         handles.append(Line2D([], [], color=GROUP_COLOURS["ladder"], linewidth=1.5, marker="o", markersize=6,
                               label="quality ladder"))
+    if budgets:
+        handles.append(Line2D([], [], color=BUDGET, linewidth=1, linestyle="--", marker="x", markersize=8,
+                              markeredgewidth=2, label="--budget-ms choices"))
     handles.append(Line2D([], [], color="#999999", linewidth=1, linestyle=(0, (5, 4)), label="reference noise"))
     fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.795, 0.88), frameon=False)
     return fig
@@ -246,6 +255,18 @@ def markdown(data):
             lines.append("| %s%s | %.1f | %.1f | %d | %.5f | %s | %.4f | %s |" % (
                 p["name"], lost, p["gpu_ms"], p["gpu_ms_min"], p["rays"], p["rmse"], psnr, p["ssim"],
                 "*" if p["pareto"] else ""))
+        if data.get("budgets"):
+            lines.append("")
+            lines.append("| budget ms | --budget-ms chose | ms | ms / budget | RMSE | the sweep's best within the budget "
+                         "| RMSE / best |")
+            lines.append("|---:|---|---:|---:|---:|---|---:|")
+            for b in data["budgets"]:
+                best = b.get("best_sweep_rmse_within_budget")
+                lines.append("| %.1f | %s, spp %d%s | %.1f | %.2f | %.5f | %s | %s |" % (
+                    b["budget_ms"], b["rung"], b["spp"], "" if b["fits"] else " (none fits)", b["gpu_ms"],
+                    b["gpu_ms"] / b["budget_ms"], b["rmse"],
+                    "%.5f (%s)" % (best, b["best_sweep_point"]) if best and best > 0 else "none as fast",
+                    "%.2f" % b["ratio"] if b.get("ratio") and b["ratio"] > 0 else "-"))
     return "\n".join(lines) + "\n"
 
 

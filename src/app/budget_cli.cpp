@@ -33,8 +33,8 @@ void addBudgetOptions(CLI::App& cmd, BudgetArgs& a) {
   const char* group = "Quality";
   addNumber(cmd, "--budget-ms", a.budgetMs, 0.001, 1e9,
             "render the most accurate rung of the quality ladder that the cost model predicts to take at "
-            "most this many GPU milliseconds at the requested size (pilots run once per scene and "
-            "device, then cached; docs/quality.md)",
+            "most this many GPU milliseconds at the requested size, with as many samples per pixel as are "
+            "predicted to fit (pilots run once per scene and device, then cached; docs/quality.md)",
             "none")
       .group(group);
   addChoice(cmd, "--quality", a.quality, budget::kQualityNames,
@@ -64,6 +64,7 @@ Result<RungReport> applyRung(const BudgetArgs& a, vk::Context& ctx, Renderer& re
     if (!rung) return rung.error();
     copyRungKnobs(s, budget::effectiveSettings(rung->s, features));
     r.rung = rung->name;
+    r.spp = r.rungSpp = s.spp;
     return r;
   }
   auto pilot = budget::CostPilot::open(ctx, renderer, camera, scenePath);
@@ -72,6 +73,8 @@ Result<RungReport> applyRung(const BudgetArgs& a, vk::Context& ctx, Renderer& re
   if (!choice) return choice.error();
   copyRungKnobs(s, choice->rung.s);
   r.rung = choice->rung.name;
+  r.spp = choice->rung.s.spp;
+  r.rungSpp = choice->rungSpp;
   r.budgetMs = a.budgetMs;
   r.predictedMs = choice->predictedMs;
   r.fits = choice->fits;
@@ -87,7 +90,9 @@ Result<RungReport> applyRung(const BudgetArgs& a, vk::Context& ctx, Renderer& re
 void addRungStats(nlohmann::ordered_json& j, const RungReport& r) {
   if (!r.active) return;
   j["rung"] = r.rung;
+  j["spp"] = r.spp;
   if (r.budgetMs <= 0) return;
+  j["rung_spp"] = r.rungSpp;
   j["budget_ms"] = r.budgetMs;
   j["predicted_ms"] = r.predictedMs;
   j["budget_fits"] = r.fits;
@@ -137,8 +142,9 @@ int printPrediction(const std::string& scenePath, const RenderSettings& settings
               describe(s).c_str());
   for (const budget::Component& c : p->parts)
     std::printf("  %-15s %12.0f x %9.6f ms = %9.2f ms\n", c.name.c_str(), c.count, c.unitMs, c.ms);
-  std::printf("  pilot %dx%d: %.2f ms measured; coherence factor %.3f (edge %.1f); load factor %.2f; %s\n",
-              row ? row->width : 0, row ? row->height : 0, row ? row->ms : 0.0, p->coherence, m.edge, p->load,
+  std::printf("  pilot %.0f pixels of %dx%d in %d render(s): %.2f ms measured; load factor %.2f; %s\n",
+              row ? row->pixels : 0.0, row ? row->width : 0, row ? row->height : 0, row ? row->renders : 0,
+              row ? row->ms : 0.0, p->load,
               pilot->pilotsRun() > 0
                   ? ("measured now: " + std::to_string(pilot->pilotsRun()) + " pilot renders").c_str()
                   : "from the cache");

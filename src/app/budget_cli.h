@@ -25,6 +25,7 @@ struct BudgetArgs {
 struct RungReport {
   bool active = false;
   std::string rung;
+  int spp = 0, rungSpp = 0;  // samples per pixel rendered, and the rung's own (fewer: the budget filled)
   double budgetMs = 0, predictedMs = -1;
   bool fits = true;
   int pilots = 0;          // renders the pilots ran in this process

@@ -29,6 +29,7 @@
 #include "app/cli.h"
 #include "app/commands.h"
 #include "budget/ladder.h"
+#include "budget/pilot.h"
 #include "render/gpu_scene.h"
 #include "render/renderer.h"
 #include "tradeoff/bvh_sweep.h"
@@ -292,6 +293,59 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
                  best > 0 ? std::to_string(best).c_str() : "none as fast");
   }
 
+  // --budgets: what `render --budget-ms T` chooses, timed like the sweep's points, beside the
+  // sweep's best error within T (issue 29: "the budget is kept", at most 1.25 T, and "spent
+  // well", at most 1.25x that error).
+  nlohmann::ordered_json budgetRows = nlohmann::ordered_json::array();
+  if (opt.budgetsAuto || !opt.budgets.empty()) {
+    std::vector<double> list = opt.budgets;
+    if (list.empty()) {
+      double cheapest = -1, paper = -1;
+      for (const Row& r : rows) {
+        if (onLadder(r)) continue;
+        if (cheapest < 0 || r.t.gpuMs < cheapest) cheapest = r.t.gpuMs;
+        if (r.p.group == "default") paper = r.t.gpuMs;
+      }
+      for (double t = 1.25 * cheapest; t > 0 && t < 4 * paper; t *= 2) list.push_back(t);
+      if (paper > 0) list.push_back(4 * paper);
+    }
+    auto pilot = budget::CostPilot::open(ctx, *(*first)->renderer, *cam, path);
+    if (!pilot)
+      return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), pilot.error().message.c_str()), 1;
+    for (double T : list) {
+      auto choice = budget::chooseForBudget(*pilot, base, (*first)->compiled.features, T);
+      if (!choice)
+        return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), choice.error().message.c_str()), 1;
+      auto t = timedRender(*(*first)->renderer, *cam, choice->rung.s, opt.warmup, opt.runs);
+      if (!t) return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), t.error().message.c_str()), 1;
+      const ImageError e = compareImages(t->last.color, R);
+      double best = -1;
+      std::string bestName;
+      for (const Row& b : rows)
+        if (!onLadder(b) && b.t.gpuMs <= T && (best < 0 || b.e.rmse < best))
+          best = b.e.rmse, bestName = b.p.name;
+      budgetRows.push_back({{"budget_ms", jsonNum(T)},
+                            {"rung", choice->rung.name},
+                            {"spp", choice->rung.s.spp},
+                            {"fits", choice->fits},
+                            {"predicted_ms", jsonNum(choice->predictedMs)},
+                            {"gpu_ms", jsonNum(t->gpuMs)},
+                            {"rmse", jsonNum(e.rmse)},
+                            {"best_sweep_rmse_within_budget", jsonNum(best)},
+                            {"best_sweep_point", bestName},
+                            {"ratio", jsonNum(best > 0 ? e.rmse / best : -1.0)},
+                            {"kept", t->gpuMs <= 1.25 * T}});
+      std::fprintf(
+          stderr,
+          "whitted: tradeoff: %-12s budget %8.2f ms: %s (spp %d)%s, predicted %.2f, took %.2f ms (%.2f T), "
+          "rmse %.5f; the sweep's best within it %s%s%s\n",
+          stem.c_str(), T, choice->rung.name.c_str(), choice->rung.s.spp, choice->fits ? "" : " (none fits)",
+          choice->predictedMs, t->gpuMs, t->gpuMs / T, e.rmse,
+          best > 0 ? std::to_string(best).c_str() : "none as fast", best > 0 ? " " : "",
+          best > 0 ? ("(" + bestName + ", ratio " + std::to_string(e.rmse / best) + ")").c_str() : "");
+    }
+  }
+
   std::ostringstream csv;
   csv << "name,group,spp,shadows,light_samples,ambient,ambient_samples,max_depth,min_weight,specialize,metal,"
          "gpu_ms,gpu_ms_min,gpu_ms_max,wall_ms,rays,rmse,psnr,ssim,max_abs,pareto,lost_samples\n";
@@ -328,6 +382,7 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
                          {"off_over_on", jsonNum(abOn > 0 ? abOff / abOn : -1.0)},
                          {"features", (*first)->compiled.features}};
   js["ladder"] = ladder;
+  if (!budgetRows.empty()) js["budgets"] = budgetRows;
   js["points"] = nlohmann::ordered_json::array();
   for (const Row& r : rows)
     js["points"].push_back({{"name", r.p.name},
@@ -474,6 +529,16 @@ void addTradeoffCommand(CLI::App& app, Run& run) {
       "skip the second reference that measures the reference's own noise")
       .group(group);
   addFlag(*cmd, "--images", opt.images, "also write each point's image").group(group);
+  addParsed(
+      *cmd, "--budgets", "auto|MS,...",
+      [&opt](const std::string& v) {
+        if (v == "auto") return opt.budgets.clear(), opt.budgetsAuto = true, okStatus();
+        return parseList("--budgets", v, 0.001, 1e9, opt.budgets);
+      },
+      "also render --budget-ms's choice at each budget (auto: from 1.25x the sweep's cheapest time, "
+      "doubling, "
+      "to 4x the paper default's), beside the sweep's best error within it")
+      .group(group);
   const char* bvh = "BVH sweep";
   addFlag(*cmd, "--bvh", opt.bvh, "sweep the BVH builder's bins and leaf sizes instead of the knobs")
       .group(bvh);

@@ -36,19 +36,32 @@ std::string variantKey(const RenderSettings& s) {
   return k.str();
 }
 
-RenderSettings pilotSettings(RenderSettings s) {
-  const double aspect = s.width > 0 && s.height > 0 ? double(s.height) / double(s.width) : 0.75;
-  s.width = kPilotWidth;
-  s.height = std::clamp(static_cast<int>(std::lround(kPilotWidth * aspect)), 8, 4 * kPilotWidth);
+std::vector<RenderSettings> pilotBands(const RenderSettings& target) {
+  RenderSettings s = target;
   s.spp = 1;
-  s.tileSize = 4096;
   s.region = glm::ivec4(0);
-  return s;
+  const int w = std::max(1, s.width), h = std::max(1, s.height);
+  if (double(w) * h <= 2.0 * kPilotPixels || h < 4 * kPilotBandRows) return {s};
+  // At least kPilotMinBands bands (4 left gears_s4 at 1280x720 predicted 48 % too slow: the
+  // cost varies down the image), more where the image is narrow, one every h / bands rows, each starting
+  // on a multiple of 8 rows (whole workgroups, as the target's tiles have them).
+  const int bands = std::clamp((kPilotPixels + kPilotBandRows * w - 1) / (kPilotBandRows * w), kPilotMinBands,
+                               h / kPilotBandRows);
+  std::vector<RenderSettings> out;
+  for (int k = 0; k < bands; ++k) {
+    const int centre = static_cast<int>((2LL * k + 1) * h / (2LL * bands));
+    const int y0 =
+        std::clamp((centre - kPilotBandRows / 2) / kPilotBandRows * kPilotBandRows, 0, h - kPilotBandRows);
+    RenderSettings b = s;
+    b.region = glm::ivec4(0, y0, w, y0 + kPilotBandRows);
+    out.push_back(b);
+  }
+  return out;
 }
 
 std::string pilotKey(const RenderSettings& target) {
-  RenderSettings p = pilotSettings(target);
-  return variantKey(p) + " pilot " + std::to_string(p.width) + "x" + std::to_string(p.height);
+  return variantKey(target) + " pilot " + std::to_string(target.width) + "x" + std::to_string(target.height) +
+         " tile " + std::to_string(target.tileSize);
 }
 
 long long tilesOf(const RenderSettings& s) {
@@ -58,17 +71,7 @@ long long tilesOf(const RenderSettings& s) {
 }
 
 double pilotWork(const CostModel& m, const PilotRow& r) {
-  return std::max(0.0, r.ms - m.submitMs * (r.submissions + 1.0));
-}
-
-double coherence(double edge, double pixels) { return 1.0 + edge / std::sqrt(std::max(1.0, pixels)); }
-
-double fitEdge(double p1, double w1, double p2, double w2) {
-  // w1/p1 = a (1 + e/s1), w2/p2 = a (1 + e/s2): e = (q1 - q2) / (q2/s1 - q1/s2) with q = w/p.
-  const double q1 = w1 / p1, q2 = w2 / p2, s1 = std::sqrt(p1), s2 = std::sqrt(p2);
-  const double den = q2 / s1 - q1 / s2;
-  if (!(den > 0.0) || !(q1 > q2)) return 0.0;
-  return std::clamp((q1 - q2) / den, 0.0, 1e4);
+  return std::max(0.0, r.ms - m.submitMs * (r.submissions * std::max(1, r.tiles) + std::max(1, r.renders)));
 }
 
 std::array<double, kRayKinds> kindCosts(const CostModel& m) {
@@ -103,7 +106,7 @@ std::array<double, kRayKinds> kindCosts(const CostModel& m) {
     if (n == 0) return cost;
     std::vector<double> a(n * (n + 1), 0.0);  // [A^T A | A^T y], row-major
     for (const PilotRow& r : m.rows) {
-      const double px = std::max(1.0, double(r.width) * r.height);
+      const double px = std::max(1.0, r.pixels);
       const double y = pilotWork(m, r) / px;
       for (size_t i = 0; i < n; ++i) {
         const double xi = r.rays[idx[i]] / px;
@@ -114,7 +117,7 @@ std::array<double, kRayKinds> kindCosts(const CostModel& m) {
     for (size_t i = 0; i < n; ++i) {
       double meanSquare = 0;
       for (const PilotRow& r : m.rows) {
-        const double xi = r.rays[idx[i]] / std::max(1.0, double(r.width) * r.height);
+        const double xi = r.rays[idx[i]] / std::max(1.0, r.pixels);
         meanSquare += xi * xi / double(m.rows.size());
       }
       a[i * (n + 1) + i] += kRidge * double(m.rows.size()) * meanSquare;
@@ -166,17 +169,15 @@ Result<Prediction> predict(const CostModel& m, const RenderSettings& s, double l
   const PilotRow* row = m.find(pilotKey(s));
   if (!row) return Error{"predict: no pilot of these settings in the model"};
   const glm::ivec4 reg = imageRegion(s);
-  const double pilotPx = std::max(1.0, double(row->width) * row->height);
   const double px = double(reg.z - reg.x) * (reg.w - reg.y);
-  const double scale = px * s.spp / pilotPx;
+  const double scale = px * s.spp / std::max(1.0, row->pixels);
   Prediction p;
-  p.coherence = coherence(m.edge, double(s.width) * s.height) / coherence(m.edge, pilotPx);
   // Submissions: one per tile and sample, the pilot's resume rounds in each, and the last
   // timestamp's.
   const double tileSamples = double(tilesOf(s)) * s.spp;
   const double subs = tileSamples * std::max(1.0, row->submissions) + 1.0;
   p.parts.push_back({"submissions", subs, m.submitMs, subs * m.submitMs});
-  const double work = pilotWork(m, *row) * scale * p.coherence;
+  const double work = pilotWork(m, *row) * scale;
   const std::array<double, kRayKinds> c = kindCosts(m);
   double fitted = 0;
   for (int k = 0; k < kRayKinds; ++k) fitted += c[k] * row->rays[k];
@@ -203,7 +204,6 @@ nlohmann::json toJson(const CostModel& m) {
   j["device"] = m.device;
   j["scene_sha256"] = m.sceneSha;
   j["submit_ms"] = m.submitMs;
-  j["edge"] = m.edge;
   j["probe_ms"] = m.probeMs;
   j["probe_size"] = {m.probeWidth, m.probeHeight};
   nlohmann::json rows = nlohmann::json::array();
@@ -213,6 +213,9 @@ nlohmann::json toJson(const CostModel& m) {
                     {"height", r.height},
                     {"ms", r.ms},
                     {"submissions", r.submissions},
+                    {"tiles", r.tiles},
+                    {"renders", r.renders},
+                    {"pixels", r.pixels},
                     {"rays", r.rays}});
   j["pilots"] = rows;
   return j;
@@ -226,7 +229,6 @@ Result<CostModel> modelFromJson(const nlohmann::json& j) {
     m.device = j.at("device").get<std::string>();
     m.sceneSha = j.at("scene_sha256").get<std::string>();
     m.submitMs = j.at("submit_ms").get<double>();
-    m.edge = j.at("edge").get<double>();
     m.probeMs = j.at("probe_ms").get<double>();
     m.probeWidth = j.at("probe_size").at(0).get<int>();
     m.probeHeight = j.at("probe_size").at(1).get<int>();
@@ -238,6 +240,9 @@ Result<CostModel> modelFromJson(const nlohmann::json& j) {
       row.ms = r.at("ms").get<double>();
       row.submissions = r.at("submissions").get<double>();
       row.rays = r.at("rays").get<std::array<double, kRayKinds>>();
+      row.tiles = std::max(1, r.at("tiles").get<int>());
+      row.renders = std::max(1, r.at("renders").get<int>());
+      row.pixels = r.at("pixels").get<double>();
       m.rows.push_back(std::move(row));
     }
     return m;

@@ -1,5 +1,8 @@
 #include "budget/ladder.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "shared/gpu_types.h"
 
 namespace whitted::budget {
@@ -97,6 +100,14 @@ int chooseRung(const std::vector<double>& predictedMs, double budgetMs) {
     if (predictedMs[i] <= budgetMs) best = static_cast<int>(i);
   }
   return best;
+}
+
+int fillSamples(int n0, double msAtN0, double msAt2N0, double budgetMs) {
+  n0 = std::max(1, n0);
+  const double perSample = (msAt2N0 - msAtN0) / n0, fixed = msAtN0 - perSample * n0;
+  if (!(perSample > 0.0) || !(budgetMs >= msAtN0)) return n0;
+  const double n = std::floor((budgetMs - fixed) / perSample);
+  return static_cast<int>(std::clamp(n, double(n0), double(std::max(n0, kMaxFillSpp))));
 }
 
 }  // namespace whitted::budget

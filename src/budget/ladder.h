@@ -42,4 +42,10 @@ Result<Rung> namedRung(const std::string& name, const RenderSettings& base);
 // climb there. -1 when not even the first fits.
 int chooseRung(const std::vector<double>& predictedMs, double budgetMs);
 
+// Samples per pixel that fill a budget: the prediction is affine in spp (submissions and work
+// per sample, plus the last timestamp), so from its value at n0 and 2 n0 the largest n with
+// a + b n <= budgetMs, at least n0 and at most kMaxFillSpp.
+constexpr int kMaxFillSpp = 1024;
+int fillSamples(int n0, double msAtN0, double msAt2N0, double budgetMs);
+
 }  // namespace whitted::budget

@@ -18,8 +18,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Timed runs of each calibration render (interleaved rounds) and of a pilot row.
+// Timed runs of each calibration render (interleaved rounds), and of the load probe.
 constexpr int kCalibrationRounds = 3;
+constexpr int kProbeRuns = 5;
 // A pilot's timed runs: five below 50 ms of warm-up render (the cheap rungs, where the load's
 // noise is largest relative to the time), three below 500 ms, else one.
 int pilotRuns(double warmMs) { return warmMs < 50 ? 5 : warmMs < 500 ? 3 : 1; }
@@ -49,10 +50,18 @@ std::string modelKey(const vk::Context& ctx, const std::string& sceneSha) {
   return h.hex().substr(0, 16);
 }
 
-// The calibration's cheap variant of a target: hard shadows, closed-form ambient, depth 2, at
-// the pilot's size (or the given one: the probe of a cached model).
+// The calibration's cheap variant of a target: hard shadows, closed-form ambient, depth 2, one
+// sample per pixel, kProbeWidth wide with the target's aspect (or the given size: the probe of a
+// cached model), in one tile (whatever the target's tiles: the load probe must repeat the
+// calibration's render).
 RenderSettings probeSettings(const RenderSettings& target, int width = 0, int height = 0) {
-  RenderSettings c = pilotSettings(target);
+  RenderSettings c = target;
+  const double aspect = c.width > 0 && c.height > 0 ? double(c.height) / double(c.width) : 0.75;
+  c.width = kProbeWidth;
+  c.height = std::clamp(static_cast<int>(std::lround(kProbeWidth * aspect)), 8, 4 * kProbeWidth);
+  c.spp = 1;
+  c.region = glm::ivec4(0);
+  c.tileSize = 4096;
   c.shadows = ShadowMode::Hard;
   c.ambient = AmbientMode::Exact;
   c.maxDepth = 2;
@@ -84,47 +93,92 @@ Result<CostPilot> CostPilot::open(vk::Context& ctx, Renderer& renderer, const Ca
   return p;
 }
 
-Result<PilotRow> CostPilot::measure(const RenderSettings& pilot) {
+Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, const RenderSettings& probe) {
   PilotRow row;
-  row.width = pilot.width;
-  row.height = pilot.height;
-  std::vector<double> ms;
-  double resumes = 0;
-  // The first render compiles the variant's pipelines (inside the timestamps for those it
-  // creates after its own warm-up dispatch, e.g. the resume variant): it is not timed.
-  int runs = 1;
-  for (int run = 0; run <= runs; ++run) {
+  row.width = bands.front().width;
+  row.height = bands.front().height;
+  row.renders = static_cast<int>(bands.size());
+  row.tiles = 0;
+  for (const RenderSettings& b : bands) {
+    const glm::ivec4 r = imageRegion(b);
+    row.pixels += double(r.z - r.x) * (r.w - r.y);
+    row.tiles += static_cast<int>(tilesOf(b));
+  }
+  auto timed = [&](const RenderSettings& s) -> Result<RenderOutput> {
     auto t0 = std::chrono::steady_clock::now();
-    auto out = renderer_->render(*camera_, pilot, false);
+    auto out = renderer_->render(*camera_, s, false);
     pilotWallMs_ += msSince(t0);
     ++pilots_;
     if (!out) return out.error();
     if (out->rays.truncated > 0) return Error{"pilot: the driver cut invocations short (--loop-budget)"};
-    if (run == 0) {
-      runs = pilotRuns(out->gpuMs > 0 ? out->gpuMs : out->wallMs);
-      continue;
+    return out;
+  };
+  auto msOf = [](const RenderOutput& o) { return o.gpuMs > 0 ? o.gpuMs : o.wallMs; };
+  // All bands once: their time, resume submissions and rays.
+  struct Pass {
+    double ms = 0, resumes = 0;
+    std::array<double, kRayKinds> rays{};
+  };
+  auto pass = [&]() -> Result<Pass> {
+    Pass p;
+    for (const RenderSettings& b : bands) {
+      auto out = timed(b);
+      if (!out) return out.error();
+      p.ms += msOf(*out);
+      p.resumes += double(out->resumeSubmissions);
+      const RayCounts& r = out->rays;
+      p.rays[kPrimaryRays] += double(r.primary);
+      p.rays[kShadowRays] += double(r.shadow);
+      p.rays[kSecondaryRays] += double(r.reflection + r.refraction);
+      p.rays[kSkyRays] += double(r.other);
     }
-    ms.push_back(out->gpuMs > 0 ? out->gpuMs : out->wallMs);
-    resumes += double(out->resumeSubmissions);
-    const RayCounts& r = out->rays;
-    row.rays = {double(r.primary), double(r.shadow), double(r.reflection + r.refraction), double(r.other)};
+    return p;
+  };
+  // The first pass compiles the variants' pipelines (inside the timestamps for those created
+  // after their own warm-up dispatch, e.g. the resume variant): it is not timed.
+  auto warm = pass();
+  if (!warm) return warm.error();
+  if (auto w = timed(probe); !w) return w.error();
+  const int runs = pilotRuns(warm->ms);
+  // Each timed pass between two probe renders (the calibration's cheap render): the pilot is
+  // kept as at the calibration's load by the probes around it. The load of a shared machine
+  // changes within seconds; one probe before all the runs let a pilot meet another load than
+  // its probe's (tetra_s6: a pilot stored at 0.55x its time, DamagedHelmet one at 1.6x).
+  std::vector<double> probes, ms, kept;
+  double resumes = 0;
+  for (int run = 0; run <= runs; ++run) {
+    auto pr = timed(probe);
+    if (!pr) return pr.error();
+    probes.push_back(msOf(*pr));
+    if (run == runs) break;
+    auto p = pass();
+    if (!p) return p.error();
+    ms.push_back(p->ms);
+    resumes += p->resumes;
+    row.rays = p->rays;
   }
-  row.ms = median(ms);
-  row.submissions = 1.0 + resumes / runs;
+  for (size_t i = 0; i < ms.size(); ++i) {
+    // The faster of the two: a probe of a few milliseconds now and then takes twice its time on
+    // an idle machine (seen: load factors of 1.0 to 2.0 in six processes in a row at load 0.5),
+    // and the pilot must not be scaled by that.
+    const double around = std::min(probes[i], probes[i + 1]);
+    const double load = model_.probeMs > 0 ? std::clamp(around / model_.probeMs, 0.5, 5.0) : 1.0;
+    kept.push_back(ms[i] / load);
+  }
+  row.ms = median(kept);
+  row.submissions = 1.0 + resumes / runs / std::max(1, row.tiles);
   return row;
 }
 
 Status CostPilot::calibrate(const RenderSettings& target) {
   RenderSettings c = probeSettings(target);
-  RenderSettings tiled = c, large = c;
+  RenderSettings tiled = c;
   tiled.tileSize = 16;
-  large.width *= 2;
-  large.height *= 2;
-  std::vector<double> one, many, big;
-  double subsMany = 0, subsOne = 0, subsBig = 0;
+  std::vector<double> one, many;
+  double subsMany = 0, subsOne = 0;
   // Warm-up (compiles the variant), then interleaved rounds: the load of a shared machine drifts.
   for (int round = 0; round <= kCalibrationRounds; ++round) {
-    for (RenderSettings* s : {&c, &tiled, &large}) {
+    for (RenderSettings* s : {&c, &tiled}) {
       auto t0 = std::chrono::steady_clock::now();
       auto out = renderer_->render(*camera_, *s, false);
       pilotWallMs_ += msSince(t0);
@@ -134,16 +188,12 @@ Status CostPilot::calibrate(const RenderSettings& target) {
       const double ms = out->gpuMs > 0 ? out->gpuMs : out->wallMs;
       const double subs = double(tilesOf(*s) + out->resumeSubmissions) + 1.0;  // + the last timestamp's
       if (s == &c) one.push_back(ms), subsOne = subs;
-      else if (s == &tiled) many.push_back(ms), subsMany = subs;
-      else big.push_back(ms), subsBig = subs;
+      else many.push_back(ms), subsMany = subs;
     }
   }
   model_.submitMs =
       subsMany > subsOne ? std::max(0.0, (fastest(many) - fastest(one)) / (subsMany - subsOne)) : 0.0;
-  const double p1 = double(c.width) * c.height, p2 = double(large.width) * large.height;
-  model_.edge = fitEdge(p1, std::max(0.0, fastest(one) - model_.submitMs * subsOne), p2,
-                        std::max(0.0, fastest(big) - model_.submitMs * subsBig));
-  model_.probeMs = median(one);
+  model_.probeMs = fastest(one);
   model_.probeWidth = c.width;
   model_.probeHeight = c.height;
   calibrated_ = true;
@@ -154,15 +204,18 @@ Status CostPilot::calibrate(const RenderSettings& target) {
 Status CostPilot::probeLoad(const RenderSettings& target) {
   const RenderSettings c = probeSettings(target, model_.probeWidth, model_.probeHeight);
   std::vector<double> ms;
-  for (int run = 0; run <= kCalibrationRounds; ++run) {  // a warm-up, then timed runs
+  for (int run = 0; run <= kProbeRuns; ++run) {  // a warm-up, then timed runs
     auto t0 = std::chrono::steady_clock::now();
     auto out = renderer_->render(*camera_, c, false);
     pilotWallMs_ += msSince(t0);
     if (!out) return out.error();
     if (run > 0) ms.push_back(out->gpuMs > 0 ? out->gpuMs : out->wallMs);
   }
-  // The median, not the fastest: this is the level of load the render that follows will meet.
-  load_ = model_.probeMs > 0 ? std::clamp(median(ms) / model_.probeMs, 0.5, 5.0) : 1.0;
+  // The fastest, as the calibration's probeMs: on an idle machine the median of three took
+  // 1.0-2.0x the calibration's in six processes in a row (a render of a few milliseconds
+  // sometimes waits for lavapipe's threads), and every prediction of the process with it. A
+  // load that lasts slows every run, the fastest too; one that comes and goes is missed.
+  load_ = model_.probeMs > 0 ? std::clamp(fastest(ms) / model_.probeMs, 0.5, 5.0) : 1.0;
   return okStatus();
 }
 
@@ -188,14 +241,11 @@ Result<Prediction> CostPilot::predict(const RenderSettings& s) {
   }
   const std::string key = pilotKey(s);
   if (!model_.find(key)) {
-    // The machine's load now, then the pilot: its time is kept as at the calibration's load
-    // (the load switches between levels for seconds to minutes at a time on a shared machine,
-    // and a pilot measured at twice the calibration's load would stay twice too slow).
-    if (Status st = probeLoad(s); !st) return st.error();
-    auto row = measure(pilotSettings(s));
+    // The pilot, kept as at the calibration's load (measure): a pilot measured at twice the
+    // calibration's load would otherwise stay twice too slow in the cache.
+    auto row = measure(pilotBands(s), probeSettings(s, model_.probeWidth, model_.probeHeight));
     if (!row) return row.error();
     row->variant = key;
-    row->ms /= load_;
     model_.rows.push_back(*row);
     changed = true;
   }
@@ -223,6 +273,29 @@ Result<BudgetChoice> chooseForBudget(CostPilot& pilot, const RenderSettings& bas
   if (c.index < 0) c.index = 0;
   c.rung = ladder[size_t(c.index)];
   c.predictedMs = c.predictions[size_t(c.index)];
+  c.rungSpp = c.rung.s.spp;
+  // The budget left above the rung is spent on samples per pixel (the reference keeps its own).
+  if (c.fits && size_t(c.index) + 1 < ladder.size()) {
+    auto spp = [&](int n) -> Result<double> {
+      RenderSettings s = c.rung.s;
+      s.spp = n;
+      auto p = pilot.predict(s);  // the rung's pilot is there: arithmetic only
+      if (!p) return p.error();
+      return p->ms;
+    };
+    const int n0 = c.rung.s.spp;
+    auto m2 = spp(2 * n0);
+    if (!m2) return m2.error();
+    const int n = fillSamples(n0, c.predictedMs, *m2, budgetMs);
+    if (n > n0) {
+      auto mn = spp(n);
+      if (!mn) return mn.error();
+      if (*mn <= budgetMs) {
+        c.rung.s.spp = n;
+        c.predictedMs = *mn;
+      }
+    }
+  }
   return c;
 }
 

@@ -39,7 +39,7 @@ class CostPilot {
   CostPilot(Renderer& r, const Camera& c) : renderer_(&r), camera_(&c) {}
   Status calibrate(const RenderSettings& s);
   Status probeLoad(const RenderSettings& s);
-  Result<PilotRow> measure(const RenderSettings& pilot);
+  Result<PilotRow> measure(const std::vector<RenderSettings>& bands, const RenderSettings& probe);
   Status save() const;
 
   Renderer* renderer_;
@@ -54,7 +54,8 @@ class CostPilot {
 
 // What --budget-ms chose.
 struct BudgetChoice {
-  Rung rung;
+  Rung rung;                        // its spp raised to fill the budget (fillSamples)
+  int rungSpp = 1;                  // the rung's own spp
   int index = -1;                   // in the scene's ladder
   double predictedMs = 0;           // of the chosen rung
   bool fits = false;                // predicted within the budget (else the cheapest rung is taken)
@@ -63,7 +64,9 @@ struct BudgetChoice {
 
 // The most accurate rung of the scene's ladder (sceneLadder of `base` and `features`) whose
 // predicted time is at most `budgetMs`; rungs are predicted cheapest first until one exceeds the
-// budget. Without any that fits, the cheapest.
+// budget. Without any that fits, the cheapest. The chosen rung (but the reference) takes as many
+// samples per pixel as are predicted to fit: the rungs' spp step 4x, and without the fill a
+// budget between two rungs was spent down to a quarter (docs/quality.md).
 Result<BudgetChoice> chooseForBudget(CostPilot& pilot, const RenderSettings& base, uint32_t features,
                                      double budgetMs);
 

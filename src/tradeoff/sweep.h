@@ -28,6 +28,10 @@ struct TradeoffOptions {
   int refSeed = 1000;
   bool refCheck = true, bvh = false, images = false;
   std::string only;
+  // --budgets: render --budget-ms's choice at each (empty with budgetsAuto: from the sweep's
+  // cheapest point to four times the paper default's time).
+  std::vector<double> budgets;
+  bool budgetsAuto = false;
   std::vector<int> bins = {4, 8, 16, 32, 64}, leaves = {1, 2, 4, 8, 16};
   std::vector<double> splits = {0.0, 1.0};  // --bvh-splits values
 };

@@ -13,6 +13,7 @@
 #include <vulkan/vulkan.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +24,7 @@
 
 #include "render/image.h"
 #include "util/cancel.h"
+#include "util/stats.h"
 #include "viewer/capture.h"
 #include "viewer/frameless.h"
 #include "viewer/present.h"
@@ -40,7 +42,12 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-constexpr float kScales[] = {0.25f, 0.5f, 0.75f, 1.0f};
+// Eighths from a quarter: a step of at most 1.56x in pixels (0.5 -> 0.625), so that a scene whose
+// cheapest rung holds the rate at a scale of 0.6 is not rendered at 0.25 (Sponza at 640x360 did,
+// at 52 fps against the 20 asked for, when the steps were quarters).
+constexpr float kScales[] = {0.25f, 0.375f, 0.5f, 0.625f, 0.75f, 0.875f, 1.0f};
+constexpr int kScaleCount = int(sizeof(kScales) / sizeof(kScales[0]));
+constexpr int kFullScale = kScaleCount - 1;
 constexpr int kMaxSppPerFrame = 64;
 
 // ---- The viewer ---------------------------------------------------------------------------
@@ -72,8 +79,8 @@ class Viewer {
         sceneName_(std::move(sceneName)) {
     scripted_ = options.frames > 0 && !options.accumulate && !options.untilReference;
     frameless_ = options.frameless;
-    scaleIndex_ = 3;
-    for (int i = 0; i < 4; ++i)
+    scaleIndex_ = kFullScale;
+    for (int i = 0; i < kScaleCount; ++i)
       if (std::abs(kScales[i] - options.scale) < 1e-3f) scaleIndex_ = i;
     scale_ = options.scale;
     if (!scripted_) settings_.spp = std::clamp(settings_.spp, 1, kMaxSppPerFrame);
@@ -92,7 +99,7 @@ class Viewer {
     if (autoRung_ && !options.rungs.empty() && options.rungs[0].predictedMs > 1000.0 / options.targetFps) {
       const double need = 1000.0 / options.targetFps / options.rungs[0].predictedMs;
       scaleIndex_ = 0;
-      for (int i = 0; i < 4; ++i)
+      for (int i = 0; i < kScaleCount; ++i)
         if (kScales[i] <= options.scale &&
             double(kScales[i] * kScales[i]) / (options.scale * options.scale) <= need)
           scaleIndex_ = i;
@@ -225,6 +232,7 @@ class Viewer {
       double ms = msBetween(frameStart_, now);
       frameStart_ = now;
       if (frame_ >= 2) frameMs_ = frameMs_ > 0.0 ? 0.7 * frameMs_ + 0.3 * ms : ms;
+      if (frame_ >= 2 && (options_.frames > 0 || options_.untilReference)) frameTimes_.push_back(ms);
       if (frame_ == 1) steadyStart = now;
       if (frameless_ && frame_ >= 2)
         perFrame_ = adaptPixelCount(perFrame_, frameMs_, options_.targetMs, kFramelessMinPixels, listSize());
@@ -266,6 +274,12 @@ class Viewer {
           target_.height, frameless_ ? "frameless" : "full frames", avg, counted, 1000.0 / avg,
           double(rays_.total()) / std::max(frame_, 1) / (avg * 1e3),
           vk::presentModeName(swapchain_.presentMode()));
+      if (!frameTimes_.empty()) {
+        const double med = median(frameTimes_);
+        std::printf(
+            "whitted view: median frame interval %.2f ms (%.1f fps) over %zu frames after the first two\n",
+            med, 1000.0 / med, frameTimes_.size());
+      }
       if (frameless_) std::printf("whitted view: frameless, %u pixels per frame at the end\n", perFrame_);
       if (options_.targetFps > 0.0 && !options_.rungs.empty()) {
         std::string used;
@@ -273,9 +287,16 @@ class Viewer {
           if (rungUse_[i] > 0)
             used += (used.empty() ? "" : "; ") + options_.rungs[i].name + ": " + std::to_string(rungUse_[i]) +
                     " frames";
-        std::printf("whitted view: target %.4g fps: moving frames by rung: %s%s; lowest scale %.2f\n",
-                    options_.targetFps, used.empty() ? "none" : used.c_str(),
-                    autoRung_ ? "" : " (a knob key took over)", lowestScale_);
+        std::string scales;
+        for (int i = 0; i < kScaleCount; ++i)
+          if (scaleUse_[size_t(i)] > 0)
+            scales += (scales.empty() ? "" : ", ") + std::to_string(scaleUse_[size_t(i)]) + " at " +
+                      std::to_string(kScales[i]).substr(0, 5);
+        std::printf(
+            "whitted view: target %.4g fps: moving frames by rung: %s%s; lowest scale %.2f; by scale: %s\n",
+            options_.targetFps, used.empty() ? "none" : used.c_str(),
+            autoRung_ ? "" : " (a knob key took over)", lowestScale_,
+            scales.empty() ? "none" : scales.c_str());
       }
       if (poses_ > 0)
         std::printf(
@@ -494,7 +515,7 @@ class Viewer {
           break;
         case GLFW_KEY_COMMA:
         case GLFW_KEY_PERIOD: {
-          int i = std::clamp(scaleIndex_ + (key == GLFW_KEY_PERIOD ? 1 : -1), 0, 3);
+          int i = std::clamp(scaleIndex_ + (key == GLFW_KEY_PERIOD ? 1 : -1), 0, kFullScale);
           if (i != scaleIndex_ || std::abs(scale_ - kScales[i]) > 1e-3f) setScale(i);
           break;
         }
@@ -690,19 +711,20 @@ class Viewer {
   }
 
   // After a moving frame of the rung choice: counts it, and steps the rung down when the frames
-  // (after two that may include the new rung's kernel compilation) run slower than 1.2x the
-  // target, up when the next rung, at the ratio of measured to predicted time of this one, is
-  // predicted within 0.9x of it; below the cheapest rung the resolution scale steps down, and
-  // comes back up first when the frames are fast enough.
+  // (after two that may include the new rung's kernel compilation) run slower than 1.1x the
+  // target (18.2 fps of 20), up when the next rung, at the ratio of measured to predicted time of this one,
+  // is predicted within 0.9x of it; below the cheapest rung the resolution scale steps down, and comes back
+  // up first when the frames are fast enough.
   void adaptRung(double ms) {
     if (!autoRung_ || !moving_ || options_.rungs.empty()) return;
     ++rungUse_[size_t(rung_)];
+    ++scaleUse_[size_t(scaleIndex_)];
     if (++rungFrames_ <= 2) return;
     rungMs_ = rungFrames_ == 3 ? ms : 0.7 * rungMs_ + 0.3 * ms;
     if (rungMs_ > 0) lowestScale_ = std::min(lowestScale_, scale_);
     if (rungFrames_ < 5) return;
     const double target = 1000.0 / options_.targetFps;
-    if (rungMs_ > 1.2 * target) {
+    if (rungMs_ > 1.1 * target) {
       if (rung_ > 0) --rung_;
       else if (scaleIndex_ > 0) setScale(scaleIndex_ - 1);
       else return;
@@ -881,7 +903,7 @@ class Viewer {
   std::string sceneName_;
   bool scripted_ = false;
   bool frameless_ = false;
-  int scaleIndex_ = 3;
+  int scaleIndex_ = kFullScale;
   float scale_ = 1.0f;
 
   PresentPass present_;
@@ -917,11 +939,14 @@ class Viewer {
   RenderSettings userSettings_;
   bool autoRung_ = false, moving_ = false;
   int rung_ = -1, rungFrames_ = 0;
-  int baseScaleIndex_ = 3;    // the scale asked for: the rung choice lowers it, and restores it
-  float lowestScale_ = 1.0f;  // the lowest scale a moving frame was rendered at
+  int baseScaleIndex_ = kFullScale;  // the scale asked for: the rung choice lowers it, and restores it
+  float lowestScale_ = 1.0f;         // the lowest scale a moving frame was rendered at
   double rungMs_ = 0.0;
   std::vector<int> rungUse_;
-  int movingScaleIndex_ = 3;    // the scale of the last moving frames, when the climb restored the base
+  std::array<int, kScaleCount> scaleUse_{};  // moving frames of the rung choice by resolution scale
+  std::vector<double> frameTimes_;           // frame intervals after the first two (--frames summary)
+  int movingScaleIndex_ =
+      kFullScale;               // the scale of the last moving frames, when the climb restored the base
   bool climbScaled_ = false;    // (and then the moving frames take it again)
   uint32_t lastTruncated_ = 0;  // samples the last finished frame counted as truncated
   // The climb to the reference when still (recordClimb): on, and its state since the camera

@@ -47,6 +47,24 @@ ok = j.get("budget_fits") is False and j.get("budget_ms") == 0.001 and j.get("pr
 if not ok:
     print("FAIL: render --budget-ms 0.001 --stats:", sys.argv[1]); sys.exit(1)
 EOF
+# A budget between rungs is spent on samples per pixel: the rung's spp raised while the
+# prediction fits, so that the predicted time is above half the budget (the rungs' spp step 4x,
+# and each rung is dearer than the one below, so without the fill it could be a quarter).
+draft="$("$whitted" info "$scene" --predict "${size[@]}" --spp 1 --max-depth 2 --min-weight 0.1 --shadows hard \
+  --ambient exact 2>&1 | sed -n 's/^predicted \([0-9.]*\) ms.*/\1/p')"
+budget="$(python3 -c "import sys; print(round(6 * float(sys.argv[1]), 3))" "${draft:-0}")"
+stats="$("$whitted" render "$scene" "${size[@]}" --budget-ms "$budget" --stats 2>&1)"; rc=$?
+python3 - "$stats" "$budget" "$rc" <<'EOF' || fail=1
+import json, sys
+try:
+    j = json.loads(sys.argv[1])
+except ValueError:
+    print("FAIL: render --budget-ms %s -> exit %s: %s" % (sys.argv[2], sys.argv[3], sys.argv[1])); sys.exit(1)
+b = float(sys.argv[2])
+ok = j["budget_fits"] and j["spp"] >= j["rung_spp"] >= 1 and b / 2 < j["predicted_ms"] <= b
+if not ok or j["rung"] == "reference":
+    print("FAIL: render --budget-ms %g (6x the draft's prediction) --stats: %s" % (b, sys.argv[1])); sys.exit(1)
+EOF
 # A named rung.
 stats="$("$whitted" render "$scene" "${size[@]}" --quality draft --stats -o "$tmp/draft.png" 2>&1)"; rc=$?
 if [ "$rc" -ne 0 ] || ! grep -q '"rung": *"draft"' <<<"$stats" || [ ! -s "$tmp/draft.png" ]; then
@@ -55,7 +73,7 @@ fi
 # The ladder in the trade-off study: its rungs (but the reference) are points of group "ladder",
 # none on the sweep's front, each beside the sweep's best error within its time.
 if "$whitted" tradeoff "$root/scenes/tradeoff_ambient.json" --width 16 --height 12 --runs 1 --warmup 0 \
-    --only ladder --ref-spp 1 --ref-light-samples 1 --ref-ambient-samples 1 --no-ref-check \
+    --only ladder --ref-spp 1 --ref-light-samples 1 --ref-ambient-samples 1 --no-ref-check --budgets auto \
     --cache "$tmp/refs" --out "$tmp/trade" 2>"$tmp/trade.err"; then
   python3 - "$tmp/trade/tradeoff_ambient.json" <<'EOF' || fail=1
 import json, sys
@@ -72,6 +90,16 @@ if [l["name"] for l in j.get("ladder", [])] != names:
 for l in j.get("ladder", []):
     if not (l["ratio"] == -1 or l["ratio"] > 0) or l["rmse"] <= 0:
         problems.append("entry %s" % l)
+# --budgets auto: 1.25x, 2.5x and 4x the paper default's time (the only sweep point kept here
+# besides the rungs), each with the choice, its time and error, and the sweep's best within it.
+budgets = j.get("budgets", [])
+paper = [p["gpu_ms"] for p in j["points"] if p["group"] == "default"]
+if len(budgets) != 3 or not paper or abs(budgets[-1]["budget_ms"] / paper[0] - 4) > 1e-3:
+    problems.append("budgets %s" % budgets)
+for b in budgets:
+    if not (b["gpu_ms"] > 0 and b["rmse"] > 0 and b["spp"] >= 1 and isinstance(b["kept"], bool)
+            and (b["ratio"] == -1 or b["ratio"] > 0) and b["rung"]):
+        problems.append("budget entry %s" % b)
 if problems:
     print("FAIL: tradeoff --only ladder:", "; ".join(problems)); sys.exit(1)
 EOF
@@ -79,4 +107,4 @@ else
   echo "FAIL: tradeoff --only ladder: $(cat "$tmp/trade.err")"; fail=1
 fi
 if [ "$fail" -ne 0 ]; then exit 1; fi
-echo "budget: predictions with their parts, the model's cache, the cheapest rung, the ladder in tradeoff"
+echo "budget: predictions with their parts, the model's cache, the cheapest rung, a budget filled with samples, the ladder and budgets in tradeoff"

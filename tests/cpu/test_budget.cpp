@@ -3,7 +3,9 @@
 // the cache's JSON, the per-scene ladder and the choice of a rung for a budget. No device.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "budget/cost_model.h"
 #include "budget/ladder.h"
@@ -21,37 +23,81 @@ RenderSettings sized(int w, int h) {
   return s;
 }
 
-// A model with one pilot row of `target`'s variant: `ms` in one submission, the given rays.
+// A model with one pilot row of `target`'s variant: `ms` in one submission, the given rays, over
+// the pixels of the target's pilot bands.
 CostModel oneRow(const RenderSettings& target, double ms, std::array<double, kRayKinds> rays) {
   CostModel m;
   m.submitMs = 0.5;
-  const RenderSettings p = pilotSettings(target);
-  m.rows.push_back({pilotKey(target), p.width, p.height, ms, 1.0, rays});
+  double px = 0;
+  for (const RenderSettings& b : pilotBands(target)) {
+    const glm::ivec4 r = imageRegion(b);
+    px += double(r.z - r.x) * (r.w - r.y);
+  }
+  m.rows.push_back({pilotKey(target), target.width, target.height, ms, 1.0, rays, 1, 1, px});
   return m;
 }
 
-TEST(CostModel, VariantKeyIgnoresWhatThePredictionScales) {
-  RenderSettings a = sized(1280, 720), b = sized(640, 360);
+TEST(CostModel, PilotKeyIgnoresWhatThePredictionScales) {
+  RenderSettings a = sized(1280, 720), b = a;
   b.spp = 16;
-  b.tileSize = 64;
   b.seed = 7;
-  EXPECT_EQ(pilotKey(a), pilotKey(b));  // same aspect, knobs the prediction scales
-  b.shadows = ShadowMode::Hard;
-  EXPECT_NE(pilotKey(a), pilotKey(b));
-  RenderSettings c = sized(640, 480);  // another aspect: another pilot (another framing)
+  b.region = glm::ivec4(0, 0, 640, 360);
+  EXPECT_EQ(pilotKey(a), pilotKey(b));  // samples, seed and region are scaled or change no cost
+  RenderSettings c = a;
+  c.shadows = ShadowMode::Hard;
   EXPECT_NE(pilotKey(a), pilotKey(c));
-  EXPECT_EQ(pilotSettings(a).width, kPilotWidth);
-  EXPECT_EQ(pilotSettings(a).height, kPilotWidth * 9 / 16);
-  EXPECT_EQ(pilotSettings(a).spp, 1);
+  // Another size or tile: another pilot (the cost of a pixel depends on the resolution, and
+  // --primary-pass auto plans by tiles).
+  EXPECT_NE(pilotKey(a), pilotKey(sized(640, 360)));
+  RenderSettings d = a;
+  d.tileSize = 64;
+  EXPECT_NE(pilotKey(a), pilotKey(d));
+}
+
+TEST(CostModel, PilotBandsSampleTheImageAtItsSize) {
+  for (auto [w, h] : {std::pair{640, 360}, {1280, 720}, {1920, 1080}, {333, 2000}}) {
+    RenderSettings t = sized(w, h);
+    t.spp = 8;
+    t.tileSize = 64;
+    const std::vector<RenderSettings> bands = pilotBands(t);
+    ASSERT_GE(bands.size(), size_t(kPilotMinBands)) << w << "x" << h;
+    double px = 0;
+    int last = -1;
+    for (const RenderSettings& b : bands) {
+      EXPECT_EQ(b.width, w);
+      EXPECT_EQ(b.height, h);
+      EXPECT_EQ(b.spp, 1);
+      EXPECT_EQ(b.tileSize, 64);
+      EXPECT_TRUE(regionProblem(b).empty()) << regionProblem(b);
+      const glm::ivec4 r = imageRegion(b);
+      EXPECT_EQ(r.x, 0);
+      EXPECT_EQ(r.z, w);  // whole rows
+      EXPECT_EQ(r.y % kPilotBandRows, 0);
+      EXPECT_EQ(r.w - r.y, kPilotBandRows);
+      EXPECT_GT(r.y, last);  // in order, not overlapping
+      last = r.w - 1;
+      px += double(r.z - r.x) * (r.w - r.y);
+    }
+    // Spread down the image: the first band in its top quarter, the last in its bottom quarter.
+    EXPECT_LT(imageRegion(bands.front()).y, h / 4);
+    EXPECT_GT(imageRegion(bands.back()).w, 3 * h / 4);
+    EXPECT_GE(px, 0.9 * kPilotPixels) << w << "x" << h;
+    // About kPilotPixels, or kPilotMinBands bands where the image is wide.
+    EXPECT_LE(px, std::max(2.0 * kPilotPixels, double(kPilotMinBands * kPilotBandRows) * w) + 8.0 * w)
+        << w << "x" << h;
+  }
+  // A small image is its own pilot, whole.
+  const std::vector<RenderSettings> small = pilotBands(sized(160, 120));
+  ASSERT_EQ(small.size(), 1u);
+  EXPECT_EQ(imageRegion(small[0]), glm::ivec4(0, 0, 160, 120));
 }
 
 TEST(CostModel, PredictionScalesThePilotByPixelsAndSamples) {
   RenderSettings t = sized(1280, 720);
   t.spp = 2;
   t.tileSize = 128;
-  const RenderSettings pilot = pilotSettings(t);
-  const double pilotPx = double(pilot.width) * pilot.height;
-  CostModel m = oneRow(t, 10.0, {pilotPx, 2 * pilotPx, 0, 0});
+  CostModel m = oneRow(t, 10.0, {1000, 2000, 0, 0});
+  const double pilotPx = m.rows[0].pixels;
   auto p = predict(m, t);
   ASSERT_TRUE(p.ok()) << p.error().message;
   // Submissions: 10 x 6 tiles x 2 samples + the last timestamp's = 121, at 0.5 ms.
@@ -69,24 +115,14 @@ TEST(CostModel, PredictionScalesThePilotByPixelsAndSamples) {
   // One row cannot tell the kinds apart: one cost per ray, so the shadow rays (twice as many)
   // take two thirds of the work.
   EXPECT_NEAR(p->parts[1 + kShadowRays].ms, 6.0 * scale, 1e-9);
-  EXPECT_NEAR(p->parts[1 + kShadowRays].count, 2 * pilotPx * scale, 1e-6);
-}
-
-TEST(CostModel, CoherenceLowersThePerPixelCostWithTheResolution) {
-  RenderSettings t = sized(640, 360);
-  CostModel m = oneRow(t, 10.0, {14400, 0, 0, 0});
-  m.edge = 60.0;
-  auto p = predict(m, t);
-  ASSERT_TRUE(p.ok());
-  const RenderSettings pilot = pilotSettings(t);
-  const double want =
-      (1.0 + 60.0 / std::sqrt(640.0 * 360.0)) / (1.0 + 60.0 / std::sqrt(double(pilot.width) * pilot.height));
-  EXPECT_NEAR(p->coherence, want, 1e-12);
-  EXPECT_LT(p->coherence, 1.0);
-  // fitEdge recovers the edge term of w = a p (1 + e / sqrt p).
-  auto w = [](double px) { return 3e-4 * px * (1.0 + 45.0 / std::sqrt(px)); };
-  EXPECT_NEAR(fitEdge(14400, w(14400), 57600, w(57600)), 45.0, 1e-9);
-  EXPECT_EQ(fitEdge(14400, 1.0, 57600, 8.0), 0.0);  // per-pixel cost rising: no edge term
+  EXPECT_NEAR(p->parts[1 + kShadowRays].count, 2000 * scale, 1e-6);
+  // A region of the image: its pixels only, in its own tiles.
+  RenderSettings half = t;
+  half.region = glm::ivec4(0, 0, 640, 720);
+  auto q = predict(m, half);
+  ASSERT_TRUE(q.ok());
+  EXPECT_DOUBLE_EQ(q->parts[0].count, 5.0 * 6 * 2 + 1);
+  EXPECT_NEAR(q->ms - q->parts[0].ms, 9.0 * scale / 2, 1e-9);
 }
 
 TEST(CostModel, KindCostsRecoverTheCostsThatMadeTheRows) {
@@ -102,7 +138,7 @@ TEST(CostModel, KindCostsRecoverTheCostsThatMadeTheRows) {
   for (const auto& rays : mixes) {
     double work = 0;
     for (int k = 0; k < kRayKinds; ++k) work += c[k] * rays[k];
-    m.rows.push_back({"v" + std::to_string(i++), 160, 90, work + 2 * m.submitMs, 1.0, rays});
+    m.rows.push_back({"v" + std::to_string(i++), 160, 90, work + 2 * m.submitMs, 1.0, rays, 1, 1, 14400});
   }
   std::array<double, kRayKinds> got = kindCosts(m);
   // Within the pull of the ridge term towards one shared cost.
@@ -119,11 +155,12 @@ TEST(CostModel, MissingPilotAndBadFilesAreErrors) {
   EXPECT_FALSE(predict(m, unsized).ok());
   m.device = "dev";
   m.sceneSha = "abc";
-  m.edge = 12.5;
+  m.rows[0].renders = 6;
   auto back = modelFromJson(toJson(m));
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->device, "dev");
-  EXPECT_EQ(back->edge, 12.5);
+  EXPECT_EQ(back->rows[0].renders, 6);
+  EXPECT_EQ(back->rows[0].pixels, m.rows[0].pixels);
   ASSERT_EQ(back->rows.size(), 1u);
   EXPECT_EQ(back->rows[0].variant, m.rows[0].variant);
   EXPECT_EQ(back->rows[0].rays, m.rows[0].rays);
@@ -171,6 +208,17 @@ TEST(QualityLadder, SkipsTheRungsThatBuyTheSceneNothing) {
   RenderSettings deep = effectiveSettings(referenceSettings(base), glass);
   EXPECT_EQ(deep.maxDepth, 16);
   EXPECT_EQ(deep.shadows, ShadowMode::Area);
+}
+
+TEST(QualityLadder, FillsTheBudgetWithSamples) {
+  // 2 ms fixed + 10 ms a sample: 4 samples 42 ms, 8 samples 82 ms.
+  EXPECT_EQ(fillSamples(4, 42, 82, 100), 9);  // 92 ms
+  EXPECT_EQ(fillSamples(4, 42, 82, 101.9), 9);
+  EXPECT_EQ(fillSamples(4, 42, 82, 102), 10);  // exactly
+  EXPECT_EQ(fillSamples(4, 42, 82, 42), 4);
+  EXPECT_EQ(fillSamples(4, 42, 82, 30), 4);  // not even the rung: never fewer than its own
+  EXPECT_EQ(fillSamples(1, 10, 20, 1e9), kMaxFillSpp);
+  EXPECT_EQ(fillSamples(2, 10, 10, 100), 2);  // no cost a sample: nothing to fill
 }
 
 TEST(QualityLadder, ChoosesTheHighestRungWithinTheBudget) {
