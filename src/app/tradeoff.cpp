@@ -536,8 +536,7 @@ void addTradeoffCommand(CLI::App& app, Run& run) {
         return parseList("--budgets", v, 0.001, 1e9, opt.budgets);
       },
       "also render --budget-ms's choice at each budget (auto: from 1.25x the sweep's cheapest time, "
-      "doubling, "
-      "to 4x the paper default's), beside the sweep's best error within it")
+      "doubling, to 4x the paper default's), beside the sweep's best error within it")
       .group(group);
   const char* bvh = "BVH sweep";
   addFlag(*cmd, "--bvh", opt.bvh, "sweep the BVH builder's bins and leaf sizes instead of the knobs")

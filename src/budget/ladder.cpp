@@ -21,20 +21,22 @@ struct Step {
 };
 
 // The rungs and why each is there: docs/quality.md (figures of docs/tradeoff/*.csv, 160x120).
-// 0: glass needs depth 2 to show what is behind the glass (RMSE 0.227 at depth 1, 0.105 at
-//    2); hard shadows and the exact ambient are the cheapest forms (exact costs what paper
-//    does and is 3x closer on an unoccluded sky).
-// 1: depth 4 (glass 0.068; nothing measurable beyond), area x4 (soft_shadows 0.052 -> 0.034
-//    for +14 % of the time).
+// 0: the ray tree cut by weight, not depth: on glass a cutoff of 0.3 at depth 8 (18.7 ms,
+//    RMSE 0.064) beats depth 2 (19.8 ms, 0.105), and it keeps what deep glass needs (deep_glass,
+//    which the ladder was not read from: depth 2 0.166, 4 0.091, cutoff 0.3 0.073); hard
+//    shadows and the exact ambient are the cheapest forms (exact costs what paper does and is
+//    3x closer on an unoccluded sky).
+// 1: cutoff 0.1 (glass: 23.2 ms, 0.058, against depth 4's 27.6 ms, 0.068), area x4
+//    (soft_shadows 0.052 -> 0.034 for +14 % of the time).
 // 2: spp 4 ("soft+exact spp 4" is on the front of balls_s1, BoxTextured, tradeoff_ambient).
 // 3-5: "area x4+traced x4 spp 4", "area x16+traced x16 spp 4", "area x4+traced x4 spp 16",
 //    the fronts' accurate ends in soft_shadows, glass and balls_s1.
 // 6: the sweep's own reference without its spp (not on a measured front: interpolated).
 // 7: referenceSettings().
 constexpr Step kSteps[] = {
-    {"draft", 1, 2, 0.1f, ShadowMode::Hard, 1, AmbientMode::Exact, 1},
-    {"interactive", 1, 4, 0.02f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
-    {"spp 4", 4, 4, 0.02f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
+    {"draft", 1, 8, 0.3f, ShadowMode::Hard, 1, AmbientMode::Exact, 1},
+    {"interactive", 1, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
+    {"spp 4", 4, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
     {"spp 4, traced x4", 4, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4},
     {"spp 4, x16", 4, 8, 0.02f, ShadowMode::Area, 16, AmbientMode::Traced, 16},
     {"final", 16, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4},

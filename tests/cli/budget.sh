@@ -50,7 +50,7 @@ EOF
 # A budget between rungs is spent on samples per pixel: the rung's spp raised while the
 # prediction fits, so that the predicted time is above half the budget (the rungs' spp step 4x,
 # and each rung is dearer than the one below, so without the fill it could be a quarter).
-draft="$("$whitted" info "$scene" --predict "${size[@]}" --spp 1 --max-depth 2 --min-weight 0.1 --shadows hard \
+draft="$("$whitted" info "$scene" --predict "${size[@]}" --spp 1 --max-depth 8 --min-weight 0.3 --shadows hard \
   --ambient exact 2>&1 | sed -n 's/^predicted \([0-9.]*\) ms.*/\1/p')"
 budget="$(python3 -c "import sys; print(round(6 * float(sys.argv[1]), 3))" "${draft:-0}")"
 stats="$("$whitted" render "$scene" "${size[@]}" --budget-ms "$budget" --stats 2>&1)"; rc=$?
