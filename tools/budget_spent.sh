@@ -17,7 +17,11 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build}"; out="${2:-$root/tradeoff-budget}"; width="${3:-160}"; height="${4:-120}"
 source "$root/tools/scenes-dir.sh"
 scenes="$(scenes_dir "$root")"
-list=("$root/scenes/default.json" "$root/scenes/cornell.json" "$root/scenes/deep_glass.json"
+# From the repository root, with the scenes' paths relative to it where they can be, so that the
+# tables name no folder of this machine.
+cd "$root"
+case "${WHITTED_SCENES:-../shared/scenes}" in /*) ;; *) scenes="${WHITTED_SCENES:-../shared/scenes}" ;; esac
+list=("scenes/default.json" "scenes/cornell.json" "scenes/deep_glass.json"
       "$scenes/spd/gears_s4.nff" "$scenes/spd/teapot_s12.nff" "$scenes/spd/tetra_s6.nff"
       "$scenes/gltf/DamagedHelmet/glTF-Binary/DamagedHelmet.glb" "$scenes/gltf/Sponza/Sponza.gltf")
 mkdir -p "$out"

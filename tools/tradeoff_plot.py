@@ -177,7 +177,7 @@ def plot_sweep(data):
                               label="quality ladder"))
     if budgets:
         handles.append(Line2D([], [], color=BUDGET, linewidth=1, linestyle="--", marker="x", markersize=8,
-                              markeredgewidth=2, label="--budget-ms choices"))
+                              markeredgewidth=2, label="--budget-ms"))
     handles.append(Line2D([], [], color="#999999", linewidth=1, linestyle=(0, (5, 4)), label="reference noise"))
     fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.795, 0.88), frameon=False)
     return fig

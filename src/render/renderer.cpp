@@ -80,18 +80,18 @@ std::vector<uint8_t> Renderer::primaryTiles(const gpu::GpuFrame& frame, const Re
       tilesY = (int(frame.regionHeight) + s.tileSize - 1) / s.tileSize;
   std::vector<uint8_t> plan(size_t(tilesX) * tilesY, usesPrimaryPass(s) ? 1 : 0);
   if (s.primaryPass != PrimaryPass::Auto || s.tileSize > kRecordTile) return plan;
-  ScreenCamera cam{frame.camOrigin,
-                   frame.camU,
-                   frame.camV,
-                   frame.camW,
-                   int(frame.width),
-                   int(frame.height),
-                   int(frame.regionX),
-                   int(frame.regionY),
-                   int(frame.regionWidth),
-                   int(frame.regionHeight)};
-  std::vector<float> covered = tileCoverage(compiled_.coverage, cam, s.tileSize);
-  for (size_t i = 0; i < plan.size(); ++i) plan[i] = covered[i] < kAutoPrimaryCoverage ? 1 : 0;
+  // Each tile takes the plan of the whole image's tile that holds its corner: the tiles of a
+  // region (--region, the cost model's bands of 8 rows) are planned as the image's are. Planned
+  // by their own coverage, a band's tiles through the background took the pass where the
+  // image's tiles, partly covered, did not, and the bands predicted tetra_s6 51 % too fast.
+  ScreenCamera cam{frame.camOrigin, frame.camU, frame.camV, frame.camW, int(frame.width), int(frame.height)};
+  const int t = s.tileSize, imageTilesX = (int(frame.width) + t - 1) / t;
+  std::vector<float> covered = tileCoverage(compiled_.coverage, cam, t);
+  for (int ty = 0; ty < tilesY; ++ty)
+    for (int tx = 0; tx < tilesX; ++tx) {
+      const int x = (int(frame.regionX) + tx * t) / t, y = (int(frame.regionY) + ty * t) / t;
+      plan[size_t(ty) * tilesX + tx] = covered[size_t(y) * imageTilesX + x] < kAutoPrimaryCoverage ? 1 : 0;
+    }
   return plan;
 }
 
