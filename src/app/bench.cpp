@@ -83,8 +83,9 @@ double agreement(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, u
 // at distances within `rel` of each other (relative to Embree's distance), for each tolerance
 // of kDepthTolerances; and the largest relative difference where both hit.
 constexpr double kDepthTolerances[] = {1e-6, 1e-5, 1e-4, 1e-3};
+constexpr int kDepthLevels = int(std::size(kDepthTolerances));
 struct DepthAgreement {
-  double share[4] = {1.0, 1.0, 1.0, 1.0};
+  double share[kDepthLevels] = {1.0, 1.0, 1.0, 1.0};
   double maxRel = 0.0;
 };
 DepthAgreement depthAgreement(const std::vector<uint8_t>& hitA, const std::vector<float>& tA,
@@ -92,15 +93,15 @@ DepthAgreement depthAgreement(const std::vector<uint8_t>& hitA, const std::vecto
   DepthAgreement d;
   const size_t n = std::min({hitA.size(), tA.size(), hitB.size(), tB.size()});
   if (n == 0) return d;
-  uint64_t within[4] = {};
+  uint64_t within[kDepthLevels] = {};
   for (size_t i = 0; i < n; ++i) {
     double rel = 0.0;
     if (hitA[i] != hitB[i]) rel = INFINITY;
     else if (hitA[i]) rel = std::fabs(double(tA[i]) - double(tB[i])) / std::max(double(tB[i]), 1e-30);
     if (std::isfinite(rel)) d.maxRel = std::max(d.maxRel, rel);
-    for (int k = 0; k < 4; ++k) within[k] += rel <= kDepthTolerances[k];
+    for (int k = 0; k < kDepthLevels; ++k) within[k] += rel <= kDepthTolerances[k];
   }
-  for (int k = 0; k < 4; ++k) d.share[k] = double(within[k]) / double(n);
+  for (int k = 0; k < kDepthLevels; ++k) d.share[k] = double(within[k]) / double(n);
   return d;
 }
 
@@ -327,7 +328,7 @@ int benchScene(vk::Context& ctx, const BenchOptions& opt, const RenderSettings& 
     // Depth: the primary rays within 1e-4 relative of Embree's distance (and at each tolerance).
     j["depth_agreement_primary"] = depth.share[2];
     nlohmann::ordered_json byTolerance;
-    for (int k = 0; k < 4; ++k) {
+    for (int k = 0; k < kDepthLevels; ++k) {
       char key[16];
       std::snprintf(key, sizeof key, "%g", kDepthTolerances[k]);
       byTolerance[key] = depth.share[k];

@@ -39,8 +39,8 @@ void addBudgetOptions(CLI::App& cmd, BudgetArgs& a) {
       .group(group);
   addChoice(cmd, "--quality", a.quality, budget::kQualityNames,
             "a named rung of the quality ladder: draft (spp 1, min-weight 0.3, hard shadows), interactive "
-            "(min-weight 0.1, "
-            "area x4), final (spp 16, area x4, traced x4) or reference (the trade-off study's accurate end)")
+            "(min-weight 0.1, area x4), final (spp 16, area x4, traced x4) or reference (the trade-off "
+            "study's accurate end)")
       .group(group);
 }
 

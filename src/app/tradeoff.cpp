@@ -275,14 +275,20 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
           (b.t.gpuMs < a.t.gpuMs || b.e.rmse < a.e.rmse))
         a.pareto = false;
   }
+  // The sweep's most accurate point (not a rung) within `ms`, or none.
+  auto bestWithin = [&](double ms) {
+    const Row* best = nullptr;
+    for (const Row& b : rows)
+      if (!onLadder(b) && b.t.gpuMs <= ms && (!best || b.e.rmse < best->e.rmse)) best = &b;
+    return best;
+  };
   // Each rung beside the best error of the sweep within the rung's time (issue 29's "budget
   // spent well": at most 1.25x).
   nlohmann::ordered_json ladder = nlohmann::ordered_json::array();
   for (const Row& r : rows) {
     if (!onLadder(r)) continue;
-    double best = -1;
-    for (const Row& b : rows)
-      if (!onLadder(b) && b.t.gpuMs <= r.t.gpuMs && (best < 0 || b.e.rmse < best)) best = b.e.rmse;
+    const Row* b = bestWithin(r.t.gpuMs);
+    const double best = b ? b->e.rmse : -1.0;
     ladder.push_back({{"name", r.p.name},
                       {"gpu_ms", jsonNum(r.t.gpuMs)},
                       {"rmse", jsonNum(r.e.rmse)},
@@ -319,11 +325,9 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
       auto t = timedRender(*(*first)->renderer, *cam, choice->rung.s, opt.warmup, opt.runs);
       if (!t) return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), t.error().message.c_str()), 1;
       const ImageError e = compareImages(t->last.color, R);
-      double best = -1;
-      std::string bestName;
-      for (const Row& b : rows)
-        if (!onLadder(b) && b.t.gpuMs <= T && (best < 0 || b.e.rmse < best))
-          best = b.e.rmse, bestName = b.p.name;
+      const Row* b = bestWithin(T);
+      const double best = b ? b->e.rmse : -1.0;
+      const std::string bestName = b ? b->p.name : "";
       budgetRows.push_back({{"budget_ms", jsonNum(T)},
                             {"rung", choice->rung.name},
                             {"spp", choice->rung.s.spp},

@@ -35,6 +35,9 @@ double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// A render's time: its GPU timestamps, or its wall time where the device has none.
+double renderMs(const RenderOutput& o) { return o.gpuMs > 0 ? o.gpuMs : o.wallMs; }
+
 // What a model's file is keyed by: the device and driver, the scene file, the render kernel
 // (a changed shader changes every cost) and the model's version.
 std::string modelKey(const vk::Context& ctx, const std::string& sceneSha) {
@@ -93,6 +96,13 @@ Result<CostPilot> CostPilot::open(vk::Context& ctx, Renderer& renderer, const Ca
   return p;
 }
 
+Result<RenderOutput> CostPilot::run(const RenderSettings& s) {
+  auto t0 = std::chrono::steady_clock::now();
+  auto out = renderer_->render(*camera_, s, false);
+  pilotWallMs_ += msSince(t0);
+  return out;
+}
+
 Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, const RenderSettings& probe) {
   PilotRow row;
   row.width = bands.front().width;
@@ -105,15 +115,12 @@ Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, co
     row.tiles += static_cast<int>(tilesOf(b));
   }
   auto timed = [&](const RenderSettings& s) -> Result<RenderOutput> {
-    auto t0 = std::chrono::steady_clock::now();
-    auto out = renderer_->render(*camera_, s, false);
-    pilotWallMs_ += msSince(t0);
+    auto out = run(s);
     ++pilots_;
     if (!out) return out.error();
     if (out->rays.truncated > 0) return Error{"pilot: the driver cut invocations short (--loop-budget)"};
     return out;
   };
-  auto msOf = [](const RenderOutput& o) { return o.gpuMs > 0 ? o.gpuMs : o.wallMs; };
   // All bands once: their time, resume submissions and rays.
   struct Pass {
     double ms = 0, resumes = 0;
@@ -124,7 +131,7 @@ Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, co
     for (const RenderSettings& b : bands) {
       auto out = timed(b);
       if (!out) return out.error();
-      p.ms += msOf(*out);
+      p.ms += renderMs(*out);
       p.resumes += double(out->resumeSubmissions);
       const RayCounts& r = out->rays;
       p.rays[kPrimaryRays] += double(r.primary);
@@ -146,11 +153,11 @@ Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, co
   // its probe's (tetra_s6: a pilot stored at 0.55x its time, DamagedHelmet one at 1.6x).
   std::vector<double> probes, ms, kept;
   double resumes = 0;
-  for (int run = 0; run <= runs; ++run) {
+  for (int i = 0; i <= runs; ++i) {
     auto pr = timed(probe);
     if (!pr) return pr.error();
-    probes.push_back(msOf(*pr));
-    if (run == runs) break;
+    probes.push_back(renderMs(*pr));
+    if (i == runs) break;
     auto p = pass();
     if (!p) return p.error();
     ms.push_back(p->ms);
@@ -179,13 +186,11 @@ Status CostPilot::calibrate(const RenderSettings& target) {
   // Warm-up (compiles the variant), then interleaved rounds: the load of a shared machine drifts.
   for (int round = 0; round <= kCalibrationRounds; ++round) {
     for (RenderSettings* s : {&c, &tiled}) {
-      auto t0 = std::chrono::steady_clock::now();
-      auto out = renderer_->render(*camera_, *s, false);
-      pilotWallMs_ += msSince(t0);
+      auto out = run(*s);
       ++pilots_;
       if (!out) return out.error();
       if (round == 0) continue;
-      const double ms = out->gpuMs > 0 ? out->gpuMs : out->wallMs;
+      const double ms = renderMs(*out);
       const double subs = double(tilesOf(*s) + out->resumeSubmissions) + 1.0;  // + the last timestamp's
       if (s == &c) one.push_back(ms), subsOne = subs;
       else many.push_back(ms), subsMany = subs;
@@ -204,12 +209,10 @@ Status CostPilot::calibrate(const RenderSettings& target) {
 Status CostPilot::probeLoad(const RenderSettings& target) {
   const RenderSettings c = probeSettings(target, model_.probeWidth, model_.probeHeight);
   std::vector<double> ms;
-  for (int run = 0; run <= kProbeRuns; ++run) {  // a warm-up, then timed runs
-    auto t0 = std::chrono::steady_clock::now();
-    auto out = renderer_->render(*camera_, c, false);
-    pilotWallMs_ += msSince(t0);
+  for (int i = 0; i <= kProbeRuns; ++i) {  // a warm-up, then timed runs
+    auto out = run(c);
     if (!out) return out.error();
-    if (run > 0) ms.push_back(out->gpuMs > 0 ? out->gpuMs : out->wallMs);
+    if (i > 0) ms.push_back(renderMs(*out));
   }
   // The fastest, as the calibration's probeMs: on an idle machine the median of three took
   // 1.0-2.0x the calibration's in six processes in a row (a render of a few milliseconds

@@ -39,6 +39,8 @@ class CostPilot {
   CostPilot(Renderer& r, const Camera& c) : renderer_(&r), camera_(&c) {}
   Status calibrate(const RenderSettings& s);
   Status probeLoad(const RenderSettings& s);
+  // One render of `s`, its wall time added to pilotWallMs_.
+  Result<RenderOutput> run(const RenderSettings& s);
   Result<PilotRow> measure(const std::vector<RenderSettings>& bands, const RenderSettings& probe);
   Status save() const;
 

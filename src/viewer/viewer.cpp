@@ -712,9 +712,9 @@ class Viewer {
 
   // After a moving frame of the rung choice: counts it, and steps the rung down when the frames
   // (after two that may include the new rung's kernel compilation) run slower than 1.1x the
-  // target (18.2 fps of 20), up when the next rung, at the ratio of measured to predicted time of this one,
-  // is predicted within 0.9x of it; below the cheapest rung the resolution scale steps down, and comes back
-  // up first when the frames are fast enough.
+  // target (18.2 fps of 20), up when the next rung, at the ratio of measured to predicted time
+  // of this one, is predicted within 0.9x of it; below the cheapest rung the resolution scale
+  // steps down, and comes back up first when the frames are fast enough.
   void adaptRung(double ms) {
     if (!autoRung_ || !moving_ || options_.rungs.empty()) return;
     ++rungUse_[size_t(rung_)];
@@ -945,9 +945,10 @@ class Viewer {
   std::vector<int> rungUse_;
   std::array<int, kScaleCount> scaleUse_{};  // moving frames of the rung choice by resolution scale
   std::vector<double> frameTimes_;           // frame intervals after the first two (--frames summary)
-  int movingScaleIndex_ =
-      kFullScale;               // the scale of the last moving frames, when the climb restored the base
-  bool climbScaled_ = false;    // (and then the moving frames take it again)
+  // The scale of the last moving frames, when the climb restored the base (and then the moving
+  // frames take it again).
+  int movingScaleIndex_ = kFullScale;
+  bool climbScaled_ = false;
   uint32_t lastTruncated_ = 0;  // samples the last finished frame counted as truncated
   // The climb to the reference when still (recordClimb): on, and its state since the camera
   // stopped: (sample, pixel) units recorded and per run, resume rounds per run, whether the
