@@ -82,6 +82,7 @@ Result<RungReport> applyRung(const BudgetArgs& a, vk::Context& ctx, Renderer& re
   r.pilots = pilot->pilotsRun();
   r.pilotWallMs = pilot->pilotWallMs();
   r.load = pilot->load();
+  r.estimate = pilot->model().estimate;
   if (!r.fits)
     std::fprintf(stderr, "whitted: %s: no rung is predicted to fit %g ms; the cheapest (%s) is %.1f ms\n",
                  scenePath.c_str(), a.budgetMs, r.rung.c_str(), r.predictedMs);
@@ -100,6 +101,7 @@ void addRungStats(nlohmann::ordered_json& j, const RungReport& r) {
   j["pilot_renders"] = r.pilots;
   j["pilot_wall_ms"] = r.pilotWallMs;
   j["load_factor"] = r.load;
+  if (r.estimate.measured()) j["estimate"] = budget::toJson(r.estimate);
 }
 
 std::string infoKnobProblem(const std::vector<std::string>& given, bool predict) {
@@ -149,6 +151,13 @@ int printPrediction(const std::string& scenePath, const RenderSettings& settings
               pilot->pilotsRun() > 0
                   ? ("measured now: " + std::to_string(pilot->pilotsRun()) + " pilot renders").c_str()
                   : "from the cache");
+  if (const budget::SceneEstimate& e = m.estimate; e.measured())
+    std::printf(
+        "  the cheap rungs' shortcuts (squared error): sky exact %.3g, constant %.3g, one traced ray's "
+        "variance %.3g (+%.0f %% time a ray); draft's cutoff %.3g (finer +%.0f %% time); one sample a "
+        "pixel %.3g\n",
+        e.exactMse, e.constantMse, e.rayVariance, 100 * e.rayCost, e.cutoffMse, 100 * e.cutoffCost,
+        e.pixelMse);
   std::printf("  model %s\n", pilot->path().c_str());
   return validationVerdict(**ctx, 0);
 }

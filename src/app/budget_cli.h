@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "budget/estimate.h"
 #include "render/renderer.h"
 
 namespace CLI {
@@ -28,9 +29,10 @@ struct RungReport {
   int spp = 0, rungSpp = 0;  // samples per pixel rendered, and the rung's own (fewer: the budget filled)
   double budgetMs = 0, predictedMs = -1;
   bool fits = true;
-  int pilots = 0;          // renders the pilots ran in this process
-  double pilotWallMs = 0;  // their wall time and the load probe's
-  double load = 1;         // the load factor of the predictions
+  int pilots = 0;                  // renders the pilots ran in this process
+  double pilotWallMs = 0;          // their wall time and the load probe's
+  double load = 1;                 // the load factor of the predictions
+  budget::SceneEstimate estimate;  // the scene's, which shaped the cheap rungs (budget/estimate.h)
 };
 
 // --budget-ms and --quality on `cmd` (render).

@@ -54,10 +54,11 @@ struct Point {
   RenderSettings s;
 };
 
-// The points of the sweep; `features` (the scene's kFeature* bits) choose the rungs of the
-// quality ladder (budget/ladder.h) that are swept with them, group "ladder", to be drawn against
-// the front of the others.
-std::vector<Point> sweepPoints(const RenderSettings& base, uint32_t features) {
+// The points of the sweep; `features` (the scene's kFeature* bits) and its estimate (budget/estimate.h)
+// choose the rungs of the quality ladder (budget/ladder.h) that are swept with them, group "ladder", to be
+// drawn against the front of the others.
+std::vector<Point> sweepPoints(const RenderSettings& base, uint32_t features,
+                               const budget::SceneEstimate& est) {
   std::vector<Point> pts;
   auto add = [&](const std::string& name, const std::string& group, auto&& edit) {
     RenderSettings s = base;
@@ -123,7 +124,7 @@ std::vector<Point> sweepPoints(const RenderSettings& base, uint32_t features) {
     s.ambientSamples = 4;
     s.spp = 16;
   });
-  for (const budget::Rung& r : budget::sceneLadder(base, features))
+  for (const budget::Rung& r : budget::sceneLadder(base, features, est))
     if (r.name != "reference") pts.push_back({"ladder: " + r.name, "ladder", r.s});
   return pts;
 }
@@ -213,7 +214,13 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
     uint64_t lost = 0;  // camera rays missing from width * height * spp
   };
   std::vector<Row> rows;
-  for (const Point& p : sweepPoints(base, (*first)->compiled.features)) {
+  // The cost model's pilot: the scene estimate that shapes the ladder's points, and --budgets.
+  auto pilot = budget::CostPilot::open(ctx, *(*first)->renderer, *cam, path);
+  if (!pilot)
+    return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), pilot.error().message.c_str()), 1;
+  auto est = pilot->estimate(base);
+  if (!est) return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), est.error().message.c_str()), 1;
+  for (const Point& p : sweepPoints(base, (*first)->compiled.features, *est)) {
     if (!opt.only.empty() && p.name.find(opt.only) == std::string::npos && p.group != opt.only &&
         p.group != "default")
       continue;
@@ -315,9 +322,6 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
       for (double t = 1.25 * cheapest; t > 0 && t < 4 * paper; t *= 2) list.push_back(t);
       if (paper > 0) list.push_back(4 * paper);
     }
-    auto pilot = budget::CostPilot::open(ctx, *(*first)->renderer, *cam, path);
-    if (!pilot)
-      return std::fprintf(stderr, "whitted: %s: %s\n", path.c_str(), pilot.error().message.c_str()), 1;
     for (double T : list) {
       auto choice = budget::chooseForBudget(*pilot, base, (*first)->compiled.features, T);
       if (!choice)
@@ -385,6 +389,7 @@ int sweepScene(vk::Context& ctx, const TradeoffOptions& opt, const RenderSetting
                          {"off_ms", jsonNum(abOff)},
                          {"off_over_on", jsonNum(abOn > 0 ? abOff / abOn : -1.0)},
                          {"features", (*first)->compiled.features}};
+  js["estimate"] = budget::toJson(*est);
   js["ladder"] = ladder;
   if (!budgetRows.empty()) js["budgets"] = budgetRows;
   js["points"] = nlohmann::ordered_json::array();

@@ -46,7 +46,9 @@ Status predictRungs(vk::Context& c, Renderer& renderer, const Camera& camera, co
   auto pilot = budget::CostPilot::open(c, renderer, camera, scenePath);
   if (!pilot) return pilot.error();
   const double frameMs = 1000.0 / o.targetFps;
-  for (const budget::Rung& r : budget::sceneLadder(s, renderer.compiled().features)) {
+  auto est = pilot->estimate(s);
+  if (!est) return est.error();
+  for (const budget::Rung& r : budget::sceneLadder(s, renderer.compiled().features, *est)) {
     RenderSettings m = r.s;
     m.spp = 1;
     m.width = std::max(1, static_cast<int>(std::lround(s.width * o.scale)));

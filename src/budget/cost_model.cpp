@@ -218,6 +218,7 @@ nlohmann::json toJson(const CostModel& m) {
                     {"pixels", r.pixels},
                     {"rays", r.rays}});
   j["pilots"] = rows;
+  if (m.estimate.measured()) j["estimate"] = toJson(m.estimate);
   return j;
 }
 
@@ -244,6 +245,11 @@ Result<CostModel> modelFromJson(const nlohmann::json& j) {
       row.renders = std::max(1, r.at("renders").get<int>());
       row.pixels = r.at("pixels").get<double>();
       m.rows.push_back(std::move(row));
+    }
+    if (j.contains("estimate")) {
+      auto e = estimateFromJson(j.at("estimate"));
+      if (!e) return e.error();
+      m.estimate = *e;
     }
     return m;
   } catch (const nlohmann::json::exception& e) {

@@ -29,13 +29,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "budget/estimate.h"
 #include "render/settings.h"
 #include "util/result.h"
 
 namespace whitted::budget {
 
 // Bumped whenever what a cached model means changes: an older file is measured again.
-constexpr int kModelVersion = 9;
+constexpr int kModelVersion = 10;
 
 // The ray kinds of the split (render --stats "rays"; reflection and refraction together).
 enum RayKind { kPrimaryRays = 0, kShadowRays = 1, kSecondaryRays = 2, kSkyRays = 3, kRayKinds = 4 };
@@ -60,6 +61,8 @@ struct CostModel {
   double probeMs = 0;                   // the calibration's probe (the fastest run) when the model was made
   int probeWidth = 0, probeHeight = 0;  // its size
   std::vector<PilotRow> rows;
+  SceneEstimate estimate;  // the error of the cheap rungs' shortcuts (estimate.h), measured with the model's
+                           // first ladder
   const PilotRow* find(const std::string& variant) const;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "shared/gpu_types.h"
 
@@ -18,6 +19,8 @@ struct Step {
   int lightSamples;
   AmbientMode ambient;
   int ambientSamples;
+  int skyRays;        // Rung::skyRays
+  float finerCutoff;  // Rung::finerCutoff
 };
 
 // The rungs and why each is there: docs/quality.md (figures of docs/tradeoff/*.csv, 160x120).
@@ -33,14 +36,19 @@ struct Step {
 //    the fronts' accurate ends in soft_shadows, glass and balls_s1.
 // 6: the sweep's own reference without its spp (not on a measured front: interpolated).
 // 7: referenceSettings().
+// Where the scene's estimate favours them (sceneLadder), the closed-form rungs take a traced sky
+// of up to 16 rays a hit (the number that the estimate predicts best at equal time), and
+// the draft the cutoff of the rung above (teapot_s12, which the ladder was not read from: its
+// floor and teapot reflect with weights between 0.1 and 0.3, and cutoff 0.3, RMSE 0.079, is
+// worse than depth 1, 0.033, where cutoff 0.1 is 0.031 for 25 % more time).
 constexpr Step kSteps[] = {
-    {"draft", 1, 8, 0.3f, ShadowMode::Hard, 1, AmbientMode::Exact, 1},
-    {"interactive", 1, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
-    {"spp 4", 4, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1},
-    {"spp 4, traced x4", 4, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4},
-    {"spp 4, x16", 4, 8, 0.02f, ShadowMode::Area, 16, AmbientMode::Traced, 16},
-    {"final", 16, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4},
-    {"spp 16, x32, depth 16", 16, 16, 0.001f, ShadowMode::Area, 32, AmbientMode::Traced, 32},
+    {"draft", 1, 8, 0.3f, ShadowMode::Hard, 1, AmbientMode::Exact, 1, 16, 0.1f},
+    {"interactive", 1, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1, 16, 0.0f},
+    {"spp 4", 4, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1, 16, 0.0f},
+    {"spp 4, traced x4", 4, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4, 0, 0.0f},
+    {"spp 4, x16", 4, 8, 0.02f, ShadowMode::Area, 16, AmbientMode::Traced, 16, 0, 0.0f},
+    {"final", 16, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4, 0, 0.0f},
+    {"spp 16, x32, depth 16", 16, 16, 0.001f, ShadowMode::Area, 32, AmbientMode::Traced, 32, 0, 0.0f},
 };
 
 }  // namespace
@@ -56,7 +64,7 @@ std::vector<Rung> fullLadder(const RenderSettings& base) {
     s.lightSamples = st.lightSamples;
     s.ambient = st.ambient;
     s.ambientSamples = st.ambientSamples;
-    out.push_back({st.name, s});
+    out.push_back({st.name, s, st.skyRays, st.finerCutoff});
   }
   out.push_back({"reference", referenceSettings(base)});
   return out;
@@ -79,12 +87,37 @@ RenderSettings effectiveSettings(RenderSettings s, uint32_t features) {
   return s;
 }
 
-std::vector<Rung> sceneLadder(const RenderSettings& base, uint32_t features) {
+std::vector<Rung> sceneLadder(const RenderSettings& base, uint32_t features, const SceneEstimate& est) {
   std::vector<Rung> out;
-  for (Rung r : fullLadder(base)) {
+  auto add = [&](Rung r) {
     r.s = effectiveSettings(r.s, features);
     if (!out.empty() && out.back().s == r.s) out.back().name = r.name;
     else out.push_back(r);
+  };
+  for (const Rung& r : fullLadder(base)) {
+    Rung cheap = r;  // its own cutoff, the closed form closer to the traced sky
+    if (r.skyRays > 0 && chooseSky(est, 0, r.s.spp).form == AmbientMode::Constant) {
+      cheap.s.ambient = AmbientMode::Constant;
+      cheap.name += ", constant sky";
+    }
+    Rung chosen = r;
+    if (r.finerCutoff > 0.0f && chooseFinerCutoff(est, r.s.spp)) {
+      chosen.s.minWeight = r.finerCutoff;
+      char cut[32];
+      std::snprintf(cut, sizeof cut, ", min-weight %g", double(r.finerCutoff));
+      chosen.name += cut;
+    }
+    if (r.skyRays > 0) {
+      const SkyChoice c = chooseSky(est, r.skyRays, r.s.spp);
+      chosen.s.ambient = c.form;
+      if (c.form == AmbientMode::Traced) chosen.s.ambientSamples = c.rays;
+      if (c.form == AmbientMode::Constant) chosen.name += ", constant sky";
+      if (c.form == AmbientMode::Traced) chosen.name += ", traced sky x" + std::to_string(c.rays);
+    }
+    // The cheapest rung stays as cheap as it was: budgets that the shortcuts' price does not fit
+    // still get the closest image without it.
+    if (out.empty() && !(chosen.s == cheap.s)) add(cheap);
+    add(chosen);
   }
   return out;
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "budget/estimate.h"
 #include "render/settings.h"
 #include "util/result.h"
 
@@ -16,6 +17,12 @@ namespace whitted::budget {
 struct Rung {
   std::string name;  // "draft", "interactive", ... or a description of the step
   RenderSettings s;
+  // A rung of a closed-form sky: the most rays a hit of the traced sky it takes instead where the
+  // scene's estimate predicts that closer (estimate.h, chooseSky); 0 for the traced rungs.
+  int skyRays = 0;
+  // The draft's: the weight cutoff of the rung above, which it takes where the estimate predicts
+  // that closer at equal time (chooseFinerCutoff); 0 for the others.
+  float finerCutoff = 0.0f;
 };
 
 // Every rung, cheapest first, with the knobs the rungs do not set (size, camera, tile, seed,
@@ -28,9 +35,15 @@ std::vector<Rung> fullLadder(const RenderSettings& base);
 // weight cutoff where no material spawns a child ray (metal, polished, dielectric, blend).
 RenderSettings effectiveSettings(RenderSettings s, uint32_t features);
 
-// The ladder for a scene: fullLadder with effectiveSettings applied, and a rung equal to the one
-// below it merged into it (the merged rung keeps the higher name: it is as accurate).
-std::vector<Rung> sceneLadder(const RenderSettings& base, uint32_t features);
+// The ladder for a scene: fullLadder with effectiveSettings applied, the cheap rungs shaped by
+// the scene's estimate (estimate.h): each closed-form rung's sky the closed form closer to the
+// traced sky, or a traced sky of the rung's skyRays where that is predicted closer at equal time
+// (chooseSky), and the draft's finer cutoff where chooseFinerCutoff says so; the name says which
+// ("draft, min-weight 0.1, traced sky x1", "spp 4, constant sky"). Where that makes the cheapest
+// rung dearer, the rung with its own cutoff and the closer closed form stays below it. A rung
+// equal to the one below it is merged into it (the merged rung keeps the higher name: it is as
+// accurate). Without an estimate the rungs are fullLadder's.
+std::vector<Rung> sceneLadder(const RenderSettings& base, uint32_t features, const SceneEstimate& sky = {});
 
 // The four named rungs of --quality.
 constexpr const char* kQualityNames = "draft|interactive|final|reference";

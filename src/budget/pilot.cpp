@@ -1,11 +1,13 @@
 #include "budget/pilot.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "util/cache_dir.h"
 #include "util/sha256.h"
@@ -260,9 +262,56 @@ Result<Prediction> CostPilot::predict(const RenderSettings& s) {
   return budget::predict(model_, s, load_);
 }
 
+Result<SceneEstimate> CostPilot::estimate(const RenderSettings& target) {
+  if (model_.estimate.measured()) return model_.estimate;
+  // Calibrated first: a saved model is a calibrated one.
+  if (!calibrated_)
+    if (Status st = calibrate(target); !st) return st.error();
+  const RenderSettings probe = probeSettings(target, model_.probeWidth, model_.probeHeight);
+  EstimateRenders r;
+  auto render = [&](const RenderSettings& s, Image* keep) -> Result<double> {
+    auto out = run(s);
+    ++pilots_;
+    if (!out) return out.error();
+    if (out->rays.truncated > 0)
+      return Error{"scene estimate: the driver cut invocations short (--loop-budget)"};
+    if (keep) *keep = std::move(out->color);
+    return renderMs(*out);
+  };
+  const RenderSettings exact = estimateSettings(probe, AmbientMode::Exact);
+  const RenderSettings traced = estimateSettings(probe, AmbientMode::Traced);
+  const RenderSettings finer =
+      estimateSettings(probe, AmbientMode::Exact, false, 1, fullLadder(probe).front().finerCutoff);
+  // Each variant's first render compiles it (inside the timestamps): the times are of later
+  // ones, the fastest of kCalibrationRounds interleaved.
+  for (auto [s, img] : {std::pair{exact, &r.exact},
+                        {estimateSettings(probe, AmbientMode::Constant), &r.constant},
+                        {traced, &r.tracedA},
+                        {estimateSettings(probe, AmbientMode::Traced, true), &r.tracedB},
+                        {estimateSettings(probe, AmbientMode::Exact, false, 4), &r.exact4},
+                        {finer, &r.finer}})
+    if (auto ms = render(s, img); !ms) return ms.error();
+  std::array<std::vector<double>, 3> ms;
+  for (int i = 0; i < kCalibrationRounds; ++i)
+    for (size_t k = 0; k < ms.size(); ++k) {
+      auto m = render(k == 0 ? exact : k == 1 ? traced : finer, nullptr);
+      if (!m) return m.error();
+      ms[k].push_back(*m);
+    }
+  r.exactMs = fastest(ms[0]);
+  r.tracedMs = fastest(ms[1]);
+  r.finerMs = fastest(ms[2]);
+  model_.estimate = estimateScene(r);
+  if (!model_.estimate.measured()) return Error{"scene estimate: the renders are not comparable"};
+  if (Status st = save(); !st) std::fprintf(stderr, "whitted: %s\n", st.error().message.c_str());
+  return model_.estimate;
+}
+
 Result<BudgetChoice> chooseForBudget(CostPilot& pilot, const RenderSettings& base, uint32_t features,
                                      double budgetMs) {
-  std::vector<Rung> ladder = sceneLadder(base, features);
+  auto est = pilot.estimate(base);
+  if (!est) return est.error();
+  std::vector<Rung> ladder = sceneLadder(base, features, *est);
   BudgetChoice c;
   c.predictions.assign(ladder.size(), -1.0);
   for (size_t i = 0; i < ladder.size(); ++i) {

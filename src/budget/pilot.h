@@ -26,6 +26,9 @@ class CostPilot {
   // The prediction for `s` (size resolved), running the calibration and the pilot of its
   // variant first where the model lacks them (and saving the model).
   Result<Prediction> predict(const RenderSettings& s);
+  // The scene estimate (estimate.h), rendered at the load probe's size from `target`'s camera
+  // the first time (and saved with the model).
+  Result<SceneEstimate> estimate(const RenderSettings& target);
 
   const CostModel& model() const { return model_; }
   int pilotsRun() const { return pilots_; }            // pilot renders run for the model by this object
@@ -64,7 +67,8 @@ struct BudgetChoice {
   std::vector<double> predictions;  // per rung, cheapest first; -1: not predicted (above the budget)
 };
 
-// The most accurate rung of the scene's ladder (sceneLadder of `base` and `features`) whose
+// The most accurate rung of the scene's ladder (sceneLadder of `base`, `features` and the pilot's
+// scene estimate) whose
 // predicted time is at most `budgetMs`; rungs are predicted cheapest first until one exceeds the
 // budget. Without any that fits, the cheapest. The chosen rung (but the reference) takes as many
 // samples per pixel as are predicted to fit: the rungs' spp step 4x, and without the fill a

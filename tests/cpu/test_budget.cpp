@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <utility>
 
 #include "budget/cost_model.h"
@@ -156,6 +157,7 @@ TEST(CostModel, MissingPilotAndBadFilesAreErrors) {
   m.device = "dev";
   m.sceneSha = "abc";
   m.rows[0].renders = 6;
+  m.estimate = {0.002, 0.001, 0.0005, 0.003, 0.2, 0.004, 0.25};
   auto back = modelFromJson(toJson(m));
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->device, "dev");
@@ -164,6 +166,12 @@ TEST(CostModel, MissingPilotAndBadFilesAreErrors) {
   ASSERT_EQ(back->rows.size(), 1u);
   EXPECT_EQ(back->rows[0].variant, m.rows[0].variant);
   EXPECT_EQ(back->rows[0].rays, m.rows[0].rays);
+  EXPECT_EQ(back->estimate.exactMse, 0.002);
+  EXPECT_EQ(back->estimate.rayVariance, 0.0005);
+  EXPECT_EQ(back->estimate.rayCost, 0.2);
+  EXPECT_EQ(back->estimate.cutoffCost, 0.25);
+  m.estimate = {};
+  EXPECT_FALSE(modelFromJson(toJson(m))->estimate.measured());  // a model without one measures it
   nlohmann::json old = toJson(m);
   old["version"] = kModelVersion + 1;
   EXPECT_FALSE(modelFromJson(old).ok());
@@ -208,6 +216,98 @@ TEST(QualityLadder, SkipsTheRungsThatBuyTheSceneNothing) {
   RenderSettings deep = effectiveSettings(referenceSettings(base), glass);
   EXPECT_EQ(deep.maxDepth, 16);
   EXPECT_EQ(deep.shadows, ShadowMode::Area);
+}
+
+// Six renders made by hand: the traced sky's mean m, the closed forms off it by a known bias,
+// two traced renders with noise of a known variance, four jittered samples off the centre one
+// by a known error, a finer cutoff off the draft's by a known difference; and the times of a
+// traced render 40 % over the closed form's, of the finer cutoff 25 %.
+TEST(SceneEstimate, RecoversTheShortcutsErrorsAndCosts) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> mean(0.0f, 1.0f);
+  std::normal_distribution<float> noise(0.0f, 0.2f);  // a 4-ray sky: variance 0.04
+  std::normal_distribution<float> area(0.0f, 0.1f);   // the pixel's four samples: 0.01
+  EstimateRenders r;
+  for (Image* i : {&r.exact, &r.constant, &r.tracedA, &r.tracedB, &r.exact4, &r.finer})
+    *i = Image(200, 150, 3);
+  for (size_t i = 0; i < r.exact.pixels.size(); ++i) {
+    const float m = mean(rng);
+    r.exact.pixels[i] = m + 0.1f;                            // bias 0.1: MSE 0.01
+    r.constant.pixels[i] = m + ((i & 1u) ? 0.05f : -0.05f);  // 0.0025
+    r.tracedA.pixels[i] = m + noise(rng), r.tracedB.pixels[i] = m + noise(rng);
+    r.exact4.pixels[i] = r.exact.pixels[i] + area(rng);
+    r.finer.pixels[i] = r.exact.pixels[i] + ((i % 3u) ? 0.0f : 0.3f);  // 0.09 / 3
+  }
+  r.exactMs = 10, r.tracedMs = 14, r.finerMs = 12.5, r.rays = 4;
+  const SceneEstimate s = estimateScene(r);
+  ASSERT_TRUE(s.measured());
+  EXPECT_NEAR(s.exactMse, 0.01, 0.0005);
+  EXPECT_NEAR(s.constantMse, 0.0025, 0.0005);
+  EXPECT_NEAR(s.rayVariance, 0.16, 0.005);  // one ray a hit: 4x the 4-ray sky's
+  EXPECT_NEAR(s.pixelMse, 0.008, 0.0002);   // 0.01 / 1.25
+  EXPECT_NEAR(s.rayCost, 0.1, 1e-9);        // 40 % for 4 rays
+  EXPECT_NEAR(s.cutoffMse, 0.03, 1e-4);
+  EXPECT_NEAR(s.cutoffCost, 0.25, 1e-9);
+  r.tracedB = Image(10, 10, 3);
+  EXPECT_FALSE(estimateScene(r).measured());
+  // The settings of its renders differ only in the sky and the seed.
+  RenderSettings probe = sized(256, 144);
+  RenderSettings x = estimateSettings(probe, AmbientMode::Exact);
+  RenderSettings y = estimateSettings(probe, AmbientMode::Traced, true);
+  EXPECT_EQ(x.spp, 1);
+  EXPECT_EQ(x.shadows, ShadowMode::Hard);
+  EXPECT_EQ(y.ambientSamples, kEstimateSkyRays);
+  EXPECT_NE(x.seed, y.seed);
+  y.ambient = x.ambient, y.ambientSamples = x.ambientSamples, y.seed = x.seed;
+  EXPECT_TRUE(x == y);
+}
+
+TEST(QualityLadder, ShapesTheCheapRungsByTheSceneEstimate) {
+  RenderSettings base = sized(320, 240);
+  const uint32_t glass =
+      gpu::kFeatureTriangles | gpu::kFeatureDiffuse | gpu::kFeatureDielectric | gpu::kFeatureSphereLights;
+  const std::vector<Rung> plain = sceneLadder(base, glass);
+  for (const Rung& r : plain) EXPECT_TRUE(r.skyRays == 0 || r.s.ambient == AmbientMode::Exact) << r.name;
+  // An open sky (the closed forms close, the rays noisy): as without an estimate.
+  const std::vector<Rung> open = sceneLadder(base, glass, {0.0001, 0.001, 0.05, 0, 0.1, 0, 0.25});
+  ASSERT_EQ(open.size(), plain.size());
+  for (size_t i = 0; i < open.size(); ++i) EXPECT_TRUE(open[i].s == plain[i].s) << open[i].name;
+  // A blocked sky that the constant form fits better than the exact, noisy rays at 10 % of the
+  // time each (deep_glass): eight rays are best at equal time (sqrt(0.0036 / (0.1 x 0.0008)) =
+  // 6.7), and closer than the constant form at spp 4 but not at spp 1.
+  const std::vector<Rung> walls = sceneLadder(base, glass, {0.004, 0.0007, 0.0036, 0.0008, 0.1, 0, 0.25});
+  ASSERT_EQ(walls.size(), plain.size());
+  EXPECT_EQ(walls[0].name, "draft, constant sky");
+  EXPECT_EQ(walls[0].s.ambient, AmbientMode::Constant);
+  EXPECT_EQ(walls[1].name, "interactive, constant sky");
+  EXPECT_EQ(walls[2].name, "spp 4, traced sky x8");
+  EXPECT_EQ(walls[2].s.ambient, AmbientMode::Traced);
+  EXPECT_EQ(walls[2].s.ambientSamples, 8);
+  // A courtyard (quiet rays at half the time each, far-off closed forms: Sponza): every cheap
+  // rung traces one ray, and the closer closed form stays below them as the cheapest rung.
+  const std::vector<Rung> yard = sceneLadder(base, glass, {0.002, 0.0018, 0.0001, 0.0002, 0.5, 0, 0.25});
+  ASSERT_EQ(yard.size(), plain.size() + 1);
+  EXPECT_EQ(yard[0].name, "draft, constant sky");
+  EXPECT_EQ(yard[1].name, "draft, traced sky x1");
+  EXPECT_EQ(yard[1].s.ambientSamples, 1);
+  EXPECT_EQ(yard[2].name, "interactive, traced sky x1");
+  EXPECT_TRUE(yard.back().s == plain.back().s);  // the reference is the reference
+  // At equal time: where the pixel's own error is most of it (sharp edges), the time of four sky
+  // rays a hit (40 % more) is worth more as samples per pixel, though the rays alone would be
+  // closer than the closed form.
+  EXPECT_EQ(chooseSky({0.0001, 0.0002, 0.0002, 0, 0.1, 0, 0.25}, 4, 1).form, AmbientMode::Traced);
+  EXPECT_EQ(chooseSky({0.0001, 0.0002, 0.0002, 0.004, 0.1, 0, 0.25}, 4, 1).form, AmbientMode::Exact);
+  // Reflections the draft's cutoff drops (teapot_s12's floor): the finer cutoff, and the coarse
+  // draft below it; where they matter less than the pixel's own error, the draft's own.
+  const std::vector<Rung> shiny = sceneLadder(base, glass, {0.0001, 0.001, 0.05, 0.0006, 0.1, 0.005, 0.25});
+  ASSERT_EQ(shiny.size(), plain.size() + 1);
+  EXPECT_EQ(shiny[0].name, "draft");
+  EXPECT_EQ(shiny[0].s.minWeight, 0.3f);
+  EXPECT_EQ(shiny[1].name, "draft, min-weight 0.1");
+  EXPECT_EQ(shiny[1].s.minWeight, 0.1f);
+  EXPECT_FALSE(chooseFinerCutoff({0.0001, 0.001, 0.05, 0.006, 0.1, 0.0005, 0.25}, 1));
+  const SkyChoice none = chooseSky({}, 4, 1);
+  EXPECT_EQ(none.form, AmbientMode::Exact);
 }
 
 TEST(QualityLadder, FillsTheBudgetWithSamples) {
