@@ -503,8 +503,14 @@ Result<RenderOutput> Renderer::render(const Camera& camera, const RenderSettings
                    primaryTile ? 1 : 0);
       });
       auto* counters = static_cast<uint32_t*>(target->stats.mapped);
-      uint32_t bank = 0;                                        // the new samples suspended into bank 0
-      if (counters[gpu::kStatPending] > 0) resumeSeen_ = true;  // later tiles save whole states
+      uint32_t bank = 0;  // the new samples suspended into bank 0
+      // Later tiles (and renders) save whole states where many samples suspend. A sample
+      // suspended as a restart record repeats at most one loop budget of its work in the
+      // resume variant, where the saving variant's first dispatch compiles it inside the
+      // timestamps (about 0.5 s on lavapipe): teapot_s12 at 640x360 with 16 sky rays a hit,
+      // one sample of 230,400 suspending, took 918 ms at spp 2 against 384 ms with none.
+      if (counters[gpu::kStatPending] >= std::max<size_t>(1, pixels / size_t(total) / kManySuspended))
+        resumeSeen_ = true;
       while (counters[gpu::kStatPending + bank] > 0) {
         if (cancelRequested()) {
           releaseTarget(*target);

@@ -108,6 +108,9 @@ class Renderer {
   // kAutoResume: no rounds (and no resume pipeline to create and compile) until a sample of
   // this renderer was left suspended, kResumeRounds from then on.
   static constexpr uint32_t kResumeRounds = 2;
+  // render() switches to the fresh variant that saves whole states once a tile suspends one
+  // sample in this many of its pixels (kSaveState, resumeSeen_).
+  static constexpr size_t kManySuspended = 64;
   static constexpr int kRecordTile = 128;  // a target's records cover a tile of this edge
   static constexpr uint32_t kAutoResume = ~0u;
   // `primary`: the tile takes the primary pass (1), not (0), or as usesPrimaryPass says (-1).
