@@ -26,6 +26,9 @@ constexpr int kProbeRuns = 5;
 // A pilot's timed runs: five below 50 ms of warm-up render (the cheap rungs, where the load's
 // noise is largest relative to the time), three below 500 ms, else one.
 int pilotRuns(double warmMs) { return warmMs < 50 ? 5 : warmMs < 500 ? 3 : 1; }
+// Below this many milliseconds (its bands' warm pass, scaled to the image) an image is piloted
+// whole, not in bands.
+constexpr double kWholeImagePilotMs = 100;
 
 // The fastest of repeated timings (the calibration's): on a shared machine another process's
 // load only ever adds time.
@@ -147,6 +150,15 @@ Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, co
   // after their own warm-up dispatch, e.g. the resume variant): it is not timed.
   auto warm = pass();
   if (!warm) return warm.error();
+  // A cheap image is its own pilot: its bands' work is then a few milliseconds, about what their
+  // submissions are subtracted at, and the difference of the two swung tetra_s6's predictions at
+  // 640x360 (a 20-40 ms render, 48 submissions of bands) from -54 % to +105 % between runs.
+  const double imagePixels = double(bands.front().width) * bands.front().height;
+  if (bands.size() > 1 && warm->ms * imagePixels / row.pixels < kWholeImagePilotMs) {
+    RenderSettings whole = bands.front();
+    whole.region = glm::ivec4(0);
+    return measure({whole}, probe);
+  }
   if (auto w = timed(probe); !w) return w.error();
   const int runs = pilotRuns(warm->ms);
   // Each timed pass between two probe renders (the calibration's cheap render): the pilot is
@@ -165,6 +177,13 @@ Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, co
     ms.push_back(p->ms);
     resumes += p->resumes;
     row.rays = p->rays;
+  }
+  // A probe faster than the model's own means the calibration's probe met a load: the model's
+  // baseline is lowered to it, and the rows kept at the old baseline rescaled with it (a
+  // calibration probe of 4.07 ms where later ones took 2.9 stored tetra_s6's pilots 1.4x slow).
+  if (const double f = fastest(probes); f > 0 && f < model_.probeMs) {
+    for (PilotRow& r : model_.rows) r.ms *= f / model_.probeMs;
+    model_.probeMs = f;
   }
   for (size_t i = 0; i < ms.size(); ++i) {
     // The faster of the two: a probe of a few milliseconds now and then takes twice its time on
