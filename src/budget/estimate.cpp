@@ -14,6 +14,15 @@ double mse(const Image& a, const Image& b) {
   return r * r;
 }
 
+// The equal-time rule of estimate.h: a choice that costs `timeRatio` times the shortcut's time and
+// adds `ownError` is closer than the shortcut with its error `shortcutError`, the shortcut
+// spending the difference on samples (pixel error a at n samples a pixel against a / (r n)).
+bool closerAtEqualTime(const SceneEstimate& e, int spp, double timeRatio, double ownError,
+                       double shortcutError) {
+  const double n = std::max(1, spp);
+  return e.pixelMse / n + ownError < e.pixelMse / (timeRatio * n) + shortcutError;
+}
+
 }  // namespace
 
 SceneEstimate estimateScene(const EstimateRenders& r) {
@@ -66,16 +75,14 @@ SkyChoice chooseSky(const SceneEstimate& e, int maxRays, int spp) {
   int rays = 1;
   while (rays < maxRays && best > rays * std::sqrt(2.0)) rays *= 2;
   rays = std::min(rays, maxRays);
-  const double n = std::max(1, spp), r = 1.0 + rays * e.rayCost;
-  const double traced = e.pixelMse / n + e.rayVariance / (rays * n);
-  if (traced < e.pixelMse / (r * n) + closed) c.form = AmbientMode::Traced, c.rays = rays;
+  const double noise = e.rayVariance / (double(rays) * std::max(1, spp));
+  if (closerAtEqualTime(e, spp, 1.0 + rays * e.rayCost, noise, closed))
+    c.form = AmbientMode::Traced, c.rays = rays;
   return c;
 }
 
 bool chooseFinerCutoff(const SceneEstimate& e, int spp) {
-  if (!e.measured()) return false;
-  const double n = std::max(1, spp);
-  return e.pixelMse / n < e.pixelMse / ((1.0 + e.cutoffCost) * n) + e.cutoffMse;
+  return e.measured() && closerAtEqualTime(e, spp, 1.0 + e.cutoffCost, 0.0, e.cutoffMse);
 }
 
 nlohmann::json toJson(const SceneEstimate& e) {

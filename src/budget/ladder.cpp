@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 
 #include "shared/gpu_types.h"
 
@@ -19,8 +20,8 @@ struct Step {
   int lightSamples;
   AmbientMode ambient;
   int ambientSamples;
-  int skyRays;        // Rung::skyRays
-  float finerCutoff;  // Rung::finerCutoff
+  int skyRays;       // Rung::skyRays
+  bool finerCutoff;  // Rung::finerCutoff: the cutoff of the step above
 };
 
 // The rungs and why each is there: docs/quality.md (figures of docs/tradeoff/*.csv, 160x120).
@@ -42,20 +43,21 @@ struct Step {
 // floor and teapot reflect with weights between 0.1 and 0.3, and cutoff 0.3, RMSE 0.079, is
 // worse than depth 1, 0.033, where cutoff 0.1 is 0.031 for 25 % more time).
 constexpr Step kSteps[] = {
-    {"draft", 1, 8, 0.3f, ShadowMode::Hard, 1, AmbientMode::Exact, 1, 16, 0.1f},
-    {"interactive", 1, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1, 16, 0.0f},
-    {"spp 4", 4, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1, 16, 0.0f},
-    {"spp 4, traced x4", 4, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4, 0, 0.0f},
-    {"spp 4, x16", 4, 8, 0.02f, ShadowMode::Area, 16, AmbientMode::Traced, 16, 0, 0.0f},
-    {"final", 16, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4, 0, 0.0f},
-    {"spp 16, x32, depth 16", 16, 16, 0.001f, ShadowMode::Area, 32, AmbientMode::Traced, 32, 0, 0.0f},
+    {"draft", 1, 8, 0.3f, ShadowMode::Hard, 1, AmbientMode::Exact, 1, 16, true},
+    {"interactive", 1, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1, 16, false},
+    {"spp 4", 4, 8, 0.1f, ShadowMode::Area, 4, AmbientMode::Exact, 1, 16, false},
+    {"spp 4, traced x4", 4, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4, 0, false},
+    {"spp 4, x16", 4, 8, 0.02f, ShadowMode::Area, 16, AmbientMode::Traced, 16, 0, false},
+    {"final", 16, 8, 0.02f, ShadowMode::Area, 4, AmbientMode::Traced, 4, 0, false},
+    {"spp 16, x32, depth 16", 16, 16, 0.001f, ShadowMode::Area, 32, AmbientMode::Traced, 32, 0, false},
 };
 
 }  // namespace
 
 std::vector<Rung> fullLadder(const RenderSettings& base) {
   std::vector<Rung> out;
-  for (const Step& st : kSteps) {
+  for (size_t i = 0; i < std::size(kSteps); ++i) {
+    const Step& st = kSteps[i];
     RenderSettings s = base;
     s.spp = st.spp;
     s.maxDepth = st.depth;
@@ -64,7 +66,8 @@ std::vector<Rung> fullLadder(const RenderSettings& base) {
     s.lightSamples = st.lightSamples;
     s.ambient = st.ambient;
     s.ambientSamples = st.ambientSamples;
-    out.push_back({st.name, s, st.skyRays, st.finerCutoff});
+    const bool finer = st.finerCutoff && i + 1 < std::size(kSteps);
+    out.push_back({st.name, s, st.skyRays, finer ? kSteps[i + 1].minWeight : 0.0f});
   }
   out.push_back({"reference", referenceSettings(base)});
   return out;

@@ -108,6 +108,15 @@ Result<RenderOutput> CostPilot::run(const RenderSettings& s) {
   return out;
 }
 
+Result<RenderOutput> CostPilot::counted(const RenderSettings& s, const char* what) {
+  auto out = run(s);
+  ++pilots_;
+  if (!out) return out.error();
+  if (out->rays.truncated > 0)
+    return Error{std::string(what) + ": the driver cut invocations short (--loop-budget)"};
+  return out;
+}
+
 Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, const RenderSettings& probe) {
   PilotRow row;
   row.width = bands.front().width;
@@ -119,13 +128,7 @@ Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, co
     row.pixels += double(r.z - r.x) * (r.w - r.y);
     row.tiles += static_cast<int>(tilesOf(b));
   }
-  auto timed = [&](const RenderSettings& s) -> Result<RenderOutput> {
-    auto out = run(s);
-    ++pilots_;
-    if (!out) return out.error();
-    if (out->rays.truncated > 0) return Error{"pilot: the driver cut invocations short (--loop-budget)"};
-    return out;
-  };
+  auto timed = [&](const RenderSettings& s) { return counted(s, "pilot"); };
   // All bands once: their time, resume submissions and rays.
   struct Pass {
     double ms = 0, resumes = 0;
@@ -289,11 +292,8 @@ Result<SceneEstimate> CostPilot::estimate(const RenderSettings& target) {
   const RenderSettings probe = probeSettings(target, model_.probeWidth, model_.probeHeight);
   EstimateRenders r;
   auto render = [&](const RenderSettings& s, Image* keep) -> Result<double> {
-    auto out = run(s);
-    ++pilots_;
+    auto out = counted(s, "scene estimate");
     if (!out) return out.error();
-    if (out->rays.truncated > 0)
-      return Error{"scene estimate: the driver cut invocations short (--loop-budget)"};
     if (keep) *keep = std::move(out->color);
     return renderMs(*out);
   };

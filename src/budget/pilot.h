@@ -44,6 +44,8 @@ class CostPilot {
   Status probeLoad(const RenderSettings& s);
   // One render of `s`, its wall time added to pilotWallMs_.
   Result<RenderOutput> run(const RenderSettings& s);
+  // run, counted in pilots_, and an error naming `what` where the driver cut an invocation short.
+  Result<RenderOutput> counted(const RenderSettings& s, const char* what);
   Result<PilotRow> measure(const std::vector<RenderSettings>& bands, const RenderSettings& probe);
   Status save() const;
 
