@@ -154,10 +154,10 @@ int printPrediction(const std::string& scenePath, const RenderSettings& settings
   if (const budget::SceneEstimate& e = m.estimate; e.measured())
     std::printf(
         "  the cheap rungs' shortcuts (squared error): sky exact %.3g, constant %.3g, one traced ray's "
-        "variance %.3g (+%.0f %% time a ray); draft's cutoff %.3g (finer +%.0f %% time); one sample a "
-        "pixel %.3g\n",
+        "variance %.3g (+%.0f %% time a ray); draft's cutoff %.3g (finer +%.0f %% time); preview's "
+        "one bounce %.3g; one sample a pixel %.3g\n",
         e.exactMse, e.constantMse, e.rayVariance, 100 * e.rayCost, e.cutoffMse, 100 * e.cutoffCost,
-        e.pixelMse);
+        e.depthMse, e.pixelMse);
   std::printf("  model %s\n", pilot->path().c_str());
   return validationVerdict(**ctx, 0);
 }

@@ -36,7 +36,7 @@
 namespace whitted::budget {
 
 // Bumped whenever what a cached model means changes: an older file is measured again.
-constexpr int kModelVersion = 10;
+constexpr int kModelVersion = 11;
 
 // The ray kinds of the split (render --stats "rays"; reflection and refraction together).
 enum RayKind { kPrimaryRays = 0, kShadowRays = 1, kSecondaryRays = 2, kSkyRays = 3, kRayKinds = 4 };

@@ -42,15 +42,17 @@ SceneEstimate estimateScene(const EstimateRenders& r) {
   e.rayCost = r.exactMs > 0 ? std::max(0.0, (r.tracedMs / r.exactMs - 1.0) / std::max(1, r.rays)) : -1.0;
   e.cutoffMse = mse(r.exact, r.finer);
   e.cutoffCost = r.exactMs > 0 ? std::max(0.0, r.finerMs / r.exactMs - 1.0) : -1.0;
-  for (double v : {e.exactMse, e.constantMse, e.rayVariance, e.pixelMse, e.cutoffMse})
+  e.depthMse = mse(r.shallow, r.finer);
+  for (double v : {e.exactMse, e.constantMse, e.rayVariance, e.pixelMse, e.cutoffMse, e.depthMse})
     if (!std::isfinite(v)) return SceneEstimate{};  // images of another size (compareImages: inf)
   return e;
 }
 
 RenderSettings estimateSettings(const RenderSettings& probe, AmbientMode form, bool second, int spp,
-                                float minWeight) {
-  RenderSettings s = fullLadder(probe).front().s;  // the draft rung's tree
+                                float minWeight, int maxDepth) {
+  RenderSettings s = draftRung(probe).s;  // the draft rung's tree
   if (minWeight > 0.0f) s.minWeight = minWeight;
+  if (maxDepth > 0) s.maxDepth = maxDepth;
   s.spp = spp;  // one: the pixel centre, no pixel jitter between the renders
   s.shadows = ShadowMode::Hard;
   s.lightSamples = RenderSettings{}.lightSamples;
@@ -85,10 +87,12 @@ bool chooseFinerCutoff(const SceneEstimate& e, int spp) {
   return e.measured() && closerAtEqualTime(e, spp, 1.0 + e.cutoffCost, 0.0, e.cutoffMse);
 }
 
+bool previewCloserThanDraft(const SceneEstimate& e) { return e.measured() && e.depthMse < e.cutoffMse; }
+
 nlohmann::json toJson(const SceneEstimate& e) {
-  return {{"exact_mse", e.exactMse},    {"constant_mse", e.constantMse}, {"ray_variance", e.rayVariance},
-          {"pixel_mse", e.pixelMse},    {"ray_cost", e.rayCost},         {"cutoff_mse", e.cutoffMse},
-          {"cutoff_cost", e.cutoffCost}};
+  return {{"exact_mse", e.exactMse},     {"constant_mse", e.constantMse}, {"ray_variance", e.rayVariance},
+          {"pixel_mse", e.pixelMse},     {"ray_cost", e.rayCost},         {"cutoff_mse", e.cutoffMse},
+          {"cutoff_cost", e.cutoffCost}, {"depth_mse", e.depthMse}};
 }
 
 Result<SceneEstimate> estimateFromJson(const nlohmann::json& j) {
@@ -101,6 +105,7 @@ Result<SceneEstimate> estimateFromJson(const nlohmann::json& j) {
     e.rayCost = j.at("ray_cost").get<double>();
     e.cutoffMse = j.at("cutoff_mse").get<double>();
     e.cutoffCost = j.at("cutoff_cost").get<double>();
+    e.depthMse = j.at("depth_mse").get<double>();
     return e;
   } catch (const nlohmann::json::exception& ex) {
     return Error{std::string("scene estimate: ") + ex.what()};

@@ -31,6 +31,10 @@
 // The draft's weight cutoff likewise: E at the finer cutoff of the rung above (E', timed) differs
 // from E by the rays the coarse cutoff drops, mse_cut = mean (E - E')^2, at a time ratio r' =
 // t(E') / t(E); the finer cutoff is taken where a / n < a / (r' n) + mse_cut.
+//
+// And the preview's one bounce: E' at depth 1 (S) differs from E' by what the deeper tree adds,
+// mse_depth = mean (S - E')^2. Where mse_depth < mse_cut the preview is closer to the finer
+// draft than the coarse draft is, and the coarse draft is not kept between them.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -52,17 +56,18 @@ struct SceneEstimate {
   double rayCost = -1;      // a sky ray a hit's time over the closed-form render's
   double cutoffMse = -1;    // the draft's cutoff against the finer one: mean squared difference
   double cutoffCost = -1;   // the finer cutoff's time over the draft's, less 1
+  double depthMse = -1;     // one bounce at the finer cutoff against the draft's tree at it
   bool measured() const {
     return exactMse >= 0 && constantMse >= 0 && rayVariance >= 0 && pixelMse >= 0 && rayCost >= 0 &&
-           cutoffMse >= 0 && cutoffCost >= 0;
+           cutoffMse >= 0 && cutoffCost >= 0 && depthMse >= 0;
   }
 };
 
 // The renders of the estimate (same size; the traced ones with `rays` sky rays a hit, exact4 the
-// exact form at four samples a pixel, finer the exact form at the finer cutoff), and the times of
-// exact, tracedA and finer.
+// exact form at four samples a pixel, finer the exact form at the finer cutoff, shallow that at
+// depth 1), and the times of exact, tracedA and finer.
 struct EstimateRenders {
-  Image exact, constant, tracedA, tracedB, exact4, finer;
+  Image exact, constant, tracedA, tracedB, exact4, finer, shallow;
   double exactMs = 0, tracedMs = 0, finerMs = 0;
   int rays = kEstimateSkyRays;
 };
@@ -71,9 +76,9 @@ SceneEstimate estimateScene(const EstimateRenders& r);
 // The settings of the estimate's renders, from a probe's (size, camera) and the draft rung's
 // (its ray tree): `spp` samples a pixel (one: the centre), hard shadows, the sky in `form`
 // (traced: kEstimateSkyRays rays, seed 1 or 2 by `second`), and the draft's weight cutoff or
-// `minWeight` where that is positive.
+// `minWeight` where that is positive, its depth or `maxDepth` where that is.
 RenderSettings estimateSettings(const RenderSettings& probe, AmbientMode form, bool second = false,
-                                int spp = 1, float minWeight = 0.0f);
+                                int spp = 1, float minWeight = 0.0f, int maxDepth = 0);
 
 // The sky of a rung: the closed form closer to the traced mean, or a traced sky where that is
 // predicted closer at equal time, the rung taking `spp` samples a pixel, of the rays a hit (a
@@ -86,6 +91,9 @@ struct SkyChoice {
 SkyChoice chooseSky(const SceneEstimate& e, int maxRays, int spp);
 // Whether a rung of `spp` samples a pixel takes the finer weight cutoff (false when not measured).
 bool chooseFinerCutoff(const SceneEstimate& e, int spp);
+// Whether the preview's one bounce is closer to the finer draft than the coarse draft's cutoff
+// (false when not measured).
+bool previewCloserThanDraft(const SceneEstimate& e);
 
 nlohmann::json toJson(const SceneEstimate& e);
 Result<SceneEstimate> estimateFromJson(const nlohmann::json& j);

@@ -29,6 +29,9 @@ struct Rung {
 // BVH, kernel) taken from `base`.
 std::vector<Rung> fullLadder(const RenderSettings& base);
 
+// The draft rung of fullLadder, whose tree the scene's estimate renders (estimate.h).
+Rung draftRung(const RenderSettings& base);
+
 // The knobs that change nothing in a scene of these features (kFeature* bits) set to one value,
 // so that points rendering the same image compare equal: shadows hard with one sample where no
 // light has a radius (every shadow mode then traces the same ray), and depth 1 and the default

@@ -300,15 +300,17 @@ Result<SceneEstimate> CostPilot::estimate(const RenderSettings& target) {
   const RenderSettings exact = estimateSettings(probe, AmbientMode::Exact);
   const RenderSettings traced = estimateSettings(probe, AmbientMode::Traced);
   const RenderSettings finer =
-      estimateSettings(probe, AmbientMode::Exact, false, 1, fullLadder(probe).front().finerCutoff);
+      estimateSettings(probe, AmbientMode::Exact, false, 1, draftRung(probe).finerCutoff);
   // Each variant's first render compiles it (inside the timestamps): the times are of later
   // ones, the fastest of kCalibrationRounds interleaved.
-  for (auto [s, img] : {std::pair{exact, &r.exact},
-                        {estimateSettings(probe, AmbientMode::Constant), &r.constant},
-                        {traced, &r.tracedA},
-                        {estimateSettings(probe, AmbientMode::Traced, true), &r.tracedB},
-                        {estimateSettings(probe, AmbientMode::Exact, false, 4), &r.exact4},
-                        {finer, &r.finer}})
+  for (auto [s, img] :
+       {std::pair{exact, &r.exact},
+        {estimateSettings(probe, AmbientMode::Constant), &r.constant},
+        {traced, &r.tracedA},
+        {estimateSettings(probe, AmbientMode::Traced, true), &r.tracedB},
+        {estimateSettings(probe, AmbientMode::Exact, false, 4), &r.exact4},
+        {finer, &r.finer},
+        {estimateSettings(probe, AmbientMode::Exact, false, 1, finer.minWeight, 1), &r.shallow}})
     if (auto ms = render(s, img); !ms) return ms.error();
   std::array<std::vector<double>, 3> ms;
   for (int i = 0; i < kCalibrationRounds; ++i)

@@ -43,11 +43,11 @@ python3 - "$stats" <<'EOF' || fail=1
 import json, sys
 j = json.loads(sys.argv[1])
 ok = j.get("budget_fits") is False and j.get("budget_ms") == 0.001 and j.get("predicted_ms", 0) > 0 \
-    and j.get("render_ms", 0) > 0 and isinstance(j.get("rung"), str) and j["rung"].startswith("draft")
+    and j.get("render_ms", 0) > 0 and isinstance(j.get("rung"), str) and j["rung"].startswith("preview")
 # The scene's estimate, which shaped the cheap rungs (budget/estimate.h), measured with them.
 e = j.get("estimate", {})
 ok = ok and all(e.get(k, -1) >= 0 for k in ("exact_mse", "constant_mse", "ray_variance", "pixel_mse",
-                                              "ray_cost", "cutoff_mse", "cutoff_cost"))
+                                              "ray_cost", "cutoff_mse", "cutoff_cost", "depth_mse"))
 ok = ok and e["ray_variance"] > 0 and e["pixel_mse"] > 0  # default.json: a sky and edges
 if not ok:
     print("FAIL: render --budget-ms 0.001 --stats:", sys.argv[1]); sys.exit(1)

@@ -13,7 +13,7 @@ if ! "$root/tools/xvfb-run.sh" "$whitted" view "$root/scenes/default.json" --wid
   echo "FAIL: whitted view --target-fps --orbit exited non-zero:"; cat "$tmp/out" "$tmp/err"; exit 1
 fi
 fail=0
-grep -q "rungs predicted (.* pilot renders): draft[a-z0-9., ]* [0-9.]* ms" "$tmp/err" ||
+grep -Eq "rungs predicted \(.* pilot renders\): (preview|draft)[a-z0-9., ]* [0-9.]* ms" "$tmp/err" ||
   { echo "FAIL: no prediction of the rungs on stderr:"; cat "$tmp/err"; fail=1; }
 used="$(sed -n 's/^whitted view: target 20 fps: moving frames by rung: //p' "$tmp/out")"
 python3 - "$used" <<'PY' || fail=1

@@ -157,7 +157,7 @@ TEST(CostModel, MissingPilotAndBadFilesAreErrors) {
   m.device = "dev";
   m.sceneSha = "abc";
   m.rows[0].renders = 6;
-  m.estimate = {0.002, 0.001, 0.0005, 0.003, 0.2, 0.004, 0.25};
+  m.estimate = {0.002, 0.001, 0.0005, 0.003, 0.2, 0.004, 0.25, 0.006};
   auto back = modelFromJson(toJson(m));
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->device, "dev");
@@ -170,6 +170,7 @@ TEST(CostModel, MissingPilotAndBadFilesAreErrors) {
   EXPECT_EQ(back->estimate.rayVariance, 0.0005);
   EXPECT_EQ(back->estimate.rayCost, 0.2);
   EXPECT_EQ(back->estimate.cutoffCost, 0.25);
+  EXPECT_EQ(back->estimate.depthMse, 0.006);
   m.estimate = {};
   EXPECT_FALSE(modelFromJson(toJson(m))->estimate.measured());  // a model without one measures it
   nlohmann::json old = toJson(m);
@@ -178,11 +179,14 @@ TEST(CostModel, MissingPilotAndBadFilesAreErrors) {
   EXPECT_FALSE(modelFromJson(nlohmann::json{{"version", kModelVersion}}).ok());
 }
 
-TEST(QualityLadder, RunsFromDraftToTheReference) {
+TEST(QualityLadder, RunsFromThePreviewToTheReference) {
   RenderSettings base = sized(320, 240);
   std::vector<Rung> l = fullLadder(base);
-  ASSERT_GE(l.size(), 4u);
-  EXPECT_EQ(l.front().name, "draft");
+  ASSERT_GE(l.size(), 5u);
+  EXPECT_EQ(l.front().name, "preview");
+  EXPECT_EQ(l.front().s.maxDepth, 1);  // direct light only
+  EXPECT_EQ(draftRung(base).name, "draft");
+  EXPECT_EQ(l[1].name, "draft");
   EXPECT_EQ(l.back().name, "reference");
   EXPECT_TRUE(l.back().s == referenceSettings(base));
   for (const Rung& r : l) EXPECT_EQ(r.s.width, 320);
@@ -203,10 +207,11 @@ TEST(QualityLadder, SkipsTheRungsThatBuyTheSceneNothing) {
       gpu::kFeatureTriangles | gpu::kFeatureDiffuse | gpu::kFeatureDielectric | gpu::kFeatureSphereLights;
   const uint32_t matte = gpu::kFeatureSpheres | gpu::kFeatureDiffuse;  // point lights, no children
   EXPECT_EQ(sceneLadder(base, glass).size(), fullLadder(base).size());
+  EXPECT_EQ(sceneLadder(base, glass).front().name, "preview");  // glass: direct light is cheaper
   std::vector<Rung> m = sceneLadder(base, matte);
   EXPECT_LT(m.size(), fullLadder(base).size());
   for (size_t i = 1; i < m.size(); ++i) EXPECT_FALSE(m[i].s == m[i - 1].s) << m[i].name;
-  // Draft and interactive differ only in depth, cutoff and light samples: one rung here.
+  // Preview, draft and interactive differ only in depth, cutoff and light samples: one rung here.
   EXPECT_EQ(m.front().name, "interactive");
   EXPECT_EQ(m.back().name, "reference");
   for (const Rung& r : m) {
@@ -228,7 +233,7 @@ TEST(SceneEstimate, RecoversTheShortcutsErrorsAndCosts) {
   std::normal_distribution<float> noise(0.0f, 0.2f);  // a 4-ray sky: variance 0.04
   std::normal_distribution<float> area(0.0f, 0.1f);   // the pixel's four samples: 0.01
   EstimateRenders r;
-  for (Image* i : {&r.exact, &r.constant, &r.tracedA, &r.tracedB, &r.exact4, &r.finer})
+  for (Image* i : {&r.exact, &r.constant, &r.tracedA, &r.tracedB, &r.exact4, &r.finer, &r.shallow})
     *i = Image(200, 150, 3);
   for (size_t i = 0; i < r.exact.pixels.size(); ++i) {
     const float m = mean(rng);
@@ -236,7 +241,8 @@ TEST(SceneEstimate, RecoversTheShortcutsErrorsAndCosts) {
     r.constant.pixels[i] = m + ((i & 1u) ? 0.05f : -0.05f);  // 0.0025
     r.tracedA.pixels[i] = m + noise(rng), r.tracedB.pixels[i] = m + noise(rng);
     r.exact4.pixels[i] = r.exact.pixels[i] + area(rng);
-    r.finer.pixels[i] = r.exact.pixels[i] + ((i % 3u) ? 0.0f : 0.3f);  // 0.09 / 3
+    r.finer.pixels[i] = r.exact.pixels[i] + ((i % 3u) ? 0.0f : 0.3f);    // 0.09 / 3
+    r.shallow.pixels[i] = r.finer.pixels[i] - ((i % 4u) ? 0.0f : 0.2f);  // 0.04 / 4
   }
   r.exactMs = 10, r.tracedMs = 14, r.finerMs = 12.5, r.rays = 4;
   const SceneEstimate s = estimateScene(r);
@@ -248,6 +254,7 @@ TEST(SceneEstimate, RecoversTheShortcutsErrorsAndCosts) {
   EXPECT_NEAR(s.rayCost, 0.1, 1e-9);        // 40 % for 4 rays
   EXPECT_NEAR(s.cutoffMse, 0.03, 1e-4);
   EXPECT_NEAR(s.cutoffCost, 0.25, 1e-9);
+  EXPECT_NEAR(s.depthMse, 0.01, 1e-4);
   r.tracedB = Image(10, 10, 3);
   EXPECT_FALSE(estimateScene(r).measured());
   // The settings of its renders differ only in the sky and the seed.
@@ -269,43 +276,59 @@ TEST(QualityLadder, ShapesTheCheapRungsByTheSceneEstimate) {
   const std::vector<Rung> plain = sceneLadder(base, glass);
   for (const Rung& r : plain) EXPECT_TRUE(r.skyRays == 0 || r.s.ambient == AmbientMode::Exact) << r.name;
   // An open sky (the closed forms close, the rays noisy): as without an estimate.
-  const std::vector<Rung> open = sceneLadder(base, glass, {0.0001, 0.001, 0.05, 0, 0.1, 0, 0.25});
+  const std::vector<Rung> open = sceneLadder(base, glass, {0.0001, 0.001, 0.05, 0, 0.1, 0, 0.25, 0.01});
   ASSERT_EQ(open.size(), plain.size());
   for (size_t i = 0; i < open.size(); ++i) EXPECT_TRUE(open[i].s == plain[i].s) << open[i].name;
   // A blocked sky that the constant form fits better than the exact, noisy rays at 10 % of the
   // time each (deep_glass): eight rays are best at equal time (sqrt(0.0036 / (0.1 x 0.0008)) =
   // 6.7), and closer than the constant form at spp 4 but not at spp 1.
-  const std::vector<Rung> walls = sceneLadder(base, glass, {0.004, 0.0007, 0.0036, 0.0008, 0.1, 0, 0.25});
+  const std::vector<Rung> walls =
+      sceneLadder(base, glass, {0.004, 0.0007, 0.0036, 0.0008, 0.1, 0, 0.25, 0.01});
   ASSERT_EQ(walls.size(), plain.size());
-  EXPECT_EQ(walls[0].name, "draft, constant sky");
+  EXPECT_EQ(walls[0].name, "preview, constant sky");
   EXPECT_EQ(walls[0].s.ambient, AmbientMode::Constant);
-  EXPECT_EQ(walls[1].name, "interactive, constant sky");
-  EXPECT_EQ(walls[2].name, "spp 4, traced sky x8");
-  EXPECT_EQ(walls[2].s.ambient, AmbientMode::Traced);
-  EXPECT_EQ(walls[2].s.ambientSamples, 8);
+  EXPECT_EQ(walls[1].name, "draft, constant sky");
+  EXPECT_EQ(walls[1].s.ambient, AmbientMode::Constant);
+  EXPECT_EQ(walls[2].name, "interactive, constant sky");
+  EXPECT_EQ(walls[3].name, "spp 4, traced sky x8");
+  EXPECT_EQ(walls[3].s.ambient, AmbientMode::Traced);
+  EXPECT_EQ(walls[3].s.ambientSamples, 8);
   // A courtyard (quiet rays at half the time each, far-off closed forms: Sponza): every cheap
   // rung traces one ray, and the closer closed form stays below them as the cheapest rung.
-  const std::vector<Rung> yard = sceneLadder(base, glass, {0.002, 0.0018, 0.0001, 0.0002, 0.5, 0, 0.25});
+  const std::vector<Rung> yard =
+      sceneLadder(base, glass, {0.002, 0.0018, 0.0001, 0.0002, 0.5, 0, 0.25, 0.01});
   ASSERT_EQ(yard.size(), plain.size() + 1);
-  EXPECT_EQ(yard[0].name, "draft, constant sky");
-  EXPECT_EQ(yard[1].name, "draft, traced sky x1");
-  EXPECT_EQ(yard[1].s.ambientSamples, 1);
-  EXPECT_EQ(yard[2].name, "interactive, traced sky x1");
+  EXPECT_EQ(yard[0].name, "preview, constant sky");
+  EXPECT_EQ(yard[1].name, "draft, constant sky");
+  EXPECT_EQ(yard[2].name, "draft, traced sky x1");
+  EXPECT_EQ(yard[2].s.ambientSamples, 1);
+  EXPECT_EQ(yard[3].name, "interactive, traced sky x1");
   EXPECT_TRUE(yard.back().s == plain.back().s);  // the reference is the reference
   // At equal time: where the pixel's own error is most of it (sharp edges), the time of four sky
   // rays a hit (40 % more) is worth more as samples per pixel, though the rays alone would be
   // closer than the closed form.
-  EXPECT_EQ(chooseSky({0.0001, 0.0002, 0.0002, 0, 0.1, 0, 0.25}, 4, 1).form, AmbientMode::Traced);
-  EXPECT_EQ(chooseSky({0.0001, 0.0002, 0.0002, 0.004, 0.1, 0, 0.25}, 4, 1).form, AmbientMode::Exact);
+  EXPECT_EQ(chooseSky({0.0001, 0.0002, 0.0002, 0, 0.1, 0, 0.25, 0.01}, 4, 1).form, AmbientMode::Traced);
+  EXPECT_EQ(chooseSky({0.0001, 0.0002, 0.0002, 0.004, 0.1, 0, 0.25, 0.01}, 4, 1).form, AmbientMode::Exact);
   // Reflections the draft's cutoff drops (teapot_s12's floor): the finer cutoff, and the coarse
   // draft below it; where they matter less than the pixel's own error, the draft's own.
-  const std::vector<Rung> shiny = sceneLadder(base, glass, {0.0001, 0.001, 0.05, 0.0006, 0.1, 0.005, 0.25});
+  const std::vector<Rung> shiny =
+      sceneLadder(base, glass, {0.0001, 0.001, 0.05, 0.0006, 0.1, 0.005, 0.25, 0.01});
   ASSERT_EQ(shiny.size(), plain.size() + 1);
-  EXPECT_EQ(shiny[0].name, "draft");
-  EXPECT_EQ(shiny[0].s.minWeight, 0.3f);
-  EXPECT_EQ(shiny[1].name, "draft, min-weight 0.1");
-  EXPECT_EQ(shiny[1].s.minWeight, 0.1f);
-  EXPECT_FALSE(chooseFinerCutoff({0.0001, 0.001, 0.05, 0.006, 0.1, 0.0005, 0.25}, 1));
+  EXPECT_EQ(shiny[0].name, "preview");
+  EXPECT_EQ(shiny[1].name, "draft");
+  EXPECT_EQ(shiny[1].s.minWeight, 0.3f);
+  EXPECT_EQ(shiny[2].name, "draft, min-weight 0.1");
+  EXPECT_EQ(shiny[2].s.minWeight, 0.1f);
+  // The same floor where one bounce at the finer cutoff keeps it (teapot_s12): the coarse draft
+  // is farther from the finer one than the preview is, and is not kept between them.
+  const std::vector<Rung> floor =
+      sceneLadder(base, glass, {0.0001, 0.001, 0.05, 0.0006, 0.1, 0.005, 0.25, 0.0001});
+  ASSERT_EQ(floor.size(), plain.size());
+  EXPECT_EQ(floor[0].name, "preview");
+  EXPECT_EQ(floor[0].s.maxDepth, 1);
+  EXPECT_EQ(floor[0].s.minWeight, 0.1f);
+  EXPECT_EQ(floor[1].name, "draft, min-weight 0.1");
+  EXPECT_FALSE(chooseFinerCutoff({0.0001, 0.001, 0.05, 0.006, 0.1, 0.0005, 0.25, 0.01}, 1));
   const SkyChoice none = chooseSky({}, 4, 1);
   EXPECT_EQ(none.form, AmbientMode::Exact);
 }
