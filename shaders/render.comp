@@ -617,14 +617,15 @@ void main() {
       }
     }
   } else {
-    uint row = permutedGroupRow(push.groupStride);  // lib/dispatch.glsl
-    uvec2 inTile = uvec2(gl_WorkGroupID.x, row) * gl_WorkGroupSize.xy + gl_LocalInvocationID.xy;
+    const uvec2 group = permutedGroup(push.groupStride);  // lib/dispatch.glsl
+    uint row = group.y;
+    uvec2 inTile = group * gl_WorkGroupSize.xy + gl_LocalInvocationID.xy;
     uvec2 pixel = uvec2(push.tileX, push.tileY) + inTile;
     onImage = inTile.x < frame.tileWidth && inTile.y < frame.tileHeight;
     if (listMode) {
       // Each workgroup renders 64 consecutive list entries: one coherent chunk of the
       // Hilbert order (the list is dispatched as 8 groups along x).
-      uint i = (row * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u + gl_LocalInvocationIndex;
+      uint i = (row * gl_NumWorkGroups.x + group.x) * 64u + gl_LocalInvocationIndex;
       onImage = i < push.listCount;
       uint packed = onImage ? pixelList[push.listOffset + i] : 0u;
       pixel = uvec2(packed & 0xffffu, packed >> 16u);

@@ -8,4 +8,11 @@
 
 uint permutedGroupRow(uint stride) { return (gl_WorkGroupID.y * max(stride, 1u)) % gl_NumWorkGroups.y; }
 
+// The workgroup (column, row): the row permuted as above, or in a dispatch of one row the column
+// (y = 0), so that each thread's share spans the row (groupStrideFor(columns, rows)).
+uvec2 permutedGroup(uint stride) {
+  if (gl_NumWorkGroups.y == 1u) return uvec2((gl_WorkGroupID.x * max(stride, 1u)) % gl_NumWorkGroups.x, 0u);
+  return uvec2(gl_WorkGroupID.x, permutedGroupRow(stride));
+}
+
 #endif

@@ -174,6 +174,7 @@ Result<PilotRow> CostPilot::measure(const std::vector<RenderSettings>& bands, co
     auto pr = timed(probe);
     if (!pr) return pr.error();
     probes.push_back(renderMs(*pr));
+    noteProbe(probes.back());
     if (i == runs) break;
     auto p = pass();
     if (!p) return p.error();
@@ -230,6 +231,10 @@ Status CostPilot::calibrate(const RenderSettings& target) {
   return okStatus();
 }
 
+void CostPilot::noteProbe(double ms) {
+  if (ms > 0 && (fastestProbe_ < 0 || ms < fastestProbe_)) fastestProbe_ = ms;
+}
+
 Status CostPilot::probeLoad(const RenderSettings& target) {
   const RenderSettings c = probeSettings(target, model_.probeWidth, model_.probeHeight);
   std::vector<double> ms;
@@ -241,8 +246,12 @@ Status CostPilot::probeLoad(const RenderSettings& target) {
   // The fastest, as the calibration's probeMs: on an idle machine the median of three took
   // 1.0-2.0x the calibration's in six processes in a row (a render of a few milliseconds
   // sometimes waits for lavapipe's threads), and every prediction of the process with it. A
-  // load that lasts slows every run, the fastest too; one that comes and goes is missed.
-  load_ = model_.probeMs > 0 ? std::clamp(fastest(ms) / model_.probeMs, 0.5, 5.0) : 1.0;
+  // load that lasts slows every run, the fastest too; one that comes and goes is missed. The
+  // probes around the pilots this process has just run count too: balls_s4's three load probes
+  // once met a load of 1.47x for 60 ms that its pilot's probes a second before had not, and
+  // a prediction 60 % over the render.
+  for (double m : ms) noteProbe(m);
+  load_ = model_.probeMs > 0 ? std::clamp(fastestProbe_ / model_.probeMs, 0.5, 5.0) : 1.0;
   return okStatus();
 }
 

@@ -42,6 +42,7 @@ class CostPilot {
   CostPilot(Renderer& r, const Camera& c) : renderer_(&r), camera_(&c) {}
   Status calibrate(const RenderSettings& s);
   Status probeLoad(const RenderSettings& s);
+  void noteProbe(double ms);
   // One render of `s`, its wall time added to pilotWallMs_.
   Result<RenderOutput> run(const RenderSettings& s);
   // run, counted in pilots_, and an error naming `what` where the driver cut an invocation short.
@@ -54,6 +55,8 @@ class CostPilot {
   CostModel model_;
   bool calibrated_ = false;
   double load_ = -1;  // not probed yet
+  // The fastest load probe this process has timed (a pilot's probes too): -1 before any.
+  double fastestProbe_ = -1;
   std::string path_;
   int pilots_ = 0;
   double pilotWallMs_ = 0;

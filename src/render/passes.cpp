@@ -13,6 +13,10 @@ uint32_t groupStrideFor(uint32_t rows) {
   return s % rows;
 }
 
+uint32_t groupStrideFor(uint32_t columns, uint32_t rows) {
+  return rows == 1 ? groupStrideFor(columns) : groupStrideFor(rows);
+}
+
 void recordDispatch(VkCommandBuffer cmd, const vk::ComputePipeline& p, VkDescriptorSet set, const void* push,
                     uint32_t pushBytes, glm::uvec3 groups) {
   p.bind(cmd, set);

@@ -31,6 +31,12 @@ void recordDispatch(VkCommandBuffer cmd, const vk::ComputePipeline& p, VkDescrip
 // thread pool splits them statically), so without the permutation one thread gets the top of
 // the image and another the bottom, and the one done first waits.
 uint32_t groupStrideFor(uint32_t rows);
+// The stride of a dispatch of columns x rows workgroups for render.comp's permutedGroup: of its
+// rows, or of its columns where it has one row. The two shares of a band one workgroup high
+// (the cost model's pilots) were otherwise its left and right halves of each tile: 8-row bands
+// took 1.2-1.5x the time a pixel of the whole image takes (gears_s4, balls_s4, Sponza,
+// default.json at 640x360), 16-row bands about 1.0-1.1x.
+uint32_t groupStrideFor(uint32_t columns, uint32_t rows);
 
 // One side of a barrier: the pipeline stage and the memory access there.
 struct Access {

@@ -379,7 +379,7 @@ void Renderer::recordTile(VkCommandBuffer cmd, RenderTarget& t, uint32_t slot, c
     push.tileX = static_cast<uint32_t>(region.x + tx * tile);
     push.tileY = static_cast<uint32_t>(region.y + ty * tile);
     push.sampleBase = sampleBase + k;
-    push.groupStride = groupStrideFor(gy);
+    push.groupStride = groupStrideFor(gx, gy);
     p->push(cmd, &push, sizeof(push));
     vkCmdDispatch(cmd, gx, gy, 1);
     vk::computeBarrier(cmd);
@@ -403,7 +403,7 @@ void Renderer::recordPixelList(VkCommandBuffer cmd, RenderTarget& t, uint32_t sl
   push.listCount = count;
   push.blend = blend;
   uint32_t rows = (count + 63) / 64;
-  push.groupStride = groupStrideFor((rows + 7) / 8);
+  push.groupStride = groupStrideFor(8, (rows + 7) / 8);
   p->push(cmd, &push, sizeof(push));
   vkCmdDispatch(cmd, 8, (rows + 7) / 8, 1);
   vk::computeBarrier(cmd);
