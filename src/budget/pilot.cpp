@@ -27,8 +27,11 @@ constexpr int kProbeRuns = 5;
 // noise is largest relative to the time), three below 500 ms, else one.
 int pilotRuns(double warmMs) { return warmMs < 50 ? 5 : warmMs < 500 ? 3 : 1; }
 // Below this many milliseconds (its bands' warm pass, scaled to the image) an image is piloted
-// whole, not in bands.
-constexpr double kWholeImagePilotMs = 100;
+// whole, not in bands. Raised from 100 (session 19): teapot_s12's interactive knobs at 640x360
+// (a 55 ms render) were piloted in bands when their first, untimed pass scaled to just over
+// 100 ms, and the bands' 12.3 ms, less their 48 submissions at that model's 0.135 ms, predicted
+// 34.5 ms; piloted whole, 48-52 ms.
+constexpr double kWholeImagePilotMs = 200;
 
 // The fastest of repeated timings (the calibration's): on a shared machine another process's
 // load only ever adds time.
