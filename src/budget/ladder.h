@@ -42,10 +42,11 @@ RenderSettings effectiveSettings(RenderSettings s, uint32_t features);
 // the scene's estimate (estimate.h): each closed-form rung's sky the closed form closer to the
 // traced sky, or a traced sky of the rung's skyRays where that is predicted closer at equal time
 // (chooseSky), and the draft's finer cutoff where chooseFinerCutoff says so; the name says which
-// ("draft, min-weight 0.1, traced sky x1", "spp 4, constant sky"). Where that makes the cheapest
-// rung dearer, the rung with its own cutoff and the closer closed form stays below it. A rung
-// equal to the one below it is merged into it (the merged rung keeps the higher name: it is as
-// accurate). Without an estimate the rungs are fullLadder's.
+// ("draft, min-weight 0.1, traced sky x1", "spp 4, constant sky"). Where that makes the draft
+// dearer, the draft with its own cutoff and the closer closed form stays below it, unless the
+// preview is closer to the finer draft than that (previewCloserThanDraft). A rung equal to the
+// one below it is merged into it (the merged rung keeps the higher name: it is as accurate).
+// Without an estimate the rungs are fullLadder's.
 std::vector<Rung> sceneLadder(const RenderSettings& base, uint32_t features, const SceneEstimate& sky = {});
 
 // The four named rungs of --quality.
