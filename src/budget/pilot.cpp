@@ -250,9 +250,9 @@ Status CostPilot::probeLoad(const RenderSettings& target) {
   // 1.0-2.0x the calibration's in six processes in a row (a render of a few milliseconds
   // sometimes waits for lavapipe's threads), and every prediction of the process with it. A
   // load that lasts slows every run, the fastest too; one that comes and goes is missed. The
-  // probes around the pilots this process has just run count too: balls_s4's three load probes
-  // once met a load of 1.47x for 60 ms that its pilot's probes a second before had not, and
-  // a prediction 60 % over the render.
+  // probes around the pilots this process has just run count too: balls_s4's load probes once
+  // read 1.47x where its pilot's probes a second before had not, and the prediction was 60 %
+  // over the render.
   for (double m : ms) noteProbe(m);
   load_ = model_.probeMs > 0 ? std::clamp(fastestProbe_ / model_.probeMs, 0.5, 5.0) : 1.0;
   return okStatus();

@@ -184,7 +184,7 @@ TEST(QualityLadder, RunsFromThePreviewToTheReference) {
   std::vector<Rung> l = fullLadder(base);
   ASSERT_GE(l.size(), 5u);
   EXPECT_EQ(l.front().name, "preview");
-  EXPECT_EQ(l.front().s.maxDepth, 1);  // direct light only
+  EXPECT_EQ(l.front().s.maxDepth, 1);  // one bounce
   EXPECT_EQ(draftRung(base).name, "draft");
   EXPECT_EQ(l[1].name, "draft");
   EXPECT_EQ(l.back().name, "reference");
@@ -207,7 +207,7 @@ TEST(QualityLadder, SkipsTheRungsThatBuyTheSceneNothing) {
       gpu::kFeatureTriangles | gpu::kFeatureDiffuse | gpu::kFeatureDielectric | gpu::kFeatureSphereLights;
   const uint32_t matte = gpu::kFeatureSpheres | gpu::kFeatureDiffuse;  // point lights, no children
   EXPECT_EQ(sceneLadder(base, glass).size(), fullLadder(base).size());
-  EXPECT_EQ(sceneLadder(base, glass).front().name, "preview");  // glass: direct light is cheaper
+  EXPECT_EQ(sceneLadder(base, glass).front().name, "preview");  // glass: one bounce is cheaper
   std::vector<Rung> m = sceneLadder(base, matte);
   EXPECT_LT(m.size(), fullLadder(base).size());
   for (size_t i = 1; i < m.size(); ++i) EXPECT_FALSE(m[i].s == m[i - 1].s) << m[i].name;
